@@ -23,6 +23,31 @@ constexpr bool kByteCopyable = std::is_trivially_copyable_v<T> || std::is_same_v
                                std::is_same_v<T, ClumpSphere> ||
                                std::is_same_v<T, MeshContactSlot>;
 
+// BodyKinematics has alignment padding before its quaternion, so it is stored as 13 doubles
+// (position, orientation w x y z, velocity, angular velocity) to keep the bytes defined.
+std::vector<double> pack_kinematics(const std::vector<BodyKinematics>& ks) {
+  std::vector<double> out;
+  out.reserve(13 * ks.size());
+  for (const auto& k : ks) {
+    out.insert(out.end(), {k.position.x(), k.position.y(), k.position.z(), k.orientation.w(), k.orientation.x(),
+                           k.orientation.y(), k.orientation.z(), k.velocity.x(), k.velocity.y(), k.velocity.z(),
+                           k.angular_velocity.x(), k.angular_velocity.y(), k.angular_velocity.z()});
+  }
+  return out;
+}
+
+std::vector<BodyKinematics> unpack_kinematics(const std::vector<double>& v) {
+  std::vector<BodyKinematics> out(v.size() / 13);
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const double* d = v.data() + 13 * i;
+    out[i].position = Vec3(d[0], d[1], d[2]);
+    out[i].orientation = Quat(d[3], d[4], d[5], d[6]);
+    out[i].velocity = Vec3(d[7], d[8], d[9]);
+    out[i].angular_velocity = Vec3(d[10], d[11], d[12]);
+  }
+  return out;
+}
+
 constexpr char kMagic[8] = {'H', 'E', 'L', 'I', 'C', 'A', 'C', 'K'};
 
 class Writer {
@@ -124,13 +149,16 @@ void write_state(Writer& w, const DemState& s) {
   w.vec(n.mesh_body);
   w.vec(n.mesh_slots);
   w.pod(n.mesh_build_time);
+  w.vec(pack_kinematics(n.mesh_kinematics_at_build));
   w.vec(n.position_at_build);
   w.pod(s.next_body_id);
   w.pod(s.next_sphere_id);
   w.str(s.rng_state);
+  w.vec(pack_kinematics(s.coupled_kinematics));
+  w.vec(s.coupled_time);
 }
 
-DemState read_state(Reader& r) {
+DemState read_state(Reader& r, std::uint32_t version) {
   DemState s;
   s.time = r.pod<double>();
   s.step = r.pod<std::int64_t>();
@@ -166,10 +194,22 @@ DemState read_state(Reader& r) {
   n.mesh_body = r.vec<std::uint16_t>();
   n.mesh_slots = r.vec<MeshContactSlot>();
   n.mesh_build_time = r.pod<double>();
+  if (version >= 3) {
+    const auto packed = r.vec<double>();
+    if (packed.size() % 13 != 0) r.fail("inconsistent array sizes (body poses at build)");
+    n.mesh_kinematics_at_build = unpack_kinematics(packed);
+  }
   n.position_at_build = r.vec<Vec3>();
   s.next_body_id = r.pod<std::uint32_t>();
   s.next_sphere_id = r.pod<std::uint32_t>();
   s.rng_state = r.str();
+  if (version >= 3) {
+    const auto packed = r.vec<double>();
+    if (packed.size() % 13 != 0) r.fail("inconsistent array sizes (coupled body poses)");
+    s.coupled_kinematics = unpack_kinematics(packed);
+    s.coupled_time = r.vec<double>();
+    if (s.coupled_kinematics.size() != s.coupled_time.size()) r.fail("inconsistent array sizes (coupled bodies)");
+  }
   // Cross-check sizes so a damaged but checksum-colliding file cannot index out of range.
   const std::size_t nb = s.body_x.size(), ns = s.sphere_x.size();
   auto same = [&](std::size_t a, std::size_t b, const char* what) {
@@ -229,6 +269,7 @@ void save_checkpoint(const std::string& path, const CheckpointData& data) {
   for (const auto& m : data.material_names) w.str(m);
   w.str(data.metadata_json);
   write_state(w, data.state);
+  w.str(data.coupling_state);
   const std::string& payload = w.bytes();
   std::string file;
   file.append(kMagic, sizeof(kMagic));
@@ -254,9 +295,9 @@ CheckpointData load_checkpoint(const std::string& path) {
   }
   std::uint32_t version;
   std::memcpy(&version, file.data() + sizeof(kMagic), sizeof(version));
-  if (version != kCheckpointVersion) {
-    throw Error(fmt::format("{}: checkpoint version {} is not supported (this build reads version {})", path,
-                            version, kCheckpointVersion));
+  if (version < kOldestCheckpointVersion || version > kCheckpointVersion) {
+    throw Error(fmt::format("{}: checkpoint version {} is not supported (this build reads versions {}-{})", path,
+                            version, kOldestCheckpointVersion, kCheckpointVersion));
   }
   std::uint64_t size;
   std::memcpy(&size, file.data() + sizeof(kMagic) + sizeof(version), sizeof(size));
@@ -287,7 +328,8 @@ CheckpointData load_checkpoint(const std::string& path) {
   if (nmat > 1u << 16) r.fail("implausible material count");
   for (std::uint64_t i = 0; i < nmat; ++i) d.material_names.push_back(r.str());
   d.metadata_json = r.str();
-  d.state = read_state(r);
+  d.state = read_state(r, version);
+  if (version >= 3) d.coupling_state = r.str();
   if (!r.done()) r.fail("trailing bytes after the state");
   for (std::uint32_t s : d.state.body_shape) {
     if (s >= d.shapes.size()) r.fail("body refers to a missing shape");

@@ -15,9 +15,12 @@ struct CheckpointData {
   std::vector<ParticleShape> shapes;        // the shapes the state's body_shape indexes
   std::vector<std::string> material_names;  // the names sphere_material indexes
   std::string metadata_json;                // free-form: config hash, what produced it
+  std::string coupling_state;               // opaque bytes of a co-simulator (multibody state)
 };
 
-inline constexpr std::uint32_t kCheckpointVersion = 2;  // 2: mesh-body contact history
+// 2: mesh-body contact history; 3: co-simulated body poses and the coupler's state.
+inline constexpr std::uint32_t kCheckpointVersion = 3;
+inline constexpr std::uint32_t kOldestCheckpointVersion = 2;  // read, never written
 
 void save_checkpoint(const std::string& path, const CheckpointData& data);
 CheckpointData load_checkpoint(const std::string& path);

@@ -43,6 +43,15 @@ struct MeshBodySpec {
   Pose initial_pose;
   PrescribedMotion motion;
   double motion_start = 0;  // simulation time (s) at which the motion's clock reads 0
+  // Co-simulated: the pose comes from a multibody engine through
+  // DemWorld::set_mesh_body_kinematics (the prescribed motion is then ignored); the spin axis
+  // for the axis torque is motion.axis_world / axis_point carried along with the body.
+  bool coupled = false;
+  // What the shape is, for the no-slip speed of vehicle parts: screws advance `pitch` per
+  // turn, wheels roll on `rim_radius` (0 when not a screw / wheel).
+  std::string shape_kind;  // "screw", "wheel" or "mesh"
+  double pitch = 0;        // m
+  double rim_radius = 0;   // m
   SliceSpec slices;         // axial slices for the per-body force output
   Vec3 bound_centre = Vec3::Zero();  // body-frame bounding sphere of the mesh, m
   double bound_radius = 0;

@@ -72,4 +72,13 @@ BodyKinematics evaluate_motion(const PrescribedMotion& m, const Pose& initial, d
   return k;
 }
 
+BodyKinematics extrapolate_kinematics(const BodyKinematics& k, double tau) {
+  BodyKinematics out = k;
+  out.position = k.position + tau * k.velocity;
+  const Vec3 rot = tau * k.angular_velocity;
+  const double angle = rot.norm();
+  if (angle > 0) out.orientation = (Quat(Eigen::AngleAxisd(angle, rot / angle)) * k.orientation).normalized();
+  return out;
+}
+
 }  // namespace helica

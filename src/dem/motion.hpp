@@ -61,4 +61,9 @@ Vec3 axis_point_at(const PrescribedMotion& motion, double t);
 // position = a(t) + R(angle) (initial.position - axis_point), a(t) = axis_point + velocity S(t).
 BodyKinematics evaluate_motion(const PrescribedMotion& motion, const Pose& initial, double t);
 
+// Kinematics `tau` seconds after `k` at constant velocities: the origin moves at k.velocity and
+// the body turns at k.angular_velocity about it (exact rotation). Co-simulated bodies move this
+// way between two coupling exchanges (docs/mbd.md); velocities are returned unchanged.
+BodyKinematics extrapolate_kinematics(const BodyKinematics& k, double tau);
+
 }  // namespace helica

@@ -118,8 +118,10 @@ nlohmann::json time_step_json(const TimeStepReport& r) {
           {"steps_per_hertz_contact", r.hertz_time / r.time_step}};
 }
 
-DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, nlohmann::json* metadata) {
+DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, nlohmann::json* metadata,
+                               std::string* coupling_state) {
   CheckpointData cp = load_checkpoint(path);
+  if (coupling_state) *coupling_state = cp.coupling_state;
   DemModel model = setup.model;
   model.shapes = cp.shapes;
   // Map the checkpoint's material indices onto this model's (by name).
@@ -210,7 +212,7 @@ nlohmann::json bed_job(const DemSetup& setup, const RunOptions& options) {
   return summary;
 }
 
-nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
+nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSimulator* cosim) {
   DemSetup setup = setup_in;
   if (options.threads_override > 0) setup.model.settings.threads = options.threads_override;
   const auto t_wall0 = std::chrono::steady_clock::now();
@@ -243,9 +245,10 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
   double t_end = 0;
   bool restarted = false;
   nlohmann::json meta;
+  std::string coupling_state;
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
-    world = world_from_checkpoint(setup, ckpt, &meta);
+    world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state);
     if (meta.value("config_hash", "") != setup.config_hash) {
       throw Error(fmt::format("{}: was written by a different config (hash {} vs {} of {}); restarting it "
                               "with changed inputs would not continue the same run",
@@ -268,8 +271,19 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
     world = DemWorld(setup.model);
     world.set_state(std::move(state));
   }
+  if (cosim) {
+    if (restarted) {
+      cosim->restore(world, coupling_state);
+    } else {
+      cosim->start(world, bed.surface_mean);
+    }
+  }
   std::vector<std::string> all_columns = columns;
   all_columns.insert(all_columns.end(), body_columns.begin(), body_columns.end());
+  if (cosim) {
+    const auto extra = cosim->series_columns();
+    all_columns.insert(all_columns.end(), extra.begin(), extra.end());
+  }
   TimeSeriesWriter series = restarted ? TimeSeriesWriter::resume(series_path, all_columns, t_start)
                                       : TimeSeriesWriter(series_path, all_columns);
   PvdCollection pvd = restarted ? PvdCollection::resume(pvd_path, t_start) : PvdCollection(pvd_path);
@@ -299,6 +313,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
       const Vec3 axis = world.model().mesh_bodies[b].slices.axis_body.normalized();
       for (const Vec3& sf : l.loads.slice_forces_body()) row.push_back(sf.dot(axis));
     }
+    if (cosim) cosim->append_series(world, row);
     series.append(row);
   };
   auto snapshot = [&] {
@@ -319,6 +334,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
                                       {"t_end", t_end},
                                       {"motion_start", motion_start}}
                            .dump();
+    if (cosim) cp.coupling_state = cosim->save_state();
     save_checkpoint(ckpt, cp);
   };
   if (!restarted) {
@@ -334,7 +350,9 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
   double last_good_checkpoint = world.state().time;
   try {
     while (world.state().step < last_step) {
+      if (cosim) cosim->before_step(world);
       world.step();
+      if (cosim) cosim->after_step(world);
       const std::int64_t k = world.state().step - first_step;
       if (series_every && k % series_every == 0) record();
       if (vtk_every && k % vtk_every == 0) snapshot();
@@ -378,6 +396,13 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options) {
                    {"neighbour_builds", world.state().neighbours.builds}}},
       {"outputs", {{"series", series_path}, {"particles", pvd_path}, {"checkpoint", ckpt}}}};
   if (!restarted) summary["bed"] = bed_report_json(bed);
+  if (cosim) {
+    try {
+      summary[cosim->name()] = cosim->summary(series_path);
+    } catch (const Error& e) {
+      summary[cosim->name()] = {{"error", e.what()}};
+    }
+  }
   if (!failure.empty()) {
     summary["error"] = failure;
     summary["last_good_checkpoint_time_s"] = last_good_checkpoint;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "dem/bed.hpp"
+#include "dem/cosim.hpp"
 #include "dem/setup.hpp"
 #include "dem/world.hpp"
 
@@ -26,10 +27,13 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials
 // mapped onto it (materials by name), and the checkpoint's state.
-DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, nlohmann::json* metadata);
+// coupling_state (optional) receives the co-simulator's saved bytes.
+DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, nlohmann::json* metadata,
+                               std::string* coupling_state = nullptr);
 
 // The whole `helica run` job; returns the summary that was written to summary.json.
-nlohmann::json run_dem(const DemSetup& setup, const RunOptions& options);
+// With a co-simulator, the coupled mesh bodies (MeshBodySpec::coupled) move as it says.
+nlohmann::json run_dem(const DemSetup& setup, const RunOptions& options, CoSimulator* cosim = nullptr);
 
 // The whole `helica bed` job; writes bed.vtp and bed_summary.json next to the bed file.
 nlohmann::json bed_job(const DemSetup& setup, const RunOptions& options);

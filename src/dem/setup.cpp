@@ -328,6 +328,9 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
       }
       bt.finish();
       s.model.mesh_bodies.push_back(make_mesh_body(name, shape.mesh, index, pose, motion, slices));
+      s.model.mesh_bodies.back().shape_kind = shape.kind;
+      if (shape.screw) s.model.mesh_bodies.back().pitch = shape.screw->pitch;
+      if (shape.wheel) s.model.mesh_bodies.back().rim_radius = shape.wheel->radius();
     }
   }
   s.model.build_pair_table(s.library);

@@ -8,6 +8,7 @@
 
 #include "core/types.hpp"
 #include "dem/contact.hpp"
+#include "dem/motion.hpp"
 
 namespace helica {
 
@@ -35,6 +36,7 @@ struct NeighbourList {
   std::vector<std::uint16_t> mesh_body;
   std::vector<MeshContactSlot> mesh_slots;  // kMeshSlots per entry
   double mesh_build_time = 0;               // simulation time of the last rebuild (body poses)
+  std::vector<BodyKinematics> mesh_kinematics_at_build;  // per mesh body, at mesh_build_time
   std::vector<Vec3> position_at_build;    // per sphere
   std::int64_t builds = 0;
   bool valid = false;
@@ -65,6 +67,12 @@ struct DemState {
   std::vector<std::uint32_t> sphere_body;
   std::vector<std::int32_t> sphere_material;
   std::vector<std::uint32_t> sphere_id;  // persistent id
+
+  // Co-simulated mesh bodies (MeshBodySpec::coupled), one entry per mesh body: the kinematics
+  // the coupler last set and the simulation time they hold at; in between the geometry moves
+  // at those constant velocities (extrapolate_kinematics). Unused for prescribed bodies.
+  std::vector<BodyKinematics> coupled_kinematics;
+  std::vector<double> coupled_time;
 
   NeighbourList neighbours;
   std::uint32_t next_body_id = 0, next_sphere_id = 0;

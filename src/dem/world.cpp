@@ -110,10 +110,40 @@ DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_
     mesh_speed_bound_.push_back(b.motion.velocity.norm() + std::abs(b.motion.omega()) *
                                                             (d_axis + b.bound_radius));
   }
+  init_coupled_state();
+}
+
+void DemWorld::init_coupled_state() {
+  auto& st = state_;
+  const std::size_t nm = model_.mesh_bodies.size();
+  if (st.coupled_kinematics.size() != nm || st.coupled_time.size() != nm) {
+    // A state made without these bodies (a bed): coupled bodies start at rest at their pose.
+    st.coupled_kinematics.assign(nm, BodyKinematics{});
+    st.coupled_time.assign(nm, st.time);
+    for (std::size_t b = 0; b < nm; ++b) {
+      st.coupled_kinematics[b].position = model_.mesh_bodies[b].initial_pose.position;
+      st.coupled_kinematics[b].orientation = model_.mesh_bodies[b].initial_pose.orientation;
+    }
+  }
+}
+
+void DemWorld::set_mesh_body_kinematics(std::size_t b, const BodyKinematics& kinematics) {
+  if (b >= model_.mesh_bodies.size() || !model_.mesh_bodies[b].coupled) {
+    throw Error(fmt::format("set_mesh_body_kinematics: mesh body {} is not a co-simulated body", b));
+  }
+  if (!kinematics.position.allFinite() || !kinematics.velocity.allFinite() ||
+      !kinematics.angular_velocity.allFinite() || !kinematics.orientation.coeffs().allFinite()) {
+    throw SimulationError(fmt::format("mesh body '{}' received a non-finite pose or velocity from the multibody side at t = {:.6g} s",
+                                      model_.mesh_bodies[b].name, state_.time));
+  }
+  state_.coupled_kinematics[b] = kinematics;
+  state_.coupled_kinematics[b].orientation.normalize();
+  state_.coupled_time[b] = state_.time;
 }
 
 BodyKinematics DemWorld::mesh_body_kinematics(std::size_t b, double t) const {
   const MeshBodySpec& m = model_.mesh_bodies.at(b);
+  if (m.coupled) return extrapolate_kinematics(state_.coupled_kinematics[b], t - state_.coupled_time[b]);
   return evaluate_motion(m.motion, m.initial_pose, t - m.motion_start);
 }
 
@@ -122,7 +152,20 @@ double DemWorld::mesh_travel_bound() const {
   // centre, whose distance to the spin axis line is fixed, so mesh points it meets move at most
   // |v| + |omega| (d_axis + bound_radius + r_max + skin) (the ramp only slows them).
   double travel = 0;
+  const auto& nl = state_.neighbours;
   for (std::size_t b = 0; b < model_.mesh_bodies.size(); ++b) {
+    const MeshBodySpec& mb = model_.mesh_bodies[b];
+    if (mb.coupled) {
+      // No closed form: compare the pose now with the pose at the rebuild. A body point at
+      // distance u from the bounding-sphere centre c moved by at most |d(c)| + 2 sin(theta/2) u,
+      // theta the rotation between the two poses.
+      const BodyKinematics now = mesh_body_kinematics(b, state_.time);
+      const BodyKinematics& then = nl.mesh_kinematics_at_build[b];
+      const Vec3 centre_shift = now.pose().to_world(mb.bound_centre) - then.pose().to_world(mb.bound_centre);
+      const double half_sin = (now.orientation * then.orientation.conjugate()).vec().norm();  // sin(theta/2)
+      travel = std::max(travel, centre_shift.norm() + 2.0 * half_sin * (mb.bound_radius + max_radius_ + model_.settings.skin));
+      continue;
+    }
     // Only the time since the rebuild during which the body moves counts (it rests before
     // motion_start).
     const double since = std::max(state_.neighbours.mesh_build_time, model_.mesh_bodies[b].motion_start);
@@ -136,6 +179,7 @@ double DemWorld::mesh_travel_bound() const {
 
 void DemWorld::set_state(DemState state) {
   state_ = std::move(state);
+  init_coupled_state();
   all_spheres_ = true;
   max_radius_ = 0;
   for (std::size_t b = 0; b < state_.body_count(); ++b) {
@@ -160,6 +204,16 @@ void DemWorld::set_state(DemState state) {
     }
     for (std::uint16_t b : nl.mesh_body) {
       if (b >= model_.mesh_bodies.size()) throw Error("set_state: mesh contact list refers to a body this model lacks");
+    }
+    if (nl.mesh_kinematics_at_build.size() != model_.mesh_bodies.size()) {
+      // Older checkpoints (version 2) had prescribed bodies only, whose poses follow from the time.
+      for (const auto& mb : model_.mesh_bodies) {
+        if (mb.coupled && !nl.mesh_body.empty()) throw Error("set_state: checkpoint lacks the poses of co-simulated bodies");
+      }
+      nl.mesh_kinematics_at_build.resize(model_.mesh_bodies.size());
+      for (std::size_t b = 0; b < model_.mesh_bodies.size(); ++b) {
+        nl.mesh_kinematics_at_build[b] = mesh_body_kinematics(b, nl.mesh_build_time);
+      }
     }
     prepare_scratch();
     build_mesh_candidates();
@@ -509,6 +563,7 @@ void DemWorld::rebuild_neighbours() {
   if (!model_.mesh_bodies.empty()) {
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
+    nl.mesh_kinematics_at_build = kin;
     std::vector<std::uint32_t> tris;
     for (std::size_t s = 0; s < ns; ++s) {
       const double reach = st.sphere_radius[s] + skin;
@@ -575,8 +630,7 @@ void DemWorld::build_mesh_candidates() {
   const auto& nl = st.neighbours;
   mesh_cand_.assign(nl.mesh_body.size(), {});
   if (nl.mesh_body.empty()) return;
-  std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
-  for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, nl.mesh_build_time);
+  const std::vector<BodyKinematics>& kin = nl.mesh_kinematics_at_build;
   for (std::size_t s = 0; s < st.sphere_count(); ++s) {
     for (std::uint32_t p = nl.mesh_start[s]; p < nl.mesh_start[s + 1]; ++p) {
       const std::uint16_t b = nl.mesh_body[p];
@@ -601,12 +655,22 @@ void DemWorld::accumulate_body_loads() {
   for (std::size_t b = 0; b < body_loads_.size(); ++b) {
     const MeshBodySpec& mb = model_.mesh_bodies[b];
     MeshBodyLoads& out = body_loads_[b];
-    const double tm = t - mb.motion_start;
-    out.omega = omega_at(mb.motion, tm);
-    out.axis_point = axis_point_at(mb.motion, tm);
-    out.axis_torque = out.loads.axis_torque(out.axis_point, mb.motion.axis_world);
-    out.drive_power = out.loads.drive_power(out.axis_point, mb.motion.axis_world, out.omega);
-    out.rolling_drive_power = out.loads.rolling_drive_power(mb.motion.axis_world, out.omega);
+    Vec3 axis = mb.motion.axis_world;
+    if (mb.coupled) {
+      // The spin axis rides on the body: carry the initial axis line with the current pose.
+      const Quat turn = mesh_kin_[b].orientation * mb.initial_pose.orientation.conjugate();
+      axis = (turn * mb.motion.axis_world).normalized();
+      out.axis_point = mesh_kin_[b].position + turn * (mb.motion.axis_point - mb.initial_pose.position);
+      out.omega = mesh_kin_[b].angular_velocity.dot(axis);
+    } else {
+      const double tm = t - mb.motion_start;
+      out.omega = omega_at(mb.motion, tm);
+      out.axis_point = axis_point_at(mb.motion, tm);
+    }
+    out.axis_world = axis;
+    out.axis_torque = out.loads.axis_torque(out.axis_point, axis);
+    out.drive_power = out.loads.drive_power(out.axis_point, axis, out.omega);
+    out.rolling_drive_power = out.loads.rolling_drive_power(axis, out.omega);
   }
 }
 

@@ -37,6 +37,7 @@ struct MeshBodyLoads {
   BodyLoadAccumulator loads;  // force/torque world and body frame, rolling part, slices
   double omega = 0;           // spin rate about motion.axis_world, rad/s
   Vec3 axis_point = Vec3::Zero();  // current point on the spin axis, m
+  Vec3 axis_world = Vec3::UnitZ(); // current spin axis direction (unit)
   double axis_torque = 0;          // torque about the spin axis, N m (incl. rolling)
   double drive_power = 0;          // -omega * axis_torque, W (> 0: grains resist the spin)
   double rolling_drive_power = 0;  // the rolling-friction part of drive_power, W
@@ -72,9 +73,14 @@ class DemWorld {
   const std::vector<MeshBodyLoads>& body_loads() const { return body_loads_; }
   // Pose and velocities of mesh body b at simulation time t.
   BodyKinematics mesh_body_kinematics(std::size_t b, double t) const;
+  // Co-simulation: sets the pose and velocities of coupled mesh body b (MeshBodySpec::coupled)
+  // at the current time; until the next call it moves at these constant velocities. The
+  // velocities are those of the body-frame origin (BodyKinematics::position).
+  void set_mesh_body_kinematics(std::size_t b, const BodyKinematics& kinematics);
 
  private:
   void rebuild_neighbours();
+  void init_coupled_state();  // sizes DemState::coupled_* for the model's mesh bodies
   void prepare_scratch();
   void reorder_bodies();
   void update_spheres();

@@ -77,7 +77,7 @@ TEST(Checkpoint, RoundTripContinuesBitIdentically) {
   DemWorld a = poured_world(2);
   a.run(1500);
   const std::string path = scratch("roundtrip.ckpt");
-  CheckpointData cp{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}"};
+  CheckpointData cp{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", ""};
   save_checkpoint(path, cp);
   a.run(1500);
   CheckpointData loaded = load_checkpoint(path);
@@ -101,7 +101,7 @@ std::string error_of(const std::function<void()>& f) {
 TEST(Checkpoint, CorruptTruncatedAndForeignFilesAreRefused) {
   DemWorld a = poured_world(1);
   const std::string path = scratch("corrupt.ckpt");
-  save_checkpoint(path, {a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}"});
+  save_checkpoint(path, {a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", ""});
   std::string bytes;
   {
     std::ifstream in(path, std::ios::binary);
