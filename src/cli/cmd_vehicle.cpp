@@ -1,0 +1,53 @@
+// Vehicle (MBD-DEM) parts of the DEM subcommands; see vehicle_cli.hpp.
+#include <string>
+
+#include <fmt/format.h>
+
+#include "cli/vehicle_cli.hpp"
+#include "mbd/vehicle_cosim.hpp"
+
+namespace helica::cli {
+
+std::optional<VehicleSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup) {
+  if (auto vt = doc.root().table("vehicle")) return read_vehicle(*vt, setup, doc.directory());
+  return std::nullopt;
+}
+
+std::unique_ptr<CoSimulator> make_vehicle_cosim(const std::optional<VehicleSpec>& vehicle, const DemSetup& setup) {
+  if (!vehicle) return nullptr;
+  return std::make_unique<VehicleCoSimulator>(*vehicle, setup);
+}
+
+void print_vehicle_info(const VehicleSpec& v) {
+  fmt::print("vehicle: {} motor(s), craft mass {:.4g} kg, multibody step every {} DEM step(s), servo time constant "
+             "{:.3g} s\n",
+             v.motors.size(), v.craft_mass(), v.coupling_interval, v.servo_time_constant);
+  for (const auto& m : v.motors) {
+    fmt::print("  motor on {:<14} {:9.3f} rpm   part mass {:.4g} kg   axial inertia {:.4g} kg m^2\n", m.body, m.rpm,
+               m.mass.mass, m.axis_body.dot(m.mass.inertia * m.axis_body));
+  }
+}
+
+void print_vehicle_results(const nlohmann::json& v) {
+  if (v.contains("error")) {
+    fmt::print("  vehicle: no summary ({})\n", v["error"].get<std::string>());
+    return;
+  }
+  fmt::print("  vehicle ({}): velocity {:.4g} m/s, lateral {:.3g} m/s, sinkage {:.4g} m, pitch {:.3g} deg, "
+             "total power {:.4g} W\n",
+             v["steady"].get<bool>() ? "steady" : "NOT steady", v["velocity_m_s"].get<double>(),
+             v["lateral_velocity_m_s"].get<double>(), v["sinkage_m"].get<double>(), v["pitch_deg"].get<double>(),
+             v["total_power_W"].get<double>());
+  if (v.contains("slip")) {
+    fmt::print("    no-slip velocity {:.4g} m/s, slip {:.4g}\n", v["no_slip_velocity_m_s"].get<double>(),
+               v["slip"].get<double>());
+  }
+  for (const auto& m : v["motors"]) {
+    fmt::print("    {:<14} speed {:.4g} rad/s (set {:.4g}), torque {:.4g} N m, power {:.4g} W, sinkage {:.4g} m\n",
+               m["body"].get<std::string>(), m["speed_rad_s"].get<double>(), m["set_speed_rad_s"].get<double>(),
+               m["torque_N_m"].get<double>(), m["power_W"].get<double>(), m["sinkage_m"].get<double>());
+  }
+  fmt::print("    {}\n", v["note"].get<std::string>());
+}
+
+}  // namespace helica::cli

@@ -1,0 +1,74 @@
+// The MBD-DEM coupling for one vehicle: MuJoCo integrates the craft under gravity, motor
+// servos and the grains' loads, and hands the motors' bodies their poses every coupling step.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dem/cosim.hpp"
+#include "dem/setup.hpp"
+#include "mbd/mujoco_system.hpp"
+#include "mbd/vehicle_spec.hpp"
+#include "mbd/vehicle_summary.hpp"
+
+namespace helica {
+
+// The MJCF text of a generated vehicle (chassis with free joint, optional welded weight box,
+// one hinge child per motor placed at its body's initial pose), gravity and time step set.
+std::string vehicle_mjcf(const VehicleSpec& spec, const DemSetup& setup);
+
+// Coupling scheme (docs/mbd.md): at the start of each interval of k = coupling_interval DEM
+// steps the multibody pose and velocity of every motor body go to the DEM, whose geometry then
+// moves at those constant velocities for k steps while the contact loads (force, and torque
+// about the body's COM) are averaged; the servos set their torques from the joint speeds and
+// MuJoCo integrates the interval (one step of k dt) with the averaged loads.
+class VehicleCoSimulator final : public CoSimulator {
+ public:
+  VehicleCoSimulator(VehicleSpec spec, const DemSetup& setup);
+
+  void start(DemWorld& world, double bed_surface_z) override;
+  void restore(DemWorld& world, const std::string& saved_state) override;
+  std::string save_state() const override;
+  void before_step(DemWorld& world) override;
+  void after_step(const DemWorld& world) override;
+  std::vector<std::string> series_columns() const override;
+  void append_series(const DemWorld& world, std::vector<double>& row) const override;
+  nlohmann::json summary(const std::string& series_path) const override;
+  std::string name() const override { return "vehicle"; }
+
+  const VehicleSpec& spec() const { return spec_; }
+  const MujocoSystem& system() const { return system_; }
+  // Per motor, the servo torque applied over the last multibody step, N m (on the body).
+  const std::vector<double>& motor_torques() const { return torque_; }
+  double motor_speed(std::size_t motor) const;  // joint speed relative to the chassis, rad/s
+  double multibody_time() const;                // s since the run started
+
+ private:
+  void hand_poses(DemWorld& world);
+  void servo_and_integrate();
+
+  VehicleSpec spec_;
+  MujocoSystem system_;
+  double dem_time_step_ = 0;
+  int chassis_ = -1;
+  // Parts: the motors' bodies (index = motor), then the attached bodies.
+  std::vector<std::size_t> part_mesh_body_;  // DemModel::mesh_bodies index per part
+  std::vector<std::shared_ptr<const TriangleMesh>> part_mesh_;
+  std::vector<int> body_;         // MuJoCo body per part
+  std::vector<int> dof_;          // hinge dof per motor
+  std::vector<Vec3> com_body_;    // COM of each part in its frame (MuJoCo's)
+  std::vector<double> envelope_radius_;  // largest vertex distance from the spin axis, m
+  std::vector<double> kp_, ki_;   // servo gains, N m s and N m
+  std::vector<MotorSummaryInfo> summary_info_;
+  // Mutable coupling state (checkpointed).
+  double bed_surface_ = 0;
+  double start_time_ = 0;         // DEM time at which the run (and the multibody clock) started
+  Vec3 start_com_ = Vec3::Zero(); // craft COM at the start
+  Vec3 start_forward_ = Vec3::UnitX(), start_lateral_ = Vec3::UnitY();  // world, at the start
+  std::vector<double> integral_;  // servo speed-error integrals, rad
+  std::vector<double> torque_;    // last servo torques, N m
+  std::vector<Vec3> sum_force_, sum_torque_;
+  int accumulated_ = 0;           // DEM steps summed in this interval
+};
+
+}  // namespace helica

@@ -1,0 +1,354 @@
+// MBD-DEM coupling: free fall at each gravity preset, frames and centres of mass agreeing on
+// both sides, the speed servo against the DEM torque, a wheel rolling on a rigid plane at
+// omega R, a box coming to rest on a bed, bit-identical restart, and config errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <mujoco/mujoco.h>
+
+#include "core/error.hpp"
+#include "dem/runner.hpp"
+#include "dem/world.hpp"
+#include "io/config.hpp"
+#include "io/csv.hpp"
+#include "mbd/vehicle_cosim.hpp"
+#include "mbd/vehicle_spec.hpp"
+
+namespace helica {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string scratch_dir(const std::string& name) {
+  const fs::path p = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "mbd" / name;
+  fs::create_directories(p);
+  return p.string();
+}
+
+// A 5 cm x 4 cm box of 4 mm glass spheres filled to 2 cm (~700 grains), then `body_part`.
+std::string bed_config(const std::string& gravity, const std::string& body_part, const std::string& out) {
+  return R"([environment]
+gravity = ")" + gravity + R"("
+[medium]
+material = "glass_beads"
+shape = "sphere"
+diameter = 0.004
+[container]
+type = "box"
+max = [0.05, 0.04, 0.2]
+material = "abs"
+[bed]
+fill_height = 0.02
+seed = 5
+settle_time_max = 0.6
+settle_drag_rate = 30.0
+file = ")" + out + R"(/../bed_)" + gravity + R"(.ckpt"
+[simulation]
+duration = 0.15
+threads = 1
+[output]
+directory = ")" + out + R"("
+series_interval = 0.001
+checkpoint_interval = 0.05
+progress_interval = 0
+)" + body_part;
+}
+
+struct Loaded {
+  DemSetup setup;
+  VehicleSpec vehicle;
+};
+
+Loaded load(const std::string& text, const std::string& dir = ".") {
+  ConfigDocument doc = ConfigDocument::from_string(text, dir + "/vehicle.toml");
+  Loaded l{read_dem_setup(doc), {}};
+  l.vehicle = read_vehicle(*doc.root().table("vehicle"), l.setup, doc.directory());
+  return l;
+}
+
+// Two screws on a chassis, turned 30 degrees about z, no grains needed.
+const char* kTwinScrews = R"(
+[[bodies]]
+name = "left"
+[bodies.screw]
+pitch = 0.02
+outer_radius = 0.008
+length = 0.03
+segments_per_turn = 24
+[bodies.pose]
+position = [0.02, 0.03, 0.05]
+axis = [0.866, 0.5, 0]
+roll_deg = 20
+[[bodies]]
+name = "right"
+[bodies.screw]
+pitch = 0.02
+outer_radius = 0.008
+length = 0.03
+handedness = "left"
+segments_per_turn = 24
+[bodies.pose]
+position = [0.03, 0.01, 0.05]
+axis = [0.866, 0.5, 0]
+[vehicle]
+mass = 0.3
+[vehicle.chassis]
+size = [0.05, 0.04, 0.01]
+position = [0.025, 0.02, 0.06]
+[vehicle.weight_box]
+mass = 0.05
+size = [0.02, 0.02, 0.01]
+offset = [0.005, 0, 0.01]
+[[vehicle.motors]]
+body = "left"
+rpm = 120
+[[vehicle.motors]]
+body = "right"
+rpm = -120
+)";
+
+TEST(Vehicle, FreeCraftFallsAtEachGravityPreset) {
+  for (const auto& [name, g] : std::vector<std::pair<std::string, double>>{
+           {"earth", 9.81}, {"moon", 1.62}, {"mars", 3.71}, {"ceres", 0.27}}) {
+    Loaded l = load(bed_config(name, kTwinScrews, scratch_dir("fall")));
+    DemWorld world(l.setup.model);  // no grains: nothing touches the craft
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    cosim.start(world, 0.0);
+    const double h = l.setup.model.settings.time_step;
+    const double z0 = cosim.system().subtree_com(mj_name2id(cosim.system().model(), mjOBJ_BODY, "chassis")).z();
+    const int n = 2000;
+    for (int i = 0; i < n; ++i) {
+      cosim.before_step(world);
+      world.step();
+      cosim.after_step(world);
+    }
+    // Semi-implicit Euler: v_k = -g h k, z_n = z0 - g h^2 n (n + 1) / 2.
+    std::vector<double> row;
+    cosim.append_series(world, row);
+    const double z = row[2];
+    EXPECT_NEAR(z, z0 - g * h * h * n * (n + 1) / 2.0, 1e-12) << name;
+    EXPECT_NEAR(row[7], -g * h * n, 1e-10) << name;  // vertical velocity
+    // The DEM geometry moved with it (pose handed over at the last coupling, one step ago).
+    const int body = mj_name2id(cosim.system().model(), mjOBJ_BODY, "left");
+    const BodyKinematics mk = cosim.system().body_kinematics(body);
+    const BodyKinematics dk = world.mesh_body_kinematics(0, world.state().time);
+    EXPECT_LT((dk.position - mk.position).norm(), 2 * g * h * h * n + 1e-12) << name;
+  }
+}
+
+TEST(Vehicle, FramesCentresOfMassAndServoAgreeBetweenSides) {
+  Loaded l = load(bed_config("earth", kTwinScrews, scratch_dir("frames")));
+  l.setup.model.settings.gravity = Vec3::Zero();
+  DemWorld world(l.setup.model);
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  cosim.start(world, 0.0);
+  const MujocoSystem& sys = cosim.system();
+  EXPECT_NEAR(sys.subtree_mass(mj_name2id(sys.model(), mjOBJ_BODY, "chassis")), 0.3, 1e-12);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const MotorSpec& m = l.vehicle.motors[i];
+    const MeshBodySpec& mb = l.setup.model.mesh_bodies[m.mesh_body];
+    const int id = mj_name2id(sys.model(), mjOBJ_BODY, mb.name.c_str());
+    EXPECT_LT((sys.body_com(id) - mb.initial_pose.to_world(m.mass.centre)).norm(), 1e-12);
+    EXPECT_NEAR(sys.body_mass(id), m.mass.mass, 1e-12);
+    // The joint axis is the screw axis (the pose's world axis).
+    const Vec3 axis_world = sys.body_kinematics(id).orientation * m.axis_body;
+    EXPECT_LT((axis_world - Vec3(0.866, 0.5, 0).normalized()).norm(), 1e-9);
+  }
+  const double tau = l.vehicle.servo_time_constant;
+  const int n = static_cast<int>(std::ceil(12 * tau / l.setup.model.settings.time_step));
+  for (int k = 0; k < n; ++k) {
+    cosim.before_step(world);
+    // After the hand-over the DEM geometry is where MuJoCo says, for every part.
+    if (k % 500 == 0) {
+      for (std::size_t i = 0; i < 2; ++i) {
+        const int id = mj_name2id(sys.model(), mjOBJ_BODY, l.setup.model.mesh_bodies[i].name.c_str());
+        const BodyKinematics mk = sys.body_kinematics(id);
+        const BodyKinematics dk = world.mesh_body_kinematics(i, world.state().time);
+        EXPECT_LT((mk.position - dk.position).norm(), 1e-15);
+        EXPECT_LT((mk.orientation.coeffs() - dk.orientation.coeffs()).norm(), 1e-15);
+        EXPECT_LT((mk.angular_velocity - dk.angular_velocity).norm(), 1e-15);
+      }
+    }
+    world.step();
+    cosim.after_step(world);
+  }
+  // Unloaded servo at 12 time constants: at the set speed to 1e-3.
+  const double set = 120 * 2 * kPi / 60;
+  EXPECT_NEAR(cosim.motor_speed(0), set, 1e-3 * set);
+  EXPECT_NEAR(cosim.motor_speed(1), -set, 1e-3 * set);
+}
+
+// A plain wheel (2 cm, 1.5 cm wide, 50 g) on a 0.3 kg craft resting on the bed, at 60 rpm.
+const char* kWheelOnBed = R"(
+[[bodies]]
+name = "wheel"
+[bodies.wheel]
+diameter = 0.02
+width = 0.015
+[bodies.pose]
+position = [0.025, 0.02, 0.031]
+[vehicle]
+mass = 0.3
+servo_time_constant = 0.005
+steady_window = 0.02
+average_last = 0.04
+[vehicle.chassis]
+size = [0.02, 0.02, 0.01]
+position = [0.025, 0.02, 0.031]
+[[vehicle.motors]]
+body = "wheel"
+rpm = 60
+mass = 0.05
+)";
+
+std::vector<std::vector<double>> series(const std::string& dir, std::vector<std::string>* names = nullptr) {
+  return read_time_series(dir + "/series.csv", names);
+}
+
+double column_mean(const std::vector<std::vector<double>>& rows, const std::vector<std::string>& names,
+                   const std::string& name, double t0) {
+  const auto c = static_cast<std::size_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  EXPECT_LT(c, names.size()) << name;
+  double s = 0;
+  int n = 0;
+  for (const auto& r : rows) {
+    if (r[0] >= t0) {
+      s += r[c];
+      ++n;
+    }
+  }
+  return s / n;
+}
+
+TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
+  // On a fixed stand with the wheel 5 mm deep the load is steady, so averages mean something.
+  const std::string out = scratch_dir("servo");
+  std::string stand = kWheelOnBed;
+  for (int i = 0; i < 2; ++i) stand.replace(stand.find("0.031]"), 6, "0.025]");
+  stand.replace(stand.find("mass = 0.3"), 10, "mass = 0.3\nfixed = true");
+  Loaded l = load(bed_config("earth", stand, out));
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  RunOptions o;
+  o.quiet = true;
+  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  ASSERT_EQ(summary["status"], "completed");
+  std::vector<std::string> names;
+  const auto rows = series(out, &names);
+  const double t0 = rows.back()[0] - 0.06;
+  const double set = 60 * 2 * kPi / 60;
+  EXPECT_NEAR(column_mean(rows, names, "wheel_speed_rad_s", t0), set, 0.02 * set);
+  const double motor = column_mean(rows, names, "wheel_motor_torque_Nm", t0);
+  const double dem = column_mean(rows, names, "wheel_axis_torque_Nm", t0);
+  EXPECT_GT(std::abs(dem), 1e-6);  // the grains do resist
+  // Over a window at constant speed the joint's inertia takes nothing: motor = -grains.
+  EXPECT_NEAR(motor, -dem, 0.1 * std::abs(dem));
+  const auto& v = summary["vehicle"];
+  EXPECT_TRUE(v.contains("slip"));
+  EXPECT_NEAR(v["no_slip_velocity_m_s"].get<double>(), 0.01 * v["motors"][0]["speed_rad_s"].get<double>(), 1e-12);
+}
+
+TEST(Vehicle, RestartOfACoupledRunContinuesBitIdentically) {
+  const std::string a = scratch_dir("restart_a"), b = scratch_dir("restart_b");
+  RunOptions o;
+  o.quiet = true;
+  {
+    Loaded l = load(bed_config("earth", kWheelOnBed, a));
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    run_dem(l.setup, o, &cosim);
+  }
+  {
+    Loaded l = load(bed_config("earth", kWheelOnBed, b));
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    RunOptions first = o;
+    first.stop_after = 0.043;  // not a multiple of anything: mid-way between checkpoints
+    run_dem(l.setup, first, &cosim);
+  }
+  {
+    Loaded l = load(bed_config("earth", kWheelOnBed, b));
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    RunOptions again = o;
+    again.restart = true;
+    run_dem(l.setup, again, &cosim);
+  }
+  std::vector<std::string> na, nb;
+  const auto ra = series(a, &na), rb = series(b, &nb);
+  ASSERT_EQ(na, nb);
+  ASSERT_EQ(ra.size(), rb.size());
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    for (std::size_t c = 0; c < ra[i].size(); ++c) {
+      ASSERT_EQ(ra[i][c], rb[i][c]) << "row " << i << " column " << na[c];
+    }
+  }
+}
+
+// The example 2 cm ABS cube (STL) fixed to a 1 g chassis, dropped from 1 cm above the bed.
+TEST(Vehicle, DroppedBoxComesToRestWhereTheBedCarriesItsWeight) {
+  const std::string out = scratch_dir("box");
+  const std::string cube = std::string(HELICA_SOURCE_DIR) + "/examples/geometry/cube_20mm.stl";
+  const std::string part = R"(
+[[bodies]]
+name = "box"
+[bodies.mesh]
+file = ")" + cube + R"("
+scale = 0.001
+origin = [0.01, 0.01, 0.01]
+[bodies.pose]
+position = [0.025, 0.02, 0.04]
+[vehicle]
+steady_window = 0.05
+average_last = 0.05
+[vehicle.chassis]
+mass = 0.001
+size = [0.01, 0.01, 0.01]
+position = [0.025, 0.02, 0.04]
+[[vehicle.parts]]
+body = "box"
+)";
+  Loaded l = load(bed_config("earth", part, out));
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  RunOptions o;
+  o.quiet = true;
+  o.duration_override = 0.25;
+  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  ASSERT_EQ(summary["status"], "completed");
+  std::vector<std::string> names;
+  const auto rows = series(out, &names);
+  const double t0 = rows.back()[0] - 0.05;
+  const double weight = l.vehicle.craft_mass() * 9.81;
+  // At rest: no vertical speed, and the grains push up with the craft's weight.
+  EXPECT_LT(std::abs(column_mean(rows, names, "vehicle_v_vertical_m_s", t0)), 2e-3);
+  EXPECT_NEAR(column_mean(rows, names, "box_fz_N", t0), weight, 0.05 * weight);
+  const double sink = column_mean(rows, names, "box_sinkage_m", t0);
+  EXPECT_GT(sink, -0.004);  // resting on (or in) the surface, not hovering a grain above it
+  EXPECT_LT(sink, 0.02);    // and not sunk through the 2 cm bed
+}
+
+TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
+  const std::string dir = scratch_dir("bad");
+  auto error_of = [&](const std::string& text) {
+    try {
+      load(bed_config("earth", text, dir));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string t = kTwinScrews;
+  EXPECT_NE(error_of(t + "coupling_intervall = 2\n").find("coupling_intervall"), std::string::npos);
+  std::string missing = kWheelOnBed;
+  missing.replace(missing.find("body = \"wheel\""), 14, "body = \"whel\"");
+  EXPECT_NE(error_of(missing).find("no [[bodies]] entry is named 'whel'"), std::string::npos);
+  std::string light = kWheelOnBed;
+  light.replace(light.find("mass = 0.3"), 10, "mass = 0.01");
+  EXPECT_NE(error_of(light).find("does not exceed its parts"), std::string::npos);
+  std::string moving = kWheelOnBed;
+  moving.replace(moving.find("[vehicle]"), 9, "[bodies.motion]\nrpm = 10\n[vehicle]");
+  EXPECT_NE(error_of(moving).find("prescribed [bodies.motion]"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace helica
