@@ -31,7 +31,7 @@ Subexpressions subexpressions(double w0, double w1, double w2) {
 
 }  // namespace
 
-MassProperties mesh_mass_properties(const TriangleMesh& mesh, double density) {
+SolidMassProperties mesh_mass_properties(const TriangleMesh& mesh, double density) {
   if (!(density > 0)) throw Error(fmt::format("mesh mass properties: density must be > 0 (got {})", density));
   // Integrals of 1, x, y, z, x^2, y^2, z^2, xy, yz, zx over the enclosed volume, taken about
   // the bounding-box centre so that large offsets do not cost precision.
@@ -69,7 +69,7 @@ MassProperties mesh_mass_properties(const TriangleMesh& mesh, double density) {
                             "closed and wound outwards; give the mass and inertia explicitly otherwise)",
                             volume));
   }
-  MassProperties mp;
+  SolidMassProperties mp;
   mp.volume = volume;
   mp.mass = density * volume;
   const Vec3 c(in[1] / volume, in[2] / volume, in[3] / volume);  // about `origin`

@@ -7,7 +7,7 @@
 
 namespace helica {
 
-struct MassProperties {
+struct SolidMassProperties {
   double volume = 0;             // m^3
   double mass = 0;               // kg
   Vec3 centre = Vec3::Zero();    // centre of mass, mesh frame, m
@@ -17,6 +17,6 @@ struct MassProperties {
 // Exact for a closed, consistently outward-wound mesh (divergence theorem on each triangle,
 // the polynomial integrals of Eberly's "Polyhedral Mass Properties"). Throws helica::Error when
 // the enclosed volume is not positive (open or inward-wound mesh) or density is not positive.
-MassProperties mesh_mass_properties(const TriangleMesh& mesh, double density);
+SolidMassProperties mesh_mass_properties(const TriangleMesh& mesh, double density);
 
 }  // namespace helica

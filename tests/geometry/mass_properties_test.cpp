@@ -17,10 +17,10 @@ TriangleMesh box(const Vec3& size, int n = 2) {
   });
 }
 
-TEST(MassProperties, BoxMatchesClosedForm) {
+TEST(SolidMassProperties, BoxMatchesClosedForm) {
   const Vec3 s(0.1, 0.04, 0.02);
   const double rho = 1070;
-  const MassProperties mp = mesh_mass_properties(box(s, 3), rho);
+  const SolidMassProperties mp = mesh_mass_properties(box(s, 3), rho);
   const double m = rho * s.prod();
   EXPECT_NEAR(mp.volume, s.prod(), 1e-15);
   EXPECT_NEAR(mp.mass, m, 1e-12);
@@ -32,24 +32,24 @@ TEST(MassProperties, BoxMatchesClosedForm) {
   EXPECT_NEAR(mp.inertia(1, 2), 0, 1e-16);
 }
 
-TEST(MassProperties, RotatedShiftedBoxTransformsAsATensor) {
+TEST(SolidMassProperties, RotatedShiftedBoxTransformsAsATensor) {
   const Vec3 s(0.1, 0.04, 0.02);
   TriangleMesh mesh = box(s);
-  const MassProperties ref = mesh_mass_properties(mesh, 1000);
+  const SolidMassProperties ref = mesh_mass_properties(mesh, 1000);
   const Mat3 r = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
   const Vec3 shift(2.0, -1.0, 0.5);  // far from the origin: precision must hold
   mesh.transform(r, shift);
-  const MassProperties mp = mesh_mass_properties(mesh, 1000);
+  const SolidMassProperties mp = mesh_mass_properties(mesh, 1000);
   EXPECT_NEAR(mp.mass, ref.mass, 1e-12);
   EXPECT_LT((mp.centre - shift).norm(), 1e-12);
   EXPECT_LT((mp.inertia - r * ref.inertia * r.transpose()).norm(), 1e-12 * ref.inertia.norm() + 1e-15);
 }
 
-TEST(MassProperties, FacetedCylinderMatchesPrismFormulas) {
+TEST(SolidMassProperties, FacetedCylinderMatchesPrismFormulas) {
   const double radius = 0.025, length = 0.1;
   const int n = 64;
   const TriangleMesh mesh = make_revolved_solid({{0, 0}, {radius, 0}, {radius, length}, {0, length}}, n);
-  const MassProperties mp = mesh_mass_properties(mesh, 1.0);
+  const SolidMassProperties mp = mesh_mass_properties(mesh, 1.0);
   // Regular n-gon of circumradius R: area A = n R^2 sin(2 pi / n) / 2, polar second moment
   // per area J/A = R^2 (2 + cos(2 pi / n)) / 6.
   const double a = 0.5 * n * radius * radius * std::sin(2 * kPi / n);
@@ -61,7 +61,7 @@ TEST(MassProperties, FacetedCylinderMatchesPrismFormulas) {
   EXPECT_NEAR(mp.inertia(0, 0), m * (0.5 * j_per_area + length * length / 12), 1e-9 * mp.inertia(0, 0));
 }
 
-TEST(MassProperties, OpenOrInvertedMeshIsRefused) {
+TEST(SolidMassProperties, OpenOrInvertedMeshIsRefused) {
   TriangleMesh mesh = box(Vec3(1, 1, 1));
   for (auto& t : mesh.triangles) std::swap(t[1], t[2]);  // inward winding
   EXPECT_THROW(mesh_mass_properties(mesh, 1000), Error);
