@@ -15,6 +15,7 @@ nlohmann::json steady_to_json(const SteadyResult& r, const std::string& unit) {
   j[fmt::format("mean_{}", unit)] = r.mean;
   j[fmt::format("stddev_{}", unit)] = r.stddev;
   j["samples"] = r.samples;
+  j["average_from_s"] = r.average_from;
   j["note"] = r.note;
   return j;
 }

@@ -91,6 +91,8 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
     if (!r.steady) r.note += " (for information only)";
     r.t_end = t.back();
     const Stats s = stats(y, first, n);
+    r.first_sample = first;
+    r.average_from = first < n ? t[first] : t.back();
     r.mean = s.mean;
     r.stddev = s.stddev;
     r.samples = s.n;

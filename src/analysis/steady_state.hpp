@@ -19,6 +19,8 @@ struct SteadyResult {
   double t_start = 0.0, t_end = 0.0;  // steady window (when not steady: the averaged span)
   double mean = 0.0, stddev = 0.0;    // over the last average_last_s of [t_start, t_end]
   std::size_t samples = 0;            // samples behind mean and stddev
+  std::size_t first_sample = 0;       // index of the first of them (they run to the end)
+  double average_from = 0.0;          // its time, so other series can be averaged alike
   std::string note;                   // what was averaged and why, in words
 };
 

@@ -1,5 +1,6 @@
 // DEM subcommands: `info` (time step and model report), `bed` (build and settle a bed),
-// `run` (run a DEM simulation with outputs and checkpoints), `bench` (LAMMPS-data benchmark).
+// `run` (run a DEM simulation with outputs and checkpoints), `sweep` (one run per speed),
+// `bench` (LAMMPS-data benchmark).
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -10,9 +11,11 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "dem/body_summary.hpp"
 #include "dem/lammps_data.hpp"
 #include "dem/runner.hpp"
 #include "dem/setup.hpp"
+#include "dem/sweep.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
 
@@ -25,6 +28,7 @@ struct DemArgs {
   std::string output;
   int threads = 0;
   double duration = -1;
+  double stop_after = -1;
   bool restart = false;
   bool rebuild_bed = false;
   bool quiet = false;
@@ -94,15 +98,43 @@ int bed(const DemArgs& a) {
   return 0;
 }
 
-int run(const DemArgs& a) {
-  const DemSetup s = load_setup(a);
+RunOptions run_options(const DemArgs& a) {
   RunOptions o;
   o.threads_override = a.threads;
   o.duration_override = a.duration;
+  o.stop_after = a.stop_after;
   o.restart = a.restart;
   o.rebuild_bed = a.rebuild_bed;
   o.quiet = a.quiet;
-  const auto summary = run_dem(s, o);
+  return o;
+}
+
+// The steady-state summary of each mesh body's loads (results.bodies of summary.json), with a
+// warning for every quantity that did not settle.
+void print_body_loads(const nlohmann::json& summary) {
+  const auto& r = summary["results"];
+  if (r.contains("bodies_error")) {
+    std::fprintf(stderr, "helica: warning: no body-load summary: %s\n", r["bodies_error"].get<std::string>().c_str());
+  }
+  if (!r.contains("bodies")) return;
+  const auto& o = r["steady_analysis"];
+  fmt::print("  body loads (steady: {:g} s running mean within {:g} % of the previous one; mean over the last {:g} s):\n",
+             o["window_s"].get<double>(), 100 * o["tolerance"].get<double>(), o["average_last_s"].get<double>());
+  for (const auto& [name, b] : r["bodies"].items()) {
+    fmt::print("{}", format_body_load_summary(b, name, "  "));
+    const auto unsteady = unsteady_quantities(b);
+    if (!unsteady.empty()) {
+      std::fprintf(stderr,
+                   "helica: warning: body %s: %s did not reach steady state; the means shown cover the last "
+                   "window, for information only (see the notes in summary.json)\n",
+                   name.c_str(), fmt::format("{}", fmt::join(unsteady, ", ")).c_str());
+    }
+  }
+}
+
+int run(const DemArgs& a) {
+  const DemSetup s = load_setup(a);
+  const auto summary = run_dem(s, run_options(a));
   const auto& t = summary["timing"];
   const auto& r = summary["results"];
   fmt::print("run {} ({})\n", s.config_path, summary["status"].get<std::string>());
@@ -119,7 +151,51 @@ int run(const DemArgs& a) {
     fmt::print("  bed: {} grains, solid fraction {:.4f}, surface {:.5g} m\n", summary["bed"]["grains"].get<long long>(),
                summary["bed"]["solid_fraction"].get<double>(), summary["bed"]["surface_height_m"].get<double>());
   }
+  print_body_loads(summary);
+  if (summary["status"] == "stopped") {
+    fmt::print("  stopped early (--stop-after); continue with --restart\n");
+  }
   fmt::print("  outputs in {}\n", s.output.directory);
+  return 0;
+}
+
+struct SweepArgs {
+  DemArgs dem;
+  std::vector<double> rpm;
+  std::string body;
+};
+
+int sweep(const SweepArgs& a) {
+  const DemSetup s = load_setup(a.dem);
+  SweepOptions o;
+  o.rpm = a.rpm;
+  o.body = a.body;
+  o.run = run_options(a.dem);
+  const nlohmann::json result = run_sweep(s, o);
+  fmt::print("sweep {} (body {}) -> {}\n", s.config_path, result["body"].get<std::string>(),
+             result["table"].get<std::string>());
+  fmt::print("  {:>8} {:>11} {:>10} {:>12} {:>12} {:>10} {:>7} {:>8}\n", "rpm", "thrust N", "sd N", "vertical N",
+             "torque N m", "power W", "steady", "wall s");
+  for (const auto& run : result["runs"]) {
+    if (!run.contains("body")) {
+      fmt::print("  {:>8g} failed: {}\n", run["rpm"].get<double>(), run.value("error", std::string("?")));
+      continue;
+    }
+    const auto& b = run["body"];
+    auto mean = [&](const char* q, const char* key) {
+      const auto& j = b[q];
+      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+    };
+    fmt::print("  {:>8g} {:>11.5g} {:>10.4g} {:>12.5g} {:>12.5g} {:>10.5g} {:>7} {:>8.1f}\n", run["rpm"].get<double>(),
+               mean("thrust", "mean_N"), mean("thrust", "stddev_N"), mean("vertical_force", "mean_N"),
+               mean("axis_torque", "mean_N_m"), mean("power", "mean_W"), b["steady"].get<bool>() ? "yes" : "NO",
+               run.value("wall_seconds", 0.0));
+  }
+  const auto failed = result["failed_runs"].get<std::size_t>();
+  if (failed > 0) {
+    throw Error(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", failed, result["runs"].size(),
+                            s.output.directory));
+  }
   return 0;
 }
 
@@ -201,11 +277,12 @@ int bench(const BenchArgs& a) {
 }  // namespace
 
 void register_dem_commands(CLI::App& app, CommandSet& commands) {
-  auto add_common = [](CLI::App* sub, const std::shared_ptr<DemArgs>& a) {
-    sub->add_option("config", a->config, "TOML config file")->required()->check(CLI::ExistingFile);
-    sub->add_option("-o,--output", a->output, "output folder (default: [output] directory of the config)");
-    sub->add_option("-t,--threads", a->threads, "OpenMP threads (default: [simulation] threads)")->check(CLI::Range(1, 1024));
-    sub->add_flag("-q,--quiet", a->quiet, "no progress lines");
+  // `a` lives in the shared_ptr the subcommand's action captures.
+  auto add_common = [](CLI::App* sub, DemArgs& a) {
+    sub->add_option("config", a.config, "TOML config file")->required()->check(CLI::ExistingFile);
+    sub->add_option("-o,--output", a.output, "output folder (default: [output] directory of the config)");
+    sub->add_option("-t,--threads", a.threads, "OpenMP threads (default: [simulation] threads)")->check(CLI::Range(1, 1024));
+    sub->add_flag("-q,--quiet", a.quiet, "no progress lines");
   };
   {
     auto a = std::make_shared<DemArgs>();
@@ -216,17 +293,36 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
   {
     auto a = std::make_shared<DemArgs>();
     auto* sub = app.add_subcommand("bed", "build and settle the granular bed of a config and save it");
-    add_common(sub, a);
+    add_common(sub, *a);
     commands.add(sub, [a] { return bed(*a); });
   }
   {
     auto a = std::make_shared<DemArgs>();
     auto* sub = app.add_subcommand("run", "run a DEM simulation (reusing or building its bed)");
-    add_common(sub, a);
+    add_common(sub, *a);
     sub->add_option("-d,--duration", a->duration, "simulated time in s (default: [simulation] duration)")->check(CLI::NonNegativeNumber);
+    sub->add_option("--stop-after", a->stop_after,
+                    "stop after this much simulated time (s), as an interruption would; --restart continues")
+        ->check(CLI::PositiveNumber);
     sub->add_flag("--restart", a->restart, "continue from the run folder's checkpoint");
     sub->add_flag("--rebuild-bed", a->rebuild_bed, "build the bed again even if its file exists");
     commands.add(sub, [a] { return run(*a); });
+  }
+  {
+    auto a = std::make_shared<SweepArgs>();
+    auto* sub = app.add_subcommand(
+        "sweep",
+        "run a config once per speed of its mesh body on one shared bed; writes rpm_<speed>/ run folders and "
+        "sweep.csv (rpm, thrust_N, thrust_sd_N, vertical_force_N, torque_N_m, power_W, steady) + sweep.json");
+    add_common(sub, a->dem);
+    sub->add_option("--rpm", a->rpm, "speeds, comma-separated (default: [sweep] rpm of the config)")->delimiter(',');
+    sub->add_option("--body", a->body, "the [[bodies]] name whose rpm is swept (default: [sweep] body, or the only body)");
+    sub->add_option("-d,--duration", a->dem.duration, "simulated time of each run in s (default: [simulation] duration)")
+        ->check(CLI::NonNegativeNumber);
+    sub->add_flag("--restart", a->dem.restart,
+                  "continue each run that has a checkpoint in its folder (runs without one start afresh)");
+    sub->add_flag("--rebuild-bed", a->dem.rebuild_bed, "build the bed again (before the first run) even if its file exists");
+    commands.add(sub, [a] { return sweep(*a); });
   }
   {
     auto a = std::make_shared<BenchArgs>();

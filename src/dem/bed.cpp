@@ -117,32 +117,54 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
   const auto target = static_cast<std::size_t>(setup.bed.insertion_fraction * fill_volume / mean_volume);
   if (target == 0) throw Error("bed: the fill region holds no grains (fill_height too low?)");
 
-  // Jittered lattice from the floor up, only inside the container.
+  // Jittered lattice from the floor up, only inside the container. A lattice holds grains at
+  // about half their settled density, so a closed container (the study's horizontal cylinder)
+  // may not take them all at once: then the batch that fits falls and comes to rest, and the
+  // next batch goes on the lattice layers above it, until all are in.
   const double spacing = setup.bed.lattice_spacing * m.max_extent;
   const double margin = 0.5 * m.max_extent + 0.02 * spacing;
   const double jitter = 0.5 * (spacing - m.max_extent);
   std::size_t placed = 0;
   double highest = lo.z();
   const int nx = static_cast<int>((hi.x() - lo.x()) / spacing), ny = static_cast<int>((hi.y() - lo.y()) / spacing);
-  const int nz = static_cast<int>((hi.z() - lo.z()) / spacing);
-  for (int k = 0; k < nz && placed < target; ++k) {
-    for (int j = 0; j < ny && placed < target; ++j) {
-      for (int i = 0; i < nx && placed < target; ++i) {
-        Vec3 p = lo + spacing * Vec3(i + 0.5, j + 0.5, k + 0.5);
-        p += jitter * Vec3(2 * uniform01(rng) - 1, 2 * uniform01(rng) - 1, 2 * uniform01(rng) - 1);
-        if (!c.contains(p, margin)) continue;
-        const auto& comp = m.components[pick_component(m, rng)];
-        const double scale = comp.size.sample(rng) / comp.nominal_size;
-        world.add_body(comp.shape, scale, comp.material, p, random_rotation(rng));
-        highest = std::max(highest, p.z());
-        ++placed;
+  const double g = std::max(world.model().settings.gravity.norm(), 1e-6);
+  BedReport rep;
+  rep.settle_speed = setup.bed.settle_speed;
+  const std::int64_t step0 = world.state().step;
+  double lattice_floor = lo.z();  // first batch: the container floor; later: above the grains at rest
+  for (int batch = 1;; ++batch) {
+    const std::size_t before = placed;
+    const int nz = static_cast<int>((hi.z() - lattice_floor) / spacing);
+    const Vec3 origin(lo.x(), lo.y(), lattice_floor);
+    for (int k = 0; k < nz && placed < target; ++k) {
+      for (int j = 0; j < ny && placed < target; ++j) {
+        for (int i = 0; i < nx && placed < target; ++i) {
+          Vec3 p = origin + spacing * Vec3(i + 0.5, j + 0.5, k + 0.5);
+          p += jitter * Vec3(2 * uniform01(rng) - 1, 2 * uniform01(rng) - 1, 2 * uniform01(rng) - 1);
+          if (!c.contains(p, margin)) continue;
+          const auto& comp = m.components[pick_component(m, rng)];
+          const double scale = comp.size.sample(rng) / comp.nominal_size;
+          world.add_body(comp.shape, scale, comp.material, p, random_rotation(rng));
+          highest = std::max(highest, p.z());
+          ++placed;
+        }
       }
     }
-  }
-  if (placed < target) {
-    throw Error(fmt::format("bed: the container holds only {} of the {} grains needed for fill_height {:.4g} m "
-                            "on the insertion lattice (spacing {:.3g} m); make the container taller",
-                            placed, target, top, spacing));
+    if (placed == target) break;
+    if (placed == before) {
+      throw Error(fmt::format("bed: the container holds only {} of the {} grains needed for fill_height {:.4g} m "
+                              "on the insertion lattice (spacing {:.3g} m, {} batches); make the container taller",
+                              placed, target, top, spacing, batch));
+    }
+    settle(world, setup, std::sqrt(2 * (highest - lo.z()) / g), setup.bed.settle_time_max, rep, progress);
+    double poured_top = lo.z();
+    for (std::size_t s = 0; s < world.state().sphere_count(); ++s) {
+      poured_top = std::max(poured_top, world.state().sphere_x[s].z() + world.state().sphere_radius[s]);
+    }
+    // A grain's lowest point lies at most spacing / 2 below its lattice point (half its extent
+    // plus the jitter), so layers from here up cannot touch the grains at rest.
+    lattice_floor = poured_top + 0.02 * spacing;
+    highest = poured_top;
   }
   {
     std::ostringstream os;
@@ -150,11 +172,7 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
     world.set_rng_state(os.str());
   }
 
-  BedReport rep;
-  rep.settle_speed = setup.bed.settle_speed;
-  const double g = std::max(world.model().settings.gravity.norm(), 1e-6);
   const double fall = std::sqrt(2 * (highest - lo.z()) / g);
-  const std::int64_t step0 = world.state().step;
   settle(world, setup, fall, setup.bed.settle_time_max, rep, progress);
   // Trim grains whose centre lies above the target height, then let the rest come to rest.
   {

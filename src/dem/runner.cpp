@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "dem/body_summary.hpp"
 #include "dem/checkpoint.hpp"
 #include "io/csv.hpp"
 #include "io/summary.hpp"
@@ -167,7 +168,8 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
     return rep;
   }
   if (!quiet) std::fprintf(stderr, "bed: building %s\n", setup.bed.file.c_str());
-  ProgressLine progress(setup.output.progress_interval);
+  // progress_interval = 0 means no progress lines (docs/dem.md), not one line per step.
+  ProgressLine progress(setup.output.progress_interval > 0 ? setup.output.progress_interval : 1e300);
   const double t_max = setup.bed.settle_time_max;
   BedReport rep = build_bed(world, setup, [&](const SettleProgress& p) {
     if (quiet) return;
@@ -194,6 +196,8 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
 nlohmann::json bed_job(const DemSetup& setup, const RunOptions& options) {
   DemSetup local = setup;
   if (options.threads_override > 0) local.model.settings.threads = options.threads_override;
+  // The bed is made without the mesh bodies, as run_dem makes it (they are carved in later).
+  local.model.mesh_bodies.clear();
   DemWorld world(local.model);
   const auto t0 = std::chrono::steady_clock::now();
   const BedReport rep = prepare_bed(world, local, true, options.quiet);
@@ -246,6 +250,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   bool restarted = false;
   nlohmann::json meta;
   std::string coupling_state;
+  std::vector<double> body_lift(setup.model.mesh_bodies.size(), 0.0);  // [[bodies]] top_below_surface
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
     world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state);
@@ -255,9 +260,18 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
                               ckpt, meta.value("config_hash", "?"), setup.config_hash, setup.config_path));
     }
     t_end = meta.value("t_end", 0.0);
+    if (meta.contains("body_lift_m")) body_lift = meta["body_lift_m"].get<std::vector<double>>();
+    shift_bodies(setup, body_lift);
     restarted = true;
   } else {
     bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet);
+    body_lift = place_bodies_below_surface(setup, bed.surface_mean);
+    for (std::size_t b = 0; b < body_lift.size() && !options.quiet; ++b) {
+      if (b >= setup.body_top_below_surface.size() || std::isnan(setup.body_top_below_surface[b])) continue;
+      std::fprintf(stderr, "bodies: %s placed with its top %.4g m below the bed surface (z = %.5g m), moved by %.4g m\n",
+                   setup.model.mesh_bodies[b].name.c_str(), setup.body_top_below_surface[b], bed.surface_mean,
+                   body_lift[b]);
+    }
     const std::size_t carved = carve_mesh_bodies(world, setup.model.mesh_bodies);
     if (carved > 0 && !options.quiet) std::fprintf(stderr, "bodies: removed %zu grains they overlap\n", carved);
     const double duration = options.duration_override >= 0 ? options.duration_override : setup.duration;
@@ -298,6 +312,14 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   const auto total_steps = static_cast<std::int64_t>(std::llround((t_end - world.state().time) / dt));
   const std::int64_t first_step = world.state().step;
   const std::int64_t last_step = first_step + total_steps;
+  // Output cadences count from the step the run started at (kept in the checkpoint), so that
+  // a restart writes its rows and frames at the same steps as an uninterrupted run.
+  const std::int64_t origin_step = restarted ? meta.value("origin_step", first_step) : first_step;
+  // --stop-after ends this invocation early, as an interruption would: the checkpoint keeps
+  // the run's end time and --restart continues to it.
+  const std::int64_t stop_step =
+      options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, std::llround(options.stop_after / dt)))
+                             : last_step;
 
   auto record = [&] {
     const DemStats st = world.stats();
@@ -332,7 +354,9 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
                                       {"config", setup.config_path},
                                       {"config_hash", setup.config_hash},
                                       {"t_end", t_end},
-                                      {"motion_start", motion_start}}
+                                      {"motion_start", motion_start},
+                                      {"origin_step", origin_step},
+                                      {"body_lift_m", body_lift}}
                            .dump();
     if (cosim) cp.coupling_state = cosim->save_state();
     save_checkpoint(ckpt, cp);
@@ -343,17 +367,17 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
     checkpoint();
   }
 
-  ProgressLine progress(options.quiet ? 1e300 : setup.output.progress_interval,
+  ProgressLine progress(options.quiet || !(setup.output.progress_interval > 0) ? 1e300 : setup.output.progress_interval,
                         static_cast<long long>(world.state().body_count()));
   const auto t_loop0 = std::chrono::steady_clock::now();
   std::string failure;
   double last_good_checkpoint = world.state().time;
   try {
-    while (world.state().step < last_step) {
+    while (world.state().step < stop_step) {
       if (cosim) cosim->before_step(world);
       world.step();
       if (cosim) cosim->after_step(world);
-      const std::int64_t k = world.state().step - first_step;
+      const std::int64_t k = world.state().step - origin_step;
       if (series_every && k % series_every == 0) record();
       if (vtk_every && k % vtk_every == 0) snapshot();
       if (ckpt_every && k % ckpt_every == 0) {
@@ -367,10 +391,14 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   }
   const double loop_seconds = seconds_since(t_loop0);
   const std::int64_t steps_done = world.state().step - first_step;
+  const std::int64_t steps_since_origin = world.state().step - origin_step;
+  const bool stopped_early = failure.empty() && world.state().step < last_step;
   if (failure.empty()) {
     // Final row and frame, unless the loop just wrote them (times must increase).
-    if (steps_done > 0 && (!series_every || steps_done % series_every != 0)) record();
-    if (steps_done > 0 && (!vtk_every || steps_done % vtk_every != 0)) snapshot();
+    if (!stopped_early && steps_done > 0) {
+      if (!series_every || steps_since_origin % series_every != 0) record();
+      if (!vtk_every || steps_since_origin % vtk_every != 0) snapshot();
+    }
     checkpoint();
   } else {
     series.flush();
@@ -382,7 +410,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
       {"config", setup.config_path},
       {"config_hash", setup.config_hash},
       {"restarted", restarted},
-      {"status", failure.empty() ? "completed" : "failed"},
+      {"status", !failure.empty() ? "failed" : stopped_early ? "stopped" : "completed"},
       {"threads", setup.model.settings.threads},
       {"time_step", time_step_json(setup.time_step)},
       {"counts", {{"grains", world.state().body_count()}, {"spheres", world.state().sphere_count()},
@@ -407,6 +435,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
     summary["error"] = failure;
     summary["last_good_checkpoint_time_s"] = last_good_checkpoint;
   }
+  add_body_load_summary(summary, series_path, setup.model.mesh_bodies, setup.steady);
   write_json_atomic((out / "summary.json").string(), summary);
   if (!failure.empty()) {
     throw Error(fmt::format("{}\nthe last good checkpoint ({}) is at t = {:.6g} s; outputs up to the failure are in {}",

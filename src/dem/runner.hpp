@@ -19,6 +19,7 @@ struct RunOptions {
   double duration_override = -1;
   bool quiet = false;         // no progress lines
   bool rebuild_bed = false;   // ignore an existing bed file
+  double stop_after = -1;     // > 0: stop after this much simulated time; --restart continues
 };
 
 // Loads the bed checkpoint named by setup.bed.file into a fresh world, or builds, settles and

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -78,6 +79,31 @@ void add_container_walls(const ContainerSpec& c, DemModel& model) {
   model.walls.push_back(w);
   plane("cylinder_end_min", c.centre - c.axis * (c.length / 2), c.axis);
   plane("cylinder_end_max", c.centre + c.axis * (c.length / 2), -c.axis);
+}
+
+std::vector<double> place_bodies_below_surface(DemSetup& setup, double surface_z) {
+  std::vector<double> dz(setup.model.mesh_bodies.size(), 0.0);
+  for (std::size_t b = 0; b < dz.size() && b < setup.body_top_below_surface.size(); ++b) {
+    const double depth = setup.body_top_below_surface[b];
+    if (std::isnan(depth)) continue;
+    const MeshBodySpec& body = setup.model.mesh_bodies[b];
+    double top = -std::numeric_limits<double>::infinity();
+    for (const Vec3& v : body.mesh->vertices) top = std::max(top, body.initial_pose.to_world(v).z());
+    dz[b] = (surface_z - depth) - top;
+  }
+  shift_bodies(setup, dz);
+  return dz;
+}
+
+void shift_bodies(DemSetup& setup, const std::vector<double>& dz) {
+  if (dz.size() != setup.model.mesh_bodies.size()) {
+    throw Error(fmt::format("{}: {} body shifts for {} mesh bodies (a checkpoint of another config?)",
+                            setup.config_path, dz.size(), setup.model.mesh_bodies.size()));
+  }
+  for (std::size_t b = 0; b < dz.size(); ++b) {
+    setup.model.mesh_bodies[b].initial_pose.position.z() += dz[b];
+    setup.model.mesh_bodies[b].motion.axis_point.z() += dz[b];
+  }
 }
 
 namespace {
@@ -164,6 +190,45 @@ GrainComponent read_component(const ConfigTable& t, DemModel& model, const Mater
     if (c.size.sd == 0) c.size.kind = SizeDistribution::Kind::fixed;
   }
   return c;
+}
+
+// [analysis]: steady_window (s), steady_tolerance (relative), average_last (s), the
+// steady-state test of SPEC section 8 applied to the body loads at the end of a run.
+SteadyOptions read_analysis(const ConfigTable& root) {
+  SteadyOptions o;
+  if (auto at = root.table("analysis")) {
+    o.window_s = at->get_in_range("steady_window", o.window_s, 0.0, 1e6, true, false);
+    o.tolerance = at->get_in_range("steady_tolerance", o.tolerance, 0.0, 1.0, true, false);
+    o.average_last_s = at->get_in_range("average_last", o.average_last_s, 0.0, 1e6, true, false);
+    at->finish();
+  }
+  return o;
+}
+
+// [sweep]: rpm = [...] (signed, replacing the body's [bodies.motion] rpm), body = "name".
+SweepSpec read_sweep(const ConfigTable& root, const DemModel& model) {
+  SweepSpec sw;
+  if (auto st = root.table("sweep")) {
+    if (st->has("rpm")) {
+      if (!st->is_array("rpm")) st->fail("rpm", "must be a list of speeds, e.g. rpm = [30, 45, 60]");
+      sw.rpm = st->get_doubles("rpm");
+      if (sw.rpm.empty()) st->fail("rpm", "must list at least one speed");
+      for (double r : sw.rpm) {
+        if (!std::isfinite(r) || std::abs(r) > 1e5) st->fail("rpm", fmt::format("{} is not a usable speed", r));
+      }
+    }
+    sw.body = st->get_string("body", "");
+    if (!sw.body.empty()) {
+      std::vector<std::string> names;
+      for (const auto& b : model.mesh_bodies) names.push_back(b.name);
+      if (std::find(names.begin(), names.end(), sw.body) == names.end()) {
+        st->fail("body", fmt::format("no [[bodies]] entry is named '{}' (bodies: {})", sw.body,
+                                     names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "))));
+      }
+    }
+    st->finish();
+  }
+  return sw;
 }
 
 }  // namespace
@@ -313,6 +378,12 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
         motion.axis_world = pose.rotate(shape.spin_axis).normalized();
         motion.axis_point = pose.position;
       }
+      // The study places the screw relative to the bed surface (blade tops level with it, or
+      // buried 4 cm), which is only known once the bed has settled: the runner moves the body.
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      s.body_top_below_surface.push_back(bt.has("top_below_surface")
+                                             ? bt.get_in_range("top_below_surface", 0.0, -1.0, 10.0, false, false)
+                                             : nan);
       SliceSpec slices;
       slices.count = static_cast<std::size_t>(bt.get_in_range("slices", 0.0, 0.0, 1e6, false, false));
       slices.axis_body = shape.spin_axis;
@@ -429,6 +500,8 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   bed.insertion_fraction = bt.get_in_range("insertion_fraction", 0.62, 0.3, 0.74, false, false);
   bed.settle_drag_rate = bt.get_in_range("settle_drag_rate", 0.0, 0.0, 1e5, false, false);
   bt.finish();
+  s.steady = read_analysis(root);
+  s.sweep = read_sweep(root, s.model);
   if (!output_override.empty()) out.directory = fs::absolute(output_override).lexically_normal().string();
   return s;
 }

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "analysis/steady_state.hpp"
 #include "dem/model.hpp"
 #include "materials/material.hpp"
 
@@ -71,6 +72,13 @@ struct TimeStepReport {
   double impact_speed = 1.0;
 };
 
+// [sweep]: the speeds `helica sweep` runs the config at (SPEC S1: 30-105 RPM), and the body
+// whose rpm they replace (empty: the config's only mesh body).
+struct SweepSpec {
+  std::vector<double> rpm;
+  std::string body;
+};
+
 struct DemSetup {
   DemModel model;
   MaterialLibrary library;
@@ -80,6 +88,10 @@ struct DemSetup {
   OutputSpec output;
   TimeStepReport time_step;
   double duration = 0;      // [simulation] duration, s
+  SteadyOptions steady;     // [analysis]: steady-state detection of the body loads (SPEC section 8)
+  SweepSpec sweep;          // [sweep]
+  // Per mesh body: [[bodies]] top_below_surface (m), NaN when the pose is absolute.
+  std::vector<double> body_top_below_surface;
   std::string config_path;
   std::string config_hash;
 };
@@ -87,6 +99,13 @@ struct DemSetup {
 // Builds everything; throws helica::Error naming file, line and key on any bad input,
 // including a time step above the safe bound (unless allow_unsafe_time_step = true).
 DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_override = "");
+
+// Moves every mesh body that has a top_below_surface so that its highest point (at the initial
+// pose) lies that far below surface_z, the measured surface of the settled bed; pose and
+// spin-axis point move together, vertically. Returns each body's shift (0 for the others),
+// which a restart applies again with shift_bodies.
+std::vector<double> place_bodies_below_surface(DemSetup& setup, double surface_z);
+void shift_bodies(DemSetup& setup, const std::vector<double>& dz);
 
 // Fills the bed's walls for the container (planes, cylinder) into the model.
 void add_container_walls(const ContainerSpec& c, DemModel& model);

@@ -8,7 +8,8 @@ const std::vector<std::string>& top_level_sections() {
   static const std::vector<std::string> sections = {
       "environment", "medium",  "materials", "interactions", "screw", "wheel",
       "mesh",        "pose",    "motion",    "vehicle",      "simulation", "bed",
-      "container",   "output",  "rft",       "study",        "scaling", "bodies"};
+      "container",   "output",  "rft",       "study",        "scaling", "bodies",
+      "analysis",    "sweep"};
   return sections;
 }
 

@@ -13,6 +13,7 @@ class ConfigTable;
 // materials / interactions: material library   screw / wheel / mesh: one body shape
 // pose / motion: body placement and prescribed motion   vehicle: craft mass, speeds, layout
 // simulation / bed / container / output: DEM run settings   rft: RFT settings   study: sweeps
+// bodies: DEM mesh bodies   analysis: steady-state detection   sweep: `helica sweep` speeds
 const std::vector<std::string>& top_level_sections();
 
 // Marks every known section as accepted and rejects anything else at top level.

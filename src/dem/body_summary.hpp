@@ -1,0 +1,64 @@
+// Steady-state summary of the loads on the mesh bodies of a DEM run (SPEC S1, section 8): axial
+// thrust, vertical force, axis torque, drive power and mean force per axial slice, from series.csv.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "analysis/steady_state.hpp"
+#include "core/types.hpp"
+#include "dem/model.hpp"
+
+namespace helica {
+
+struct BodyLoadSummary {
+  std::string name;
+  Vec3 axis = Vec3::UnitZ();       // world spin axis the thrust is measured along (unit)
+  Vec3 axis_point = Vec3::Zero();  // world point on it at the start of the motion, m
+  double rpm = 0;                  // prescribed full speed
+  double motion_start = 0;         // series time at which the motion started, s
+  SteadyResult thrust;             // force of the grains on the body along `axis`, N
+  SteadyResult vertical_force;     // world z component of that force (up positive), N
+  SteadyResult axis_torque;  // grains' torque about the spin axis, N m (< 0 resists positive spin)
+  SteadyResult power;        // drive power the motor delivers, W
+  // Body-frame axial force per slice, averaged over the same samples as the thrust mean.
+  std::vector<double> slice_mean_axial;
+  double slice_axial_min = 0, slice_axial_max = 0;  // body-frame slice bounds along the axis, m
+  bool steady() const {
+    return thrust.steady && vertical_force.steady && axis_torque.steady && power.steady;
+  }
+};
+
+// One summary per body of `bodies`, from the columns run_dem writes for it (<name>_fx_N, ...,
+// <name>_axis_torque_Nm, <name>_power_W, <name>_slice<i>_axial_N). Rows before the body's
+// motion_start are left out (the motion clock starts with the run). Throws naming the missing
+// column when the series does not belong to these bodies.
+std::vector<BodyLoadSummary> summarise_body_loads(const std::vector<std::string>& columns,
+                                                  const std::vector<std::vector<double>>& rows,
+                                                  const std::vector<MeshBodySpec>& bodies,
+                                                  const SteadyOptions& options);
+
+// The same from a series.csv file.
+std::vector<BodyLoadSummary> summarise_body_loads_file(const std::string& series_path,
+                                                       const std::vector<MeshBodySpec>& bodies,
+                                                       const SteadyOptions& options);
+
+// {"axis": [...], "rpm", "motion_start_s", "steady", "thrust": steady_to_json(N), "vertical_force",
+//  "axis_torque" (N_m), "power" (W), "slices": {...}} for summary.json's results.bodies.<name>.
+nlohmann::json body_load_summary_json(const BodyLoadSummary& s);
+
+// What the runner puts into summary.json: results.bodies.<name> for every body and
+// results.steady_analysis = the options. A series that cannot be summarised (a run that failed
+// before its first row) gives results.bodies_error with the reason instead of throwing.
+void add_body_load_summary(nlohmann::json& summary, const std::string& series_path,
+                           const std::vector<MeshBodySpec>& bodies, const SteadyOptions& options);
+
+// Human-readable lines (one per quantity, then the slices), each starting with `indent`.
+std::string format_body_load_summary(const nlohmann::json& body_json, const std::string& name,
+                                     const std::string& indent);
+
+// Names of the quantities of a body summary JSON that are not steady (empty when all are).
+std::vector<std::string> unsteady_quantities(const nlohmann::json& body_json);
+
+}  // namespace helica

@@ -1,0 +1,43 @@
+// Bed building in batches: when the insertion lattice of a container cannot take all the grains
+// at once (a closed cylinder, a low box), they are poured in batches and the bed still reaches
+// its fill height at rest.
+#include <gtest/gtest.h>
+
+#include "dem/bed.hpp"
+#include "dem/setup.hpp"
+#include "io/config.hpp"
+
+namespace helica {
+namespace {
+
+TEST(BedBatches, LowContainerIsFilledInSeveralPours) {
+  // 2 mm spheres in a 12 x 12 mm box only 12 mm tall: the lattice (spacing 2.2 mm) has at
+  // most 5 x 5 x 5 sites, the fill to 8 mm needs 0.62 V / v = 170 grains.
+  const DemSetup s = read_dem_setup(ConfigDocument::from_string(R"(
+[medium]
+material = "glass_beads"
+shape = "sphere"
+diameter = 0.002
+[container]
+type = "box"
+max = [0.012, 0.012, 0.012]
+material = "abs"
+[bed]
+fill_height = 0.008
+settle_time_max = 0.6
+settle_drag_rate = 30.0
+[simulation]
+threads = 2
+)",
+                                                                "low_box.toml"));
+  const int lattice_sites = 5 * 5 * 5;
+  DemWorld world(s.model);
+  const BedReport rep = build_bed(world, s);
+  EXPECT_GT(rep.grains, static_cast<std::size_t>(lattice_sites));
+  EXPECT_TRUE(rep.settled);
+  EXPECT_NEAR(rep.surface_mean, 0.008, 0.002);  // within a grain diameter of the fill height
+  EXPECT_GT(rep.solid_fraction, 0.5);
+}
+
+}  // namespace
+}  // namespace helica
