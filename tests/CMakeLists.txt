@@ -23,18 +23,14 @@ endforeach()
 
 # Example smoke runs (CI-sized inputs): every example config must at least load, and the
 # tiny DEM example runs bed -> run -> restart end to end through the real CLI.
-file(GLOB_RECURSE example_dem_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/dem/*.toml)
-foreach(cfg IN LISTS example_dem_configs)
-  get_filename_component(stem ${cfg} NAME_WE)
-  add_test(NAME example_dem_info_${stem} COMMAND helica info ${cfg})
-endforeach()
-# S1 thrust stand: every config loads (full-size ones are far too big to run here); the
+# The S1 thrust-stand configs load too (the full-size ones are far too big to run here); the
 # CI-sized one is swept and restarted by test_cli (S1Cli.*).
-file(GLOB example_s1_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/s1/*.toml)
-foreach(cfg IN LISTS example_s1_configs)
-  get_filename_component(stem ${cfg} NAME_WE)
-  add_test(NAME example_s1_info_${stem} COMMAND helica info ${cfg})
-  set_tests_properties(example_s1_info_${stem} PROPERTIES LABELS examples)
+foreach(folder IN ITEMS dem s1)
+  file(GLOB_RECURSE example_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/${folder}/*.toml)
+  foreach(cfg IN LISTS example_configs)
+    get_filename_component(stem ${cfg} NAME_WE)
+    add_test(NAME example_${folder}_info_${stem} COMMAND helica info ${cfg})
+  endforeach()
 endforeach()
 set(tiny_out ${PROJECT_BINARY_DIR}/test_scratch/example_tiny)
 add_test(NAME example_dem_tiny_run

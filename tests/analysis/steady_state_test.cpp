@@ -65,6 +65,9 @@ TEST(SteadyState, FirstOrderStepSettlesWhenPredicted) {
   EXPECT_NEAR(r.mean, A - A * tau / 2.0 * (std::exp(-16.0) - std::exp(-20.0)), 1e-6);
   EXPECT_LT(r.stddev, 1e-6);
   EXPECT_EQ(r.samples, 2000u);
+  // The first averaged sample is the one just after t = 8 s (samples at k ms).
+  EXPECT_EQ(r.first_sample, s.t.size() - r.samples);
+  EXPECT_NEAR(r.average_from, 8.001, 1e-9);
 }
 
 TEST(SteadyState, ShortSteadyWindowIsAveragedWholeAndSaysSo) {
@@ -227,10 +230,12 @@ TEST(SteadyJson, CarriesEveryFieldWithUnitSuffixedKeys) {
   r.mean = 1.25;
   r.stddev = 0.125;
   r.samples = 2000;
+  r.average_from = 5.0;
   r.note = "steady from t = 3.5 s";
   const nlohmann::json j = steady_to_json(r, "N");
-  EXPECT_EQ(j.dump(), "{\"mean_N\":1.25,\"note\":\"steady from t = 3.5 s\",\"samples\":2000,"
-                      "\"stddev_N\":0.125,\"steady\":true,\"t_end_s\":7.0,\"t_start_s\":3.5}");
+  EXPECT_EQ(j.dump(), "{\"average_from_s\":5.0,\"mean_N\":1.25,\"note\":\"steady from t = 3.5 s\","
+                      "\"samples\":2000,\"stddev_N\":0.125,\"steady\":true,\"t_end_s\":7.0,"
+                      "\"t_start_s\":3.5}");
   EXPECT_THROW(steady_to_json(r, ""), Error);
 }
 
