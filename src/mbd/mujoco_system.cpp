@@ -9,8 +9,11 @@
 
 namespace helica {
 
-MujocoSystem::MujocoSystem(mjModel* m, std::string name) : model_(m), data_(mj_makeData(m)), name_(std::move(name)) {
-  if (!data_) {
+MujocoSystem::MujocoSystem(mjModel* m, std::string name)
+    : model_(m), data_(mj_makeData(m)), view_(mj_makeData(m)), name_(std::move(name)) {
+  if (!data_ || !view_) {
+    if (data_) mj_deleteData(data_);
+    if (view_) mj_deleteData(view_);
     mj_deleteModel(model_);
     throw Error(fmt::format("{}: MuJoCo could not allocate its data", name_));
   }
@@ -39,25 +42,31 @@ MujocoSystem MujocoSystem::from_xml(const std::string& xml, const std::string& n
   return MujocoSystem(m, name);
 }
 
-MujocoSystem::MujocoSystem(MujocoSystem&& o) noexcept : model_(o.model_), data_(o.data_), name_(std::move(o.name_)) {
+MujocoSystem::MujocoSystem(MujocoSystem&& o) noexcept
+    : model_(o.model_), data_(o.data_), view_(o.view_), name_(std::move(o.name_)) {
   o.model_ = nullptr;
   o.data_ = nullptr;
+  o.view_ = nullptr;
 }
 
 MujocoSystem& MujocoSystem::operator=(MujocoSystem&& o) noexcept {
   if (this != &o) {
+    if (view_) mj_deleteData(view_);
     if (data_) mj_deleteData(data_);
     if (model_) mj_deleteModel(model_);
     model_ = o.model_;
     data_ = o.data_;
+    view_ = o.view_;
     name_ = std::move(o.name_);
     o.model_ = nullptr;
     o.data_ = nullptr;
+    o.view_ = nullptr;
   }
   return *this;
 }
 
 MujocoSystem::~MujocoSystem() {
+  if (view_) mj_deleteData(view_);
   if (data_) mj_deleteData(data_);
   if (model_) mj_deleteModel(model_);
 }
@@ -87,18 +96,7 @@ int hinge_joint(const mjModel* m, const std::string& model_name, const std::stri
 int MujocoSystem::hinge_dof(const std::string& joint) const { return model_->jnt_dofadr[hinge_joint(model_, name_, joint)]; }
 int MujocoSystem::hinge_qpos(const std::string& joint) const { return model_->jnt_qposadr[hinge_joint(model_, name_, joint)]; }
 
-BodyKinematics MujocoSystem::body_kinematics(int body) const {
-  BodyKinematics k;
-  const mjtNum* p = data_->xpos + 3 * body;
-  const mjtNum* q = data_->xquat + 4 * body;
-  k.position = Vec3(p[0], p[1], p[2]);
-  k.orientation = Quat(q[0], q[1], q[2], q[3]).normalized();
-  mjtNum vel[6];
-  mj_objectVelocity(model_, data_, mjOBJ_XBODY, body, vel, 0);  // [rot; lin] at xpos, world axes
-  k.angular_velocity = Vec3(vel[0], vel[1], vel[2]);
-  k.velocity = Vec3(vel[3], vel[4], vel[5]);
-  return k;
-}
+
 
 Vec3 MujocoSystem::body_com(int body) const {
   const mjtNum* c = data_->xipos + 3 * body;
@@ -134,9 +132,37 @@ double MujocoSystem::time() const { return data_->time; }
 
 void MujocoSystem::forward() { mj_forward(model_, data_); }
 void MujocoSystem::refresh_kinematics() const {
-  mj_kinematics(model_, data_);
-  mj_comPos(model_, data_);
-  mj_comVel(model_, data_);
+  mj_copyData(view_, model_, data_);
+  mj_kinematics(model_, view_);
+  mj_comPos(model_, view_);
+  mj_comVel(model_, view_);
+}
+
+namespace {
+BodyKinematics kinematics_of(const mjModel* m, const mjData* d, int body) {
+  BodyKinematics k;
+  const mjtNum* p = d->xpos + 3 * body;
+  const mjtNum* q = d->xquat + 4 * body;
+  k.position = Vec3(p[0], p[1], p[2]);
+  k.orientation = Quat(q[0], q[1], q[2], q[3]).normalized();
+  mjtNum vel[6];
+  mj_objectVelocity(m, d, mjOBJ_XBODY, body, vel, 0);  // [rot; lin] at xpos, world axes
+  k.angular_velocity = Vec3(vel[0], vel[1], vel[2]);
+  k.velocity = Vec3(vel[3], vel[4], vel[5]);
+  return k;
+}
+}  // namespace
+
+BodyKinematics MujocoSystem::body_kinematics(int body) const { return kinematics_of(model_, data_, body); }
+BodyKinematics MujocoSystem::view_body_kinematics(int body) const { return kinematics_of(model_, view_, body); }
+Vec3 MujocoSystem::view_subtree_com(int body) const {
+  const mjtNum* c = view_->subtree_com + 3 * body;
+  return Vec3(c[0], c[1], c[2]);
+}
+Vec3 MujocoSystem::view_com_velocity(int body) const {
+  mjtNum vel[6];
+  mj_objectVelocity(model_, view_, mjOBJ_BODY, body, vel, 0);
+  return Vec3(vel[3], vel[4], vel[5]);
 }
 void MujocoSystem::step1() { mj_step1(model_, data_); }
 void MujocoSystem::step2() { mj_step2(model_, data_); }

@@ -52,9 +52,15 @@ class MujocoSystem {
   double time() const;
 
   void forward();  // all derived quantities for the current state
-  // Recomputes only the derived positions and velocities (poses, centres of mass, body
-  // velocities) for the current qpos and qvel, for output; it changes no integration state.
+  // Output: copies the data into a separate view and derives poses, centres of mass and body
+  // velocities there for the current qpos and qvel. The live data is left alone (recomputing
+  // them in place between step1 and step2 changes step2's round-off, so a restart would not
+  // reproduce a run that had written output at other times).
   void refresh_kinematics() const;
+  // The same accessors on the output view (valid after refresh_kinematics()).
+  BodyKinematics view_body_kinematics(int body) const;
+  Vec3 view_subtree_com(int body) const;
+  Vec3 view_com_velocity(int body) const;
   void step1();    // positions and velocities derived (mj_step1)
   void step2();    // forces, accelerations, integration (mj_step2)
 
@@ -67,6 +73,7 @@ class MujocoSystem {
   MujocoSystem(mjModel_* m, std::string name);
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
+  mjData_* view_ = nullptr;  // output copy, see refresh_kinematics
   std::string name_;
 };
 

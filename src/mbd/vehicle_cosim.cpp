@@ -150,12 +150,19 @@ void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
     const double dc = (system_.body_com(body_[i]) - k.pose().to_world(com_body_[i])).norm();
     if (dc > tol) throw Error(fmt::format("{}: centre of mass of '{}' disagrees between the sides", system_.name(), mb.name));
   }
+  const double craft_mass = system_.subtree_mass(chassis_);
+  const double h = dem_time_step_ * spec_.coupling_interval;
   for (std::size_t i = 0; i < dof_.size(); ++i) {
-    // Critically damped PI loop around the joint's own inertia: time constant tau.
-    const double inertia = system_.dof_inertia(dof_[i]);
+    // PI loop, critically damped with time constant tau for the inertia the motor drives when
+    // its part grips the ground: the part's own axial inertia plus its share of the craft's
+    // mass at the envelope radius (a wheel or screw that grips carries the craft along). The
+    // gain is capped where the explicit step would lose stability for the part alone.
+    const double own = system_.dof_inertia(dof_[i]);
+    const double carried = craft_mass / static_cast<double>(dof_.size()) * envelope_radius_[i] * envelope_radius_[i];
+    const double inertia = own + carried;
     const double tau = spec_.servo_time_constant;
-    kp_.push_back(2.0 * inertia / tau);
-    ki_.push_back(inertia / (tau * tau));
+    kp_.push_back(std::min(2.0 * inertia / tau, 0.5 * own / h));
+    ki_.push_back(kp_.back() / (2.0 * tau));
   }
   start_com_ = system_.subtree_com(chassis_);
   const Mat3 r = Quat(system_.data()->xquat[4 * chassis_], system_.data()->xquat[4 * chassis_ + 1],
@@ -283,9 +290,9 @@ std::vector<std::string> VehicleCoSimulator::series_columns() const {
 void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double>& row) const {
   (void)world;
   system_.refresh_kinematics();
-  const Vec3 com = system_.subtree_com(chassis_);
-  const Vec3 v = system_.com_velocity(chassis_);
-  const BodyKinematics ck = system_.body_kinematics(chassis_);
+  const Vec3 com = system_.view_subtree_com(chassis_);
+  const Vec3 v = system_.view_com_velocity(chassis_);
+  const BodyKinematics ck = system_.view_body_kinematics(chassis_);
   const Vec3 fwd = ck.orientation * spec_.forward;
   const Vec3 lat = ck.orientation * Vec3::UnitZ().cross(spec_.forward).normalized();
   const Vec3 d = com - start_com_;
@@ -297,7 +304,7 @@ void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double
   // parts their lowest vertex.
   std::vector<double> sink(body_.size());
   for (std::size_t i = 0; i < body_.size(); ++i) {
-    const BodyKinematics k = system_.body_kinematics(body_[i]);
+    const BodyKinematics k = system_.view_body_kinematics(body_[i]);
     double lowest = 0;
     if (i < dof_.size()) {
       const Vec3 a = k.pose().to_world(spec_.motors[i].axis_point_body);

@@ -159,7 +159,7 @@ TEST(Vehicle, FramesCentresOfMassAndServoAgreeBetweenSides) {
     EXPECT_LT((axis_world - Vec3(0.866, 0.5, 0).normalized()).norm(), 1e-9);
   }
   const double tau = l.vehicle.servo_time_constant;
-  const int n = static_cast<int>(std::ceil(12 * tau / l.setup.model.settings.time_step));
+  const int n = static_cast<int>(std::ceil(20 * tau / l.setup.model.settings.time_step));
   for (int k = 0; k < n; ++k) {
     cosim.before_step(world);
     // After the hand-over the DEM geometry is where MuJoCo says, for every part.
@@ -176,7 +176,7 @@ TEST(Vehicle, FramesCentresOfMassAndServoAgreeBetweenSides) {
     world.step();
     cosim.after_step(world);
   }
-  // Unloaded servo at 12 time constants: at the set speed to 1e-3.
+  // Unloaded servo after 20 time constants: at the set speed to 1e-3.
   const double set = 120 * 2 * kPi / 60;
   EXPECT_NEAR(cosim.motor_speed(0), set, 1e-3 * set);
   EXPECT_NEAR(cosim.motor_speed(1), -set, 1e-3 * set);
@@ -251,24 +251,63 @@ TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
   EXPECT_NEAR(v["no_slip_velocity_m_s"].get<double>(), 0.01 * v["motors"][0]["speed_rad_s"].get<double>(), 1e-12);
 }
 
+// The example 2 cm ABS cube (STL) as a part fixed to the chassis, its centre at z.
+std::string cube_part(double z) {
+  const std::string cube = std::string(HELICA_SOURCE_DIR) + "/examples/geometry/cube_20mm.stl";
+  return R"(
+[[bodies]]
+name = "box"
+[bodies.mesh]
+file = ")" + cube + R"("
+scale = 0.001
+origin = [0.01, 0.01, 0.01]
+[bodies.pose]
+position = [0.025, 0.02, )" + std::to_string(z) + R"(]
+)";
+}
+
 TEST(Vehicle, RestartOfACoupledRunContinuesBitIdentically) {
+  // A free craft (the cube as a float, a spinning wheel beside it) dropping onto the bed:
+  // MuJoCo's free joint, the servo integral and loads averaged over a coupling interval of 3
+  // steps all have to come back from the checkpoint.
   const std::string a = scratch_dir("restart_a"), b = scratch_dir("restart_b");
+  const std::string craft = cube_part(0.031) + R"(
+[[bodies]]
+name = "wheel"
+[bodies.wheel]
+diameter = 0.02
+width = 0.008
+[bodies.pose]
+position = [0.025, 0.034, 0.031]
+[vehicle]
+mass = 0.03
+coupling_interval = 3
+[vehicle.chassis]
+size = [0.02, 0.02, 0.01]
+position = [0.025, 0.025, 0.035]
+[[vehicle.parts]]
+body = "box"
+[[vehicle.motors]]
+body = "wheel"
+rpm = 30
+)";
   RunOptions o;
   o.quiet = true;
+  o.duration_override = 0.08;
   {
-    Loaded l = load(bed_config("earth", kWheelOnBed, a));
+    Loaded l = load(bed_config("earth", craft, a));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     run_dem(l.setup, o, &cosim);
   }
   {
-    Loaded l = load(bed_config("earth", kWheelOnBed, b));
+    Loaded l = load(bed_config("earth", craft, b));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     RunOptions first = o;
-    first.stop_after = 0.043;  // not a multiple of anything: mid-way between checkpoints
+    first.stop_after = 0.033;  // not a multiple of anything: mid-way between checkpoints
     run_dem(l.setup, first, &cosim);
   }
   {
-    Loaded l = load(bed_config("earth", kWheelOnBed, b));
+    Loaded l = load(bed_config("earth", craft, b));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     RunOptions again = o;
     again.restart = true;
@@ -325,6 +364,105 @@ body = "box"
   const double sink = column_mean(rows, names, "box_sinkage_m", t0);
   EXPECT_GT(sink, -0.004);  // resting on (or in) the surface, not hovering a grain above it
   EXPECT_LT(sink, 0.02);    // and not sunk through the 2 cm bed
+}
+
+// A four-wheel rover described in MJCF (the robotics user's format) on MuJoCo's rigid floor:
+// no grains, so this checks the user-model path, the servos and the speed bookkeeping.
+TEST(Vehicle, WheelsRollingOnARigidPlaneMoveAtOmegaR) {
+  const std::string dir = scratch_dir("plane");
+  const double r = 0.02;
+  std::string xml = R"(<mujoco model="rover">
+  <option timestep="1e-4"/>
+  <worldbody>
+    <geom name="floor" type="plane" size="1 1 0.1" friction="1 0.005 0.0001"/>
+    <body name="chassis" pos="0 0 0.03">
+      <freejoint/>
+      <inertial pos="0 0 0" mass="1.0" diaginertia="0.002 0.004 0.005"/>
+)";
+  std::string bodies;
+  int k = 0;
+  for (double x : {-0.05, 0.05}) {
+    for (double y : {-0.04, 0.04}) {
+      const std::string name = "w" + std::to_string(k++);
+      xml += "      <body name=\"" + name + "\" pos=\"" + std::to_string(x) + " " + std::to_string(y) + " -0.01\">\n";
+      xml += "        <joint name=\"" + name + "_motor\" type=\"hinge\" axis=\"0 1 0\"/>\n";
+      xml += "        <inertial pos=\"0 0 0\" mass=\"0.05\" diaginertia=\"1e-5 1e-5 1e-5\"/>\n";
+      xml += "        <geom type=\"cylinder\" size=\"0.02 0.005\" zaxis=\"0 1 0\" mass=\"0\"/>\n      </body>\n";
+      bodies += "[[bodies]]\nname = \"" + name + "\"\n[bodies.wheel]\ndiameter = 0.04\nwidth = 0.01\n[bodies.pose]\n";
+      bodies += "position = [" + std::to_string(x) + ", " + std::to_string(y) + ", 0.02]\n";
+    }
+  }
+  xml += "    </body>\n  </worldbody>\n</mujoco>\n";
+  {
+    std::ofstream f(dir + "/rover.xml");
+    f << xml;
+  }
+  std::string vehicle = bodies + "[vehicle]\nmjcf = \"" + dir + "/rover.xml\"\nservo_time_constant = 0.01\n";
+  for (int i = 0; i < 4; ++i) vehicle += "[[vehicle.motors]]\nbody = \"w" + std::to_string(i) + "\"\nrpm = 60\n";
+  Loaded l = load(bed_config("earth", vehicle, dir));
+  DemWorld world(l.setup.model);
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  cosim.start(world, 0.0);
+  const double h = l.setup.model.settings.time_step;
+  const int n = static_cast<int>(0.4 / h);
+  double v_sum = 0, w_sum = 0;
+  int samples = 0;
+  for (int i = 0; i < n; ++i) {
+    cosim.before_step(world);
+    world.step();
+    cosim.after_step(world);
+    if (i > n / 2 && i % 50 == 0) {
+      std::vector<double> row;
+      cosim.append_series(world, row);
+      v_sum += row[5];  // vehicle_v_forward_m_s
+      w_sum += cosim.motor_speed(0);
+      ++samples;
+    }
+  }
+  // Positive spin about +y moves the contact point towards -x, so the craft goes +x at omega R.
+  const double omega = w_sum / samples, v = v_sum / samples;
+  EXPECT_NEAR(omega, 2 * kPi, 0.01 * 2 * kPi);
+  EXPECT_NEAR(v, omega * r, 0.01 * omega * r);
+}
+
+TEST(Vehicle, RepeatedRunsInOneProcessAreIdentical) {
+  // Determinism across runs sharing a process (a study runs many): nothing leaks between them.
+  const std::string a = scratch_dir("rep_a"), b = scratch_dir("rep_b");
+  const std::string craft = cube_part(0.031) + R"(
+[[bodies]]
+name = "wheel"
+[bodies.wheel]
+diameter = 0.02
+width = 0.008
+[bodies.pose]
+position = [0.025, 0.034, 0.031]
+[vehicle]
+mass = 0.03
+coupling_interval = 3
+[vehicle.chassis]
+size = [0.02, 0.02, 0.01]
+position = [0.025, 0.025, 0.035]
+[[vehicle.parts]]
+body = "box"
+[[vehicle.motors]]
+body = "wheel"
+rpm = 30
+)";
+  RunOptions o;
+  o.quiet = true;
+  o.duration_override = 0.08;
+  for (const auto& d : {a, b}) {
+    Loaded l = load(bed_config("earth", craft, d));
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    run_dem(l.setup, o, &cosim);
+  }
+  std::vector<std::string> na, nb;
+  const auto ra = series(a, &na), rb = series(b, &nb);
+  for (std::size_t i = 0; i < ra.size(); ++i) {
+    for (std::size_t c = 0; c < ra[i].size(); ++c) {
+      ASSERT_EQ(ra[i][c], rb[i][c]) << "row " << i << " column " << na[c];
+    }
+  }
 }
 
 TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
