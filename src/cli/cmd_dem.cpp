@@ -18,6 +18,7 @@
 #include "dem/sweep.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
+#include "cli/vehicle_cli.hpp"
 
 namespace helica::cli {
 
@@ -34,15 +35,19 @@ struct DemArgs {
   bool quiet = false;
 };
 
-DemSetup load_setup(const DemArgs& a) {
+// With [vehicle], its motors' bodies become co-simulated and `vehicle` receives it.
+DemSetup load_setup(const DemArgs& a, std::optional<VehicleSpec>* vehicle = nullptr) {
   ConfigDocument doc = ConfigDocument::from_file(a.config);
   DemSetup s = read_dem_setup(doc, a.output);
+  std::optional<VehicleSpec> v = read_vehicle_section(doc, s);
+  if (vehicle) *vehicle = std::move(v);
   check_top_level(doc.root());
   return s;
 }
 
 int info(const DemArgs& a) {
-  const DemSetup s = load_setup(a);
+  std::optional<VehicleSpec> vehicle;
+  const DemSetup s = load_setup(a, &vehicle);
   const auto& ts = s.time_step;
   fmt::print("config            {}\n", s.config_path);
   fmt::print("gravity           ({:.4g}, {:.4g}, {:.4g}) m/s^2\n", s.model.settings.gravity.x(),
@@ -70,6 +75,7 @@ int info(const DemArgs& a) {
   fmt::print("  neighbour skin  {:.4g} m\n", s.model.settings.skin);
   fmt::print("bed: fill height {:.4g} m, file {}\n", s.bed.fill_height, s.bed.file);
   fmt::print("output: {}\n", s.output.directory);
+  if (vehicle) print_vehicle_info(*vehicle);
   return 0;
 }
 
@@ -133,8 +139,10 @@ void print_body_loads(const nlohmann::json& summary) {
 }
 
 int run(const DemArgs& a) {
-  const DemSetup s = load_setup(a);
-  const auto summary = run_dem(s, run_options(a));
+  std::optional<VehicleSpec> vehicle;
+  const DemSetup s = load_setup(a, &vehicle);
+  const auto cosim = make_vehicle_cosim(vehicle, s);
+  const auto summary = run_dem(s, run_options(a), cosim.get());
   const auto& t = summary["timing"];
   const auto& r = summary["results"];
   fmt::print("run {} ({})\n", s.config_path, summary["status"].get<std::string>());
@@ -152,6 +160,7 @@ int run(const DemArgs& a) {
                summary["bed"]["solid_fraction"].get<double>(), summary["bed"]["surface_height_m"].get<double>());
   }
   print_body_loads(summary);
+  if (summary.contains("vehicle")) print_vehicle_results(summary["vehicle"]);
   if (summary["status"] == "stopped") {
     fmt::print("  stopped early (--stop-after); continue with --restart\n");
   }
@@ -166,7 +175,12 @@ struct SweepArgs {
 };
 
 int sweep(const SweepArgs& a) {
-  const DemSetup s = load_setup(a.dem);
+  std::optional<VehicleSpec> vehicle;
+  const DemSetup s = load_setup(a.dem, &vehicle);
+  if (vehicle) {
+    throw Error(fmt::format("{}: sweep turns a prescribed body; this config drives its bodies with [vehicle] motors, "
+                            "so run it with `helica run` (one speed per config)", s.config_path));
+  }
   SweepOptions o;
   o.rpm = a.rpm;
   o.body = a.body;

@@ -217,6 +217,12 @@ nlohmann::json bed_job(const DemSetup& setup, const RunOptions& options) {
 }
 
 nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSimulator* cosim) {
+  for (const auto& b : setup_in.model.mesh_bodies) {
+    if (b.coupled && !cosim) {
+      throw Error(fmt::format("{}: body '{}' is driven by a co-simulation (vehicle) that this run does not have",
+                              setup_in.config_path, b.name));
+    }
+  }
   DemSetup setup = setup_in;
   if (options.threads_override > 0) setup.model.settings.threads = options.threads_override;
   const auto t_wall0 = std::chrono::steady_clock::now();
