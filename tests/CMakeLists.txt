@@ -25,7 +25,9 @@ endforeach()
 # tiny DEM example runs bed -> run -> restart end to end through the real CLI.
 # The S1 thrust-stand configs load too (the full-size ones are far too big to run here); the
 # CI-sized one is swept and restarted by test_cli (S1Cli.*).
-foreach(folder IN ITEMS dem s1)
+# The vehicle (MBD-DEM) configs load as well; the CI-sized S2 craft runs, stops half way and
+# restarts through the CLI.
+foreach(folder IN ITEMS dem s1 mbd)
   file(GLOB_RECURSE example_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/${folder}/*.toml)
   foreach(cfg IN LISTS example_configs)
     get_filename_component(stem ${cfg} NAME_WE)
@@ -40,6 +42,14 @@ add_test(NAME example_dem_tiny_restart
           $<TARGET_FILE:helica> run ${PROJECT_SOURCE_DIR}/examples/dem/glass_beads_tiny.toml --output ${tiny_out} --quiet --restart)
 set_tests_properties(example_dem_tiny_run PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=passive" LABELS examples)
 set_tests_properties(example_dem_tiny_restart PROPERTIES DEPENDS example_dem_tiny_run LABELS examples)
+set(s2_ci_out ${PROJECT_BINARY_DIR}/test_scratch/example_s2_ci)
+add_test(NAME example_mbd_s2_ci_run
+  COMMAND helica run ${PROJECT_SOURCE_DIR}/examples/mbd/s2_p6_ci.toml --output ${s2_ci_out} --quiet --stop-after 0.02)
+add_test(NAME example_mbd_s2_ci_restart
+  COMMAND helica run ${PROJECT_SOURCE_DIR}/examples/mbd/s2_p6_ci.toml --output ${s2_ci_out} --quiet --restart)
+set_tests_properties(example_mbd_s2_ci_run example_mbd_s2_ci_restart PROPERTIES
+  ENVIRONMENT "OMP_WAIT_POLICY=passive" LABELS examples)
+set_tests_properties(example_mbd_s2_ci_restart PROPERTIES DEPENDS example_mbd_s2_ci_run)
 file(GLOB example_rft_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/rft/*.toml)
 foreach(cfg IN LISTS example_rft_configs)
   get_filename_component(stem ${cfg} NAME_WE)
