@@ -40,6 +40,7 @@ std::vector<BodyLoadSummary> summarise_body_loads(const std::vector<std::string>
     s.axis = b.motion.axis_world.normalized();
     s.axis_point = b.motion.axis_point;
     s.rpm = b.motion.rpm;
+    s.coupled = b.coupled;
     s.motion_start = b.motion_start;
     const std::string& n = b.name;
     const std::size_t fx = column_index(columns, n + "_fx_N"),
@@ -102,6 +103,7 @@ nlohmann::json body_load_summary_json(const BodyLoadSummary& s) {
   j["axis"] = {s.axis.x(), s.axis.y(), s.axis.z()};
   j["axis_point_m"] = {s.axis_point.x(), s.axis_point.y(), s.axis_point.z()};
   j["rpm"] = s.rpm;
+  j["coupled"] = s.coupled;
   j["motion_start_s"] = s.motion_start;
   j["steady"] = s.steady();
   j["thrust"] = steady_to_json(s.thrust, "N");
@@ -159,7 +161,9 @@ double number_or_nan(const nlohmann::json& j, const std::string& key) {
 
 std::string format_body_load_summary(const nlohmann::json& b, const std::string& name,
                                      const std::string& indent) {
-  std::string text = fmt::format("{}body {} ({:g} rpm):\n", indent, name, number_or_nan(b, "rpm"));
+  std::string text = b.value("coupled", false)
+                         ? fmt::format("{}body {} (driven by the vehicle):\n", indent, name)
+                         : fmt::format("{}body {} ({:g} rpm):\n", indent, name, number_or_nan(b, "rpm"));
   for (const auto& q : kQuantities) {
     if (!b.contains(q.key)) continue;
     const auto& r = b[q.key];

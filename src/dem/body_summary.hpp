@@ -17,6 +17,7 @@ struct BodyLoadSummary {
   Vec3 axis = Vec3::UnitZ();       // world spin axis the thrust is measured along (unit)
   Vec3 axis_point = Vec3::Zero();  // world point on it at the start of the motion, m
   double rpm = 0;                  // prescribed full speed
+  bool coupled = false;  // moved by a co-simulation (vehicle): rpm is not its speed
   double motion_start = 0;         // series time at which the motion started, s
   SteadyResult thrust;             // force of the grains on the body along `axis`, N
   SteadyResult vertical_force;     // world z component of that force (up positive), N
