@@ -325,9 +325,10 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
   {
     auto a = std::make_shared<SweepArgs>();
     auto* sub = app.add_subcommand(
-        "sweep",
-        "run a config once per speed of its mesh body on one shared bed; writes rpm_<speed>/ run folders and "
-        "sweep.csv (rpm, thrust_N, thrust_sd_N, vertical_force_N, torque_N_m, power_W, steady) + sweep.json");
+        "sweep", "run a config once per speed of its mesh body on one shared bed, into rpm_<speed>/ folders");
+    sub->footer(
+        "Writes <output>/sweep.csv (rpm, thrust_N, thrust_sd_N, vertical_force_N, torque_N_m, power_W, steady:\n"
+        "steady-state means of the body's loads, steady = 1 when all four settled) and sweep.json (docs/s1.md).");
     add_common(sub, a->dem);
     sub->add_option("--rpm", a->rpm, "speeds, comma-separated (default: [sweep] rpm of the config)")->delimiter(',');
     sub->add_option("--body", a->body, "the [[bodies]] name whose rpm is swept (default: [sweep] body, or the only body)");
