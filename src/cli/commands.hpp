@@ -32,5 +32,6 @@ void register_dem_commands(CLI::App& app, CommandSet& commands);  // info, bed, 
 void register_geometry_commands(CLI::App& app, CommandSet& commands);  // geometry
 void register_scale_commands(CLI::App& app, CommandSet& commands);  // scale design|check|predict|compare
 void register_rft_commands(CLI::App& app, CommandSet& commands);  // rft
+void register_study_commands(CLI::App& app, CommandSet& commands);  // study (vehicle speeds x gravities)
 
 }  // namespace helica::cli

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   helica::cli::register_geometry_commands(app, commands);
   helica::cli::register_scale_commands(app, commands);
   helica::cli::register_rft_commands(app, commands);
+  helica::cli::register_study_commands(app, commands);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

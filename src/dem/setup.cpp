@@ -233,6 +233,10 @@ SweepSpec read_sweep(const ConfigTable& root, const DemModel& model) {
 
 }  // namespace
 
+double default_settle_speed(double gravity, double mean_grain_size) {
+  return 0.01 * std::sqrt(std::max(gravity, 0.01) * mean_grain_size);
+}
+
 DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_override) {
   const ConfigTable& root = doc.root();
   DemSetup s;
@@ -495,7 +499,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   bed.seed = static_cast<std::uint64_t>(seed);
   bed.settle_time_max = bt.get_in_range("settle_time_max", 3.0, 0, 1e4, true, false);
   const double g = set.gravity.norm();
-  bed.settle_speed = bt.get_positive("settle_speed", 0.01 * std::sqrt(std::max(g, 0.01) * s.medium.mean_size));
+  bed.settle_speed = bt.get_positive("settle_speed", default_settle_speed(g, s.medium.mean_size));
   bed.lattice_spacing = bt.get_in_range("lattice_spacing", 1.1, 1.0, 3.0, false, false);
   bed.insertion_fraction = bt.get_in_range("insertion_fraction", 0.62, 0.3, 0.74, false, false);
   bed.settle_drag_rate = bt.get_in_range("settle_drag_rate", 0.0, 0.0, 1e5, false, false);

@@ -96,6 +96,10 @@ struct DemSetup {
   std::string config_hash;
 };
 
+// The rms grain speed under which a bed counts as at rest when [bed] settle_speed is not given:
+// 1 % of sqrt(g d) for gravity magnitude g (m/s^2) and mean grain size d (m).
+double default_settle_speed(double gravity, double mean_grain_size);
+
 // Builds everything; throws helica::Error naming file, line and key on any bad input,
 // including a time step above the safe bound (unless allow_unsafe_time_step = true).
 DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_override = "");

@@ -142,6 +142,34 @@ std::vector<double> ConfigTable::get_doubles(std::string_view key) const {
   return out;
 }
 
+std::vector<std::string> ConfigTable::get_strings(std::string_view key) const {
+  std::vector<std::string> out;
+  for (const auto& e : get_numbers_or_strings(key)) {
+    if (!std::holds_alternative<std::string>(e)) fail(key, "array element is a number, expected a string");
+    out.push_back(std::get<std::string>(e));
+  }
+  return out;
+}
+
+std::vector<std::variant<double, std::string>> ConfigTable::get_numbers_or_strings(std::string_view key) const {
+  const toml::node* n = node(key);
+  std::vector<std::variant<double, std::string>> out;
+  if (!n) return out;
+  const toml::array* arr = n->as_array();
+  if (!arr) fail(key, fmt::format("expected an array, got {}", type_name(*n)));
+  for (const auto& e : *arr) {
+    if (auto s = e.value_exact<std::string>()) {
+      out.emplace_back(*s);
+      continue;
+    }
+    auto v = as_number(e);
+    if (!v) fail(key, fmt::format("array element is {}, expected a number or a string", type_name(e)));
+    if (!std::isfinite(*v)) fail(key, "array elements must be finite");
+    out.emplace_back(*v);
+  }
+  return out;
+}
+
 std::vector<std::vector<double>> ConfigTable::get_double_rows(std::string_view key,
                                                              std::size_t columns) const {
   const toml::node* n = node(key);

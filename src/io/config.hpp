@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "core/types.hpp"
@@ -40,6 +41,11 @@ class ConfigTable {
   // Array of arrays of numbers, e.g. spheres = [[x, y, z, r], ...]; each row must have
   // `columns` entries (0: any). Empty if absent.
   std::vector<std::vector<double>> get_double_rows(std::string_view key, std::size_t columns = 0) const;
+  // Array of strings, e.g. designs = ["a.toml", "b.toml"]. Empty if absent.
+  std::vector<std::string> get_strings(std::string_view key) const;
+  // Array whose elements are each a number or a string, e.g. gravity = ["earth", 1.62].
+  // Empty if absent; any other element type is an error naming the key.
+  std::vector<std::variant<double, std::string>> get_numbers_or_strings(std::string_view key) const;
   bool is_string(std::string_view key) const;
   bool is_table(std::string_view key) const;
   bool is_array(std::string_view key) const;

@@ -1,0 +1,153 @@
+// `helica study`: a vehicle config over speeds x gravities (x designs), one MBD-DEM run each,
+// study.csv / study.json and the gravity-variant scaling law side by side (mbd/study.hpp).
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "cli/commands.hpp"
+#include "core/error.hpp"
+#include "mbd/study.hpp"
+
+namespace helica::cli {
+
+namespace {
+
+struct StudyArgs {
+  std::string config;
+  std::string output;
+  std::vector<double> rpm;
+  std::vector<std::string> gravity;
+  int threads = 0;
+  double duration = -1;
+  bool restart = false;
+  bool rebuild_bed = false;
+  bool quiet = false;
+  bool dry_run = false;
+};
+
+double number_or_nan(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+}
+
+void print_plan(const Study& study, const StudyPlan& plan) {
+  fmt::print("study {} -> {}\n", study.config_path, study.output);
+  fmt::print("  speeds at Earth gravity: {} rpm; {}scaled with sqrt(g / {:g}); times {}scaled with sqrt({:g} / g)\n",
+             fmt::join(plan.rpm, ", "), study.spec.scale_speed_with_gravity ? "" : "not ", kStudyEarthGravity,
+             study.spec.scale_time_with_gravity ? "" : "not ", kStudyEarthGravity);
+  for (const auto& d : study.designs) {
+    fmt::print("  design {} ({}, {} motor(s), craft {:.4g} kg, law {}){}\n", d.name, d.setup.config_path,
+               d.vehicle.motors.size(), d.vehicle.craft_mass(),
+               d.law_kind == scaling::VehicleKind::screw ? "HGSL" : "GSL", d.law_note.empty() ? "" : ": " + d.law_note);
+    for (const auto& g : plan.gravities) fmt::print("    bed at {:<8} {}\n", g.label, study_bed_file(d, g));
+  }
+  std::size_t width = 6;
+  for (const auto& d : study.designs) width = std::max(width, d.name.size());
+  fmt::print("  {:<{}} {:<8} {:>9} {:>9} {:>10}  {}\n", "design", width, "gravity", "earth rpm", "rpm", "duration s",
+             "folder");
+  for (const auto& r : plan.runs) {
+    fmt::print("  {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g}  {}\n", study.designs[r.design].name, width,
+               plan.gravities[r.gravity].label, r.earth_rpm, r.rpm, r.duration, r.folder);
+  }
+}
+
+void print_results(const nlohmann::json& result) {
+  fmt::print("study {} -> {}\n", result["config"].get<std::string>(), result["table"].get<std::string>());
+  fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8}\n", "design", "gravity", "rpm",
+             "velocity", "no-slip", "slip", "lateral", "sinkage m", "power W", "steady", "wall s");
+  for (const auto& run : result["runs"]) {
+    if (run["status"] != "ok") {
+      fmt::print("  {:<14} {:<7} {:>8.4g} failed: {}\n", run["design"].get<std::string>(),
+                 run["gravity"].get<std::string>(), run["rpm"].get<double>(), run.value("error", std::string("?")));
+      continue;
+    }
+    const auto& v = run["vehicle"];
+    fmt::print("  {:<14} {:<7} {:>8.4g} {:>11.4g} {:>10.4g} {:>7.3g} {:>10.3g} {:>10.4g} {:>10.4g} {:>7} {:>8.1f}\n",
+               run["design"].get<std::string>(), run["gravity"].get<std::string>(), run["rpm"].get<double>(),
+               number_or_nan(v, "velocity_m_s"), number_or_nan(v, "no_slip_velocity_m_s"), number_or_nan(v, "slip"),
+               number_or_nan(v, "lateral_velocity_m_s"), number_or_nan(v, "sinkage_m"),
+               number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
+               number_or_nan(run, "wall_seconds"));
+  }
+  const auto& cmp = result["scaling_comparison"];
+  fmt::print("scaling law, predicted from the Earth runs against simulated -> {}\n",
+             result["comparison_table"].get<std::string>());
+  for (const auto& note : cmp["notes"]) fmt::print("  {}\n", note.get<std::string>());
+  for (const auto& e : cmp["entries"]) {
+    const auto& f = e["law_factors"];
+    fmt::print("  {} at {} ({:g} m/s^2), {}: speed x{:.4g}, power x{:.4g}, velocity x{:.4g}\n",
+               e["design"].get<std::string>(), e["gravity"].get<std::string>(), e["gravity_m_s2"].get<double>(),
+               e["law"].get<std::string>(), f["speed"].get<double>(), f["power"].get<double>(),
+               f["velocity"].get<double>());
+    if (e.contains("note")) {
+      fmt::print("    {}\n", e["note"].get<std::string>());
+      continue;
+    }
+    fmt::print("    {:>9} {:>9} {:>11} {:>11} {:>8} {:>11} {:>11} {:>8}{}\n", "earth rpm", "rpm", "P pred W", "P sim W",
+               "P err", "V pred m/s", "V sim m/s", "V err", "");
+    for (const auto& r : e["rows"]) {
+      fmt::print("    {:>9.4g} {:>9.4g} {:>11.4g} {:>11.4g} {:>7.1f}% {:>11.4g} {:>11.4g} {:>7.1f}%{}\n",
+                 r["earth_rpm"].get<double>(), r["rpm"].get<double>(), number_or_nan(r, "predicted_power_W"),
+                 number_or_nan(r, "simulated_power_W"), 100 * number_or_nan(r, "power_error"),
+                 number_or_nan(r, "predicted_velocity_m_s"), number_or_nan(r, "simulated_velocity_m_s"),
+                 100 * number_or_nan(r, "velocity_error"), r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
+    }
+    if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
+  }
+}
+
+int study(const StudyArgs& a) {
+  const Study s = load_study(a.config, a.output);
+  StudyOptions o;
+  o.rpm = a.rpm;
+  for (const auto& g : a.gravity) o.gravities.push_back(study_gravity(g, "--gravity"));
+  o.run.threads_override = a.threads;
+  o.run.duration_override = a.duration;
+  o.run.restart = a.restart;
+  o.run.rebuild_bed = a.rebuild_bed;
+  o.run.quiet = a.quiet;
+  if (a.dry_run) {
+    print_plan(s, plan_study(s, o));
+    return 0;
+  }
+  const nlohmann::json result = run_study(s, o);
+  print_results(result);
+  const auto failed = result["failed_runs"].get<std::size_t>();
+  if (failed > 0) {
+    throw Error(fmt::format("{} of {} study runs failed (errors in {}/study.json)", failed, result["runs"].size(),
+                            s.output));
+  }
+  return 0;
+}
+
+}  // namespace
+
+void register_study_commands(CLI::App& app, CommandSet& commands) {
+  auto a = std::make_shared<StudyArgs>();
+  auto* sub = app.add_subcommand(
+      "study",
+      "run a [vehicle] config over [study] speeds x gravities (x designs), one run each on a bed settled once per "
+      "gravity; writes study.csv, study.json and scaling_comparison.csv (the gravity-variant scaling law beside the "
+      "runs)");
+  sub->add_option("config", a->config, "TOML config file with [vehicle] and [study]")->required()->check(CLI::ExistingFile);
+  sub->add_option("-o,--output", a->output, "study folder (default: [output] directory of the config)");
+  sub->add_option("--rpm", a->rpm, "Earth speeds (motor set-speed magnitudes), comma-separated (default: [study] rpm)")
+      ->delimiter(',');
+  sub->add_option("--gravity", a->gravity, "gravities: presets or m/s^2, comma-separated (default: [study] gravity)")
+      ->delimiter(',');
+  sub->add_option("-t,--threads", a->threads, "OpenMP threads (default: [simulation] threads)")->check(CLI::Range(1, 1024));
+  sub->add_option("-d,--duration", a->duration,
+                  "simulated time of each Earth run in s (default: [simulation] duration; scaled with gravity when "
+                  "[study] scale_time_with_gravity = true)")
+      ->check(CLI::PositiveNumber);
+  sub->add_flag("-q,--quiet", a->quiet, "no progress lines");
+  sub->add_flag("--restart", a->restart, "continue each run that has a checkpoint in its folder (others start afresh)");
+  sub->add_flag("--rebuild-bed", a->rebuild_bed, "build each gravity's bed again (before its first run)");
+  sub->add_flag("--dry-run", a->dry_run, "print the runs, speeds, durations, folders and bed files, and run nothing");
+  commands.add(sub, [a] { return study(*a); });
+}
+
+}  // namespace helica::cli

@@ -1,0 +1,147 @@
+// `helica study`: a [vehicle] config (and other designs) run over motor speeds x gravities, one
+// MBD-DEM run each on a bed settled once per gravity, with the gravity-variant scaling law beside.
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "dem/runner.hpp"
+#include "dem/setup.hpp"
+#include "mbd/vehicle_spec.hpp"
+#include "scaling/law.hpp"
+
+namespace helica {
+
+class ConfigTable;
+
+// [study] rpm are Earth speeds; gravities other than this one scale from it (SPEC S2).
+inline constexpr double kStudyEarthGravity = 9.81;  // m/s^2, the "earth" preset
+
+struct StudyGravity {
+  std::string label;      // preset name ("earth", "moon"), or "g<value>" for a magnitude
+  double magnitude = 0;   // m/s^2, > 0
+};
+
+// A [study] entry "moon" or 1.62 (or, from the command line, the text "moon" or "1.62").
+// Throws helica::Error starting with `what` for unknown presets and magnitudes outside (0, 1000].
+StudyGravity study_gravity(const std::variant<double, std::string>& value, const std::string& what);
+StudyGravity study_gravity(const std::string& text, const std::string& what);
+
+// [study] of a config.
+struct StudySpec {
+  std::vector<double> rpm;              // motor set-speed magnitudes at Earth gravity, rev/min
+  std::vector<StudyGravity> gravities;  // default: the config's own gravity
+  bool scale_speed_with_gravity = false;  // run at rpm sqrt(g / g_earth) (Earth 30 -> lunar 12.2)
+  // Durations, the vehicle's steady window and averaging span, and motor ramp and start times
+  // multiplied by sqrt(g_earth / g): every gravity covers the same dimensionless time t sqrt(g/L).
+  bool scale_time_with_gravity = false;
+  std::vector<std::string> designs;     // other vehicle configs, absolute paths
+};
+
+// Reads [study]; every key is checked (errors name file, line and key). Relative design paths
+// resolve against `config_dir`; `config_gravity` (m/s^2) is the default gravity list.
+StudySpec read_study_spec(const ConfigTable& study, const std::string& config_dir, double config_gravity);
+
+// One vehicle config as the study runs it.
+struct StudyDesign {
+  std::string name;    // the config file's stem; names the design's folder and table rows
+  DemSetup setup;      // with the motors' bodies marked co-simulated
+  VehicleSpec vehicle;
+  bool settle_speed_given = false;  // [bed] settle_speed is explicit (else it follows gravity)
+  scaling::VehicleKind law_kind = scaling::VehicleKind::wheel;  // screws: HGSL, else GSL
+  std::string law_note;  // why the law was chosen when the motors' bodies are not all one kind
+};
+
+// Reads a vehicle config (its [study] is not read); errors when it has no [vehicle] motors.
+StudyDesign load_study_design(const std::string& config_path);
+
+struct Study {
+  std::string config_path, config_hash;
+  std::string output;              // root folder of the study, absolute
+  StudySpec spec;
+  std::vector<StudyDesign> designs;  // the config itself first, then [study] designs
+};
+
+// The config, its [study] (required) and its designs. output_override replaces the config's
+// [output] directory as the study's root (beds stay where each design's config puts them).
+Study load_study(const std::string& config_path, const std::string& output_override = "");
+
+struct StudyOptions {
+  std::vector<double> rpm;                // non-empty: replaces [study] rpm
+  std::vector<StudyGravity> gravities;    // non-empty: replaces [study] gravity
+  // For every run. duration_override is the Earth duration (scaled like the config's when time
+  // scales with gravity); rebuild_bed rebuilds each bed file once, before its first run;
+  // restart continues each run that has a checkpoint in its folder.
+  RunOptions run;
+};
+
+// One run of the study.
+struct StudyRun {
+  std::size_t design = 0, gravity = 0;  // into Study::designs and the gravity list used
+  double earth_rpm = 0;                 // the [study] rpm it comes from
+  double rpm = 0;                       // set-speed magnitude it runs at, rev/min
+  double duration = 0;                  // simulated seconds
+  double time_factor = 1;               // sqrt(g_earth / g) when time scales, else 1
+  std::string folder;                   // <output>/<design>/<gravity>/rpm_<rpm>
+  std::string bed_file;                 // settled under this gravity
+};
+struct StudyPlan {
+  std::vector<double> rpm;
+  std::vector<StudyGravity> gravities;
+  std::vector<StudyRun> runs;  // design by design, gravity by gravity, speed by speed
+};
+// Throws helica::Error for an empty or invalid speed or gravity list (duplicates, speeds <= 0).
+StudyPlan plan_study(const Study& study, const StudyOptions& options);
+
+// The bed file of `design` under `gravity`: the config's own when that is the config's
+// gravity, else "<stem>_<label><ext>" beside it.
+std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravity);
+
+// The setup and vehicle of one planned run: gravity (along the config's direction), bed file
+// and settling, motor speeds (each keeping its config sign), output folder, time scaling.
+struct StudyRunInputs {
+  DemSetup setup;
+  VehicleSpec vehicle;
+};
+StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& gravity, const StudyRun& run);
+
+// Columns of study.csv when the designs have at most `motors` motors: design, gravity,
+// gravity_m_s2, earth_rpm, rpm, status, velocity_m_s, no_slip_velocity_m_s, slip,
+// lateral_velocity_m_s, sinkage_m, power_W, motor<i>_power_W, motor<i>_torque_N_m, steady,
+// simulated_s, wall_s.
+std::vector<std::string> study_columns(std::size_t motors);
+const std::vector<std::string>& scaling_comparison_columns();
+
+// One finished run as the scaling comparison sees it.
+struct StudyPoint {
+  std::string design;
+  std::string gravity_label;
+  double gravity = 0;      // m/s^2
+  double rpm = 0;          // set-speed magnitude, rev/min
+  double power_W = 0;      // total motor power
+  double velocity_m_s = 0;
+  bool steady = false;
+};
+// Per design: the law of its kind with size and mass unchanged and the gravity scalar
+// g / g_earth (HGSL c, GSL q), applied to the linear fits of its Earth runs against speed at
+// `earth_rpm`, beside the fits of its runs at each other gravity at the law's speeds
+// (scaling::compare). Where the prerequisites are missing (no Earth runs, fewer than two
+// speeds at a gravity) the entry says so in "note" instead of failing.
+// Returns {"entries": [one per design and non-Earth gravity, with "rows" or a "note"],
+// "notes": [why nothing is compared, when no gravity or no Earth gravity allows it]}.
+nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
+                                        const std::vector<StudyGravity>& gravities,
+                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs);
+
+// Runs the plan into <output>, writing study.csv, study.json and scaling_comparison.csv
+// (atomically, after every run, so a study cut short keeps the table of the runs done). A run
+// that fails is recorded with its error and the study goes on; returns study.json's content
+// ("failed_runs" counts them).
+nlohmann::json run_study(const Study& study, const StudyOptions& options);
+
+}  // namespace helica

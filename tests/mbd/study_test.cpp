@@ -1,0 +1,411 @@
+// `helica study` (mbd/study.hpp): the gravity-variant scaling comparison on runs that follow the
+// law exactly or miss it by a known amount, the plan (speeds and times scaled with gravity, one
+// bed per gravity, each motor keeping its sign), [study] config errors, and a tiny wheeled craft
+// run end to end at two speeds on Earth and the Moon.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "core/error.hpp"
+#include "core/types.hpp"
+#include "dem/checkpoint.hpp"
+#include "mbd/study.hpp"
+#include "scaling/tables.hpp"
+
+namespace helica {
+namespace {
+
+namespace fs = std::filesystem;
+
+const double kMoon = 1.62;
+const double kQ = kMoon / kStudyEarthGravity;
+
+std::string scratch_dir(const std::string& name) {
+  const fs::path p = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "mbd_study" / name;
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+std::string write_file(const std::string& dir, const std::string& name, const std::string& text) {
+  const std::string path = (fs::path(dir) / name).string();
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The scaling comparison on synthetic runs.
+
+// Earth power P(w) = 0.02 + 0.01 w (W), velocity V(w) = 0.004 w (m/s); the Moon runs at
+// w sqrt(q) with power q^1.5 P(w) and velocity sqrt(q) V(w) times the given factors.
+std::vector<StudyPoint> law_points(const std::vector<double>& earth_rpm, double moon_power_factor,
+                                   double moon_velocity_factor) {
+  std::vector<StudyPoint> points;
+  for (double rpm : earth_rpm) {
+    const double w = rpm * 2 * kPi / 60;
+    const double p = 0.02 + 0.01 * w, v = 0.004 * w;
+    points.push_back({"craft", "earth", kStudyEarthGravity, rpm, p, v, true});
+    points.push_back({"craft", "moon", kMoon, rpm * std::sqrt(kQ), moon_power_factor * std::pow(kQ, 1.5) * p,
+                      moon_velocity_factor * std::sqrt(kQ) * v, true});
+  }
+  return points;
+}
+
+const std::vector<StudyGravity> kEarthMoon = {{"earth", kStudyEarthGravity}, {"moon", kMoon}};
+
+TEST(StudyScaling, RunsThatFollowTheGravityLawGiveZeroError) {
+  for (const auto kind : {scaling::VehicleKind::screw, scaling::VehicleKind::wheel}) {
+    const nlohmann::json c =
+        study_scaling_comparison(law_points({30, 75, 112.5}, 1.0, 1.0), {30, 75, 112.5}, kEarthMoon, {{"craft", kind}});
+    EXPECT_TRUE(c["notes"].empty());
+    ASSERT_EQ(c["entries"].size(), 1u);
+    const auto& e = c["entries"][0];
+    EXPECT_EQ(e["law"], kind == scaling::VehicleKind::screw ? "HGSL" : "GSL");
+    EXPECT_NEAR(e["law_factors"]["power"].get<double>(), std::pow(kQ, 1.5), 1e-12);
+    EXPECT_NEAR(e["law_factors"]["speed"].get<double>(), std::sqrt(kQ), 1e-12);
+    EXPECT_NEAR(e["law_factors"]["velocity"].get<double>(), std::sqrt(kQ), 1e-12);
+    ASSERT_EQ(e["rows"].size(), 3u);
+    const double earth_rpm[] = {30, 75, 112.5};
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto& r = e["rows"][i];
+      EXPECT_NEAR(r["earth_rpm"].get<double>(), earth_rpm[i], 1e-9);
+      // SPEC S2: Earth 30 / 75 / 112.5 rpm are lunar 12.19 / 30.48 / 45.72 by the law.
+      EXPECT_NEAR(r["rpm"].get<double>(), earth_rpm[i] * std::sqrt(kQ), 1e-9);
+      EXPECT_NEAR(r["power_error"].get<double>(), 0.0, 1e-12);
+      EXPECT_NEAR(r["velocity_error"].get<double>(), 0.0, 1e-12);
+      EXPECT_NEAR(r["simulated_power_W"].get<double>(), r["predicted_power_W"].get<double>(), 1e-14);
+      EXPECT_FALSE(r["extrapolated"].get<bool>());
+      EXPECT_TRUE(r["steady"].get<bool>());
+    }
+    EXPECT_NEAR(e["rows"][0]["rpm"].get<double>(), 12.19, 0.005);
+    EXPECT_NEAR(e["rows"][2]["rpm"].get<double>(), 45.72, 0.005);
+  }
+}
+
+TEST(StudyScaling, MoreLunarPowerShowsAsTheRelativeError) {
+  const nlohmann::json c = study_scaling_comparison(law_points({30, 75}, 1.1, 0.8), {30, 75}, kEarthMoon,
+                                                    {{"craft", scaling::VehicleKind::screw}});
+  const auto& e = c["entries"][0];
+  ASSERT_EQ(e["rows"].size(), 2u);
+  for (const auto& r : e["rows"]) {
+    EXPECT_NEAR(r["power_error"].get<double>(), 0.1, 1e-12);
+    EXPECT_NEAR(r["velocity_error"].get<double>(), -0.2, 1e-12);
+  }
+  EXPECT_NEAR(e["mean_abs_power_error"].get<double>(), 0.1, 1e-12);
+}
+
+TEST(StudyScaling, MissingPrerequisitesAreSaidNotThrown) {
+  // One speed: no line through the runs, so no prediction (and no exception).
+  nlohmann::json c = study_scaling_comparison(law_points({30}, 1.0, 1.0), {30}, kEarthMoon,
+                                              {{"craft", scaling::VehicleKind::wheel}});
+  ASSERT_EQ(c["entries"].size(), 1u);
+  EXPECT_TRUE(c["entries"][0]["rows"].empty());
+  EXPECT_NE(c["entries"][0]["note"].get<std::string>().find("two or more speeds"), std::string::npos);
+  // The lunar runs failed: the same note, counting zero.
+  std::vector<StudyPoint> earth_only;
+  for (const auto& p : law_points({30, 75}, 1.0, 1.0)) {
+    if (p.gravity_label == "earth") earth_only.push_back(p);
+  }
+  c = study_scaling_comparison(earth_only, {30, 75}, kEarthMoon, {{"craft", scaling::VehicleKind::wheel}});
+  EXPECT_NE(c["entries"][0]["note"].get<std::string>().find("0 at moon"), std::string::npos);
+  // Only Earth, or no Earth at all: nothing to compare, said once.
+  c = study_scaling_comparison(earth_only, {30, 75}, {kEarthMoon[0]}, {{"craft", scaling::VehicleKind::wheel}});
+  EXPECT_TRUE(c["entries"].empty());
+  ASSERT_EQ(c["notes"].size(), 1u);
+  EXPECT_NE(c["notes"][0].get<std::string>().find("nothing to predict"), std::string::npos);
+  c = study_scaling_comparison({}, {30, 75}, {kEarthMoon[1]}, {{"craft", scaling::VehicleKind::wheel}});
+  ASSERT_EQ(c["notes"].size(), 1u);
+  EXPECT_NE(c["notes"][0].get<std::string>().find("add \"earth\""), std::string::npos);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Configs and the plan.
+
+// A 5 cm x 4 cm box of 4 mm glass spheres filled to 2 cm (~700 grains), a plain 2 cm wheel
+// on a 0.3 kg craft resting on it, then `study` (the [study] table and anything after it).
+std::string craft_config(const std::string& study, const std::string& motor_rpm = "60") {
+  return R"([environment]
+gravity = "earth"
+[medium]
+material = "glass_beads"
+shape = "sphere"
+diameter = 0.004
+[container]
+type = "box"
+max = [0.05, 0.04, 0.2]
+material = "abs"
+[bed]
+fill_height = 0.02
+seed = 5
+settle_time_max = 0.4
+settle_drag_rate = 30.0
+[simulation]
+duration = 0.03
+threads = 1
+[output]
+series_interval = 0.001
+checkpoint_interval = 0.05
+progress_interval = 0
+[[bodies]]
+name = "wheel"
+[bodies.wheel]
+diameter = 0.02
+width = 0.015
+[bodies.pose]
+position = [0.025, 0.02, 0.031]
+[vehicle]
+mass = 0.3
+servo_time_constant = 0.005
+steady_window = 0.01
+average_last = 0.01
+[vehicle.chassis]
+size = [0.02, 0.02, 0.01]
+position = [0.025, 0.02, 0.031]
+[[vehicle.motors]]
+body = "wheel"
+rpm = )" + motor_rpm + R"(
+ramp_time = 0.002
+mass = 0.05
+)" + study;
+}
+
+std::string error_of(const std::string& dir, const std::string& text) {
+  try {
+    load_study(write_file(dir, "craft.toml", text));
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+TEST(StudyConfig, BadStudyTablesAreRefusedNamingFileLineAndKey) {
+  const std::string dir = scratch_dir("bad");
+  std::string e = error_of(dir, craft_config("[study]\nrpms = [30]\n"));
+  EXPECT_NE(e.find("craft.toml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("[study] key 'rpms'"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'rpm'"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [\"earth\", \"mon\"]\n"));
+  EXPECT_NE(e.find("key 'gravity'"), std::string::npos) << e;
+  EXPECT_NE(e.find("did you mean 'moon'"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [\"moon\", 1.62]\n"));
+  EXPECT_NE(e.find("listed twice"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = \"moon\"\n"));
+  EXPECT_NE(e.find("must be a list"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30, -75]\n"));
+  EXPECT_NE(e.find("key 'rpm'"), std::string::npos) << e;
+  EXPECT_NE(e.find("-75"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30, 30]\n"));
+  EXPECT_NE(e.find("listed twice"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [0]\n"));
+  EXPECT_NE(e.find("not usable"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ndesigns = [\"nowhere.toml\"]\n"));
+  EXPECT_NE(e.find("key 'designs'"), std::string::npos) << e;
+  EXPECT_NE(e.find("does not exist"), std::string::npos) << e;
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\nscale_speed_with_gravity = \"yes\"\n"));
+  EXPECT_NE(e.find("key 'scale_speed_with_gravity'"), std::string::npos) << e;
+  // A study needs motors whose speeds it can set.
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\n", "0"));
+  EXPECT_NE(e.find("every [[vehicle.motors]] rpm is 0"), std::string::npos) << e;
+  // A design with the same file name as the config would share its folders.
+  fs::create_directories(fs::path(dir) / "other");
+  write_file(dir + "/other", "craft.toml", craft_config(""));
+  e = error_of(dir, craft_config("[study]\nrpm = [30]\ndesigns = [\"other/craft.toml\"]\n"));
+  EXPECT_NE(e.find("both named 'craft'"), std::string::npos) << e;
+  // Without speeds there is nothing to plan.
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config("")));
+  try {
+    plan_study(s, {});
+    ADD_FAILURE() << "no error";
+  } catch (const Error& err) {
+    EXPECT_NE(std::string(err.what()).find("--rpm"), std::string::npos) << err.what();
+  }
+}
+
+TEST(StudyConfig, PlanScalesSpeedsAndTimesAndGivesEachGravityItsBed) {
+  const std::string dir = scratch_dir("plan");
+  write_file(dir, "twin.toml", craft_config("", "-45"));
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config(R"([study]
+rpm = [30, 75, 112.5]
+gravity = ["earth", "moon", 0.27]
+scale_speed_with_gravity = true
+scale_time_with_gravity = true
+designs = ["twin.toml"]
+)")));
+  ASSERT_EQ(s.designs.size(), 2u);
+  EXPECT_EQ(s.designs[0].name, "craft");
+  EXPECT_EQ(s.designs[1].name, "twin");
+  EXPECT_EQ(s.designs[0].law_kind, scaling::VehicleKind::wheel);
+  const StudyPlan plan = plan_study(s, {});
+  ASSERT_EQ(plan.gravities.size(), 3u);
+  EXPECT_EQ(plan.gravities[2].label, "g0.27");
+  ASSERT_EQ(plan.runs.size(), 2u * 3u * 3u);
+  std::set<std::string> folders;
+  for (const StudyRun& r : plan.runs) {
+    const double g = plan.gravities[r.gravity].magnitude;
+    EXPECT_NEAR(r.rpm, r.earth_rpm * std::sqrt(g / kStudyEarthGravity), 1e-12);
+    EXPECT_NEAR(r.duration, 0.03 * std::sqrt(kStudyEarthGravity / g), 1e-15);
+    folders.insert(r.folder);
+  }
+  EXPECT_EQ(folders.size(), plan.runs.size());
+  EXPECT_NEAR(plan.runs[3].rpm, 12.19, 0.005);  // craft, moon, 30 rpm
+  // One bed per design and gravity; the Earth one is the config's own bed file.
+  for (const auto& d : s.designs) {
+    std::set<std::string> beds;
+    for (const auto& g : plan.gravities) beds.insert(study_bed_file(d, g));
+    EXPECT_EQ(beds.size(), 3u);
+    EXPECT_EQ(study_bed_file(d, plan.gravities[0]), d.setup.bed.file);
+    EXPECT_EQ(fs::path(study_bed_file(d, plan.gravities[1])).filename(), "bed_moon.ckpt");
+  }
+  // The moon run of the second design: its motor keeps its sign, gravity points down at 1.62,
+  // the bed rests at the lunar criterion, and the vehicle's windows cover the same t sqrt(g/L).
+  const StudyRun& moon = plan.runs[9 + 3 + 1];
+  ASSERT_EQ(moon.design, 1u);
+  ASSERT_EQ(plan.gravities[moon.gravity].label, "moon");
+  const StudyRunInputs in = study_run_inputs(s.designs[1], plan.gravities[moon.gravity], moon);
+  EXPECT_NEAR(in.vehicle.motors[0].rpm, -75 * std::sqrt(kQ), 1e-12);
+  EXPECT_NEAR(in.setup.model.settings.gravity.z(), -kMoon, 1e-15);
+  EXPECT_NEAR(in.setup.model.settings.gravity.head<2>().norm(), 0.0, 1e-15);
+  const double tf = std::sqrt(1 / kQ);
+  EXPECT_NEAR(in.setup.bed.settle_speed, s.designs[1].setup.bed.settle_speed * std::sqrt(kQ), 1e-15);
+  EXPECT_NEAR(in.setup.bed.settle_time_max, 0.4 * tf, 1e-12);
+  EXPECT_NEAR(in.vehicle.steady.window_s, 0.01 * tf, 1e-15);
+  EXPECT_NEAR(in.vehicle.motors[0].ramp_time, 0.002 * tf, 1e-15);
+  EXPECT_EQ(in.setup.bed.file, moon.bed_file);
+  EXPECT_EQ(in.setup.output.directory, moon.folder);
+  EXPECT_NE(in.setup.config_hash, s.designs[1].setup.config_hash);
+  // Command-line lists replace [study]'s, and an explicit settle_speed is kept at every gravity.
+  StudyOptions o;
+  o.rpm = {20};
+  o.gravities = {study_gravity(std::string("mars"), "--gravity")};
+  const StudyPlan small = plan_study(s, o);
+  ASSERT_EQ(small.runs.size(), 2u);
+  EXPECT_NEAR(small.runs[0].rpm, 20 * std::sqrt(3.71 / kStudyEarthGravity), 1e-12);
+  std::string fixed = craft_config("[study]\nrpm = [30]\ngravity = [\"moon\"]\n");
+  fixed.replace(fixed.find("seed = 5"), 8, "seed = 5\nsettle_speed = 0.002");
+  const Study f = load_study(write_file(dir, "fixed.toml", fixed));
+  const StudyPlan fp = plan_study(f, {});
+  EXPECT_EQ(study_run_inputs(f.designs[0], fp.gravities[0], fp.runs[0]).setup.bed.settle_speed, 0.002);
+}
+
+// ---------------------------------------------------------------------------------------------
+// End to end: 2 speeds x Earth and Moon, speeds scaled, two beds.
+
+TEST(StudyRun, TinyCraftAtTwoSpeedsOnEarthAndTheMoon) {
+  const std::string dir = scratch_dir("run");
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config(R"([study]
+rpm = [30, 60]
+gravity = ["earth", "moon"]
+scale_speed_with_gravity = true
+)")));
+  StudyOptions o;
+  o.run.quiet = true;
+  const nlohmann::json result = run_study(s, o);
+  ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+
+  const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
+  EXPECT_EQ(table.header, study_columns(1));
+  ASSERT_EQ(table.rows.size(), 4u);
+  const double expected_rpm[] = {30, 60, 30 * std::sqrt(kQ), 60 * std::sqrt(kQ)};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& cells = table.rows[i].cells;
+    ASSERT_EQ(cells.size(), table.header.size());
+    EXPECT_EQ(cells[0], "craft");
+    EXPECT_EQ(cells[1], i < 2 ? "earth" : "moon");
+    EXPECT_EQ(cells[5], "ok");
+    EXPECT_NEAR(std::stod(cells[4]), expected_rpm[i], 1e-9);
+    // Every number is there and finite (a wheel has a no-slip speed and a slip).
+    for (std::size_t c = 2; c < cells.size(); ++c) {
+      if (c == 5) continue;
+      ASSERT_FALSE(cells[c].empty()) << table.header[c] << " row " << i;
+      EXPECT_TRUE(std::isfinite(std::stod(cells[c]))) << table.header[c];
+    }
+    // Total power of the one motor is that motor's power; no-slip speed is omega R at the
+    // measured wheel speed, near the set one.
+    EXPECT_EQ(cells[11], cells[12]);
+    const double set = expected_rpm[i] * 2 * kPi / 60 * 0.01;
+    EXPECT_NEAR(std::stod(cells[7]), set, 0.1 * set);
+    EXPECT_GT(std::stod(cells[11]), 0.0);  // the motor drives against the grains
+  }
+  // One bed per gravity: built once at each, under that gravity, and reused by the next speed.
+  const auto& runs = result["runs"];
+  EXPECT_EQ(runs[0]["bed_file"], runs[1]["bed_file"]);
+  EXPECT_EQ(runs[2]["bed_file"], runs[3]["bed_file"]);
+  EXPECT_NE(runs[0]["bed_file"], runs[2]["bed_file"]);
+  for (int i : {0, 2}) {
+    const CheckpointData bed = load_checkpoint(runs[i]["bed_file"].get<std::string>());
+    const nlohmann::json meta = nlohmann::json::parse(bed.metadata_json);
+    EXPECT_NE(meta["config_hash"].get<std::string>().find(i == 0 ? "g=9.81" : "g=1.62"), std::string::npos);
+    EXPECT_GT(bed.state.body_count(), 300u);
+  }
+  // Each run has its own folder with its series and summary.
+  for (const auto& r : runs) EXPECT_TRUE(fs::exists(fs::path(r["folder"].get<std::string>()) / "summary.json"));
+
+  // The law beside the runs: two rows for the Moon at the law's speeds, errors as defined.
+  const auto& cmp = result["scaling_comparison"];
+  ASSERT_EQ(cmp["entries"].size(), 1u);
+  const auto& e = cmp["entries"][0];
+  EXPECT_EQ(e["law"], "GSL");
+  ASSERT_EQ(e["rows"].size(), 2u) << e.dump(1);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& r = e["rows"][i];
+    EXPECT_NEAR(r["rpm"].get<double>(), expected_rpm[2 + i], 1e-9);
+    const double pred = r["predicted_power_W"].get<double>(), sim = r["simulated_power_W"].get<double>();
+    EXPECT_NEAR(pred, r["earth_power_W"].get<double>() * std::pow(kQ, 1.5), 1e-12 * std::abs(pred));
+    EXPECT_NEAR(r["power_error"].get<double>(), (sim - pred) / pred, 1e-12);
+    // Two speeds per gravity: the fits pass through the runs themselves.
+    EXPECT_NEAR(sim, std::stod(table.rows[2 + i].cells[11]), 1e-9 * std::abs(sim));
+    EXPECT_NEAR(r["earth_power_W"].get<double>(), std::stod(table.rows[i].cells[11]), 1e-9 * std::abs(sim));
+    EXPECT_TRUE(std::isfinite(r["velocity_error"].get<double>()));
+  }
+  const scaling::CsvFile comparison = scaling::read_csv(result["comparison_table"].get<std::string>());
+  EXPECT_EQ(comparison.header, scaling_comparison_columns());
+  EXPECT_EQ(comparison.rows.size(), 2u);
+  const nlohmann::json written = nlohmann::json::parse(read_text((fs::path(s.output) / "study.json").string()));
+  EXPECT_EQ(written["runs"].size(), 4u);
+}
+
+TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
+  // The config's bed file is not a checkpoint, so its run fails at once; the design after it
+  // (its own bed) still runs, and both are in the table.
+  const std::string dir = scratch_dir("failure");
+  write_file(dir, "junk.ckpt", "not a checkpoint");
+  write_file(dir, "good.toml", craft_config(""));
+  std::string broken = craft_config("[study]\nrpm = [30]\ngravity = [\"earth\"]\ndesigns = [\"good.toml\"]\n");
+  broken.replace(broken.find("seed = 5"), 8, "seed = 5\nfile = \"junk.ckpt\"");
+  const Study s = load_study(write_file(dir, "broken.toml", broken));
+  StudyOptions o;
+  o.run.quiet = true;
+  const nlohmann::json result = run_study(s, o);
+  EXPECT_EQ(result["failed_runs"].get<std::size_t>(), 1u);
+  ASSERT_EQ(result["runs"].size(), 2u);
+  EXPECT_EQ(result["runs"][0]["status"], "failed");
+  EXPECT_NE(result["runs"][0]["error"].get<std::string>().find("junk.ckpt"), std::string::npos)
+      << result["runs"][0]["error"];
+  EXPECT_EQ(result["runs"][1]["status"], "ok");
+  const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
+  ASSERT_EQ(table.rows.size(), 2u);
+  EXPECT_EQ(table.rows[0].cells[0], "broken");
+  EXPECT_EQ(table.rows[0].cells[5], "failed");
+  EXPECT_TRUE(table.rows[0].cells[6].empty());  // no velocity for a failed run
+  EXPECT_EQ(table.rows[1].cells[0], "good");
+  EXPECT_EQ(table.rows[1].cells[5], "ok");
+  EXPECT_TRUE(std::isfinite(std::stod(table.rows[1].cells[11])));
+  // Earth only: the comparison says why it has nothing, in the JSON and the table.
+  EXPECT_NE(result["scaling_comparison"]["notes"][0].get<std::string>().find("nothing to predict"), std::string::npos);
+  EXPECT_NE(read_text(result["comparison_table"].get<std::string>()).find("# every run is at Earth gravity"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace helica
