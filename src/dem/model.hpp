@@ -29,6 +29,11 @@ struct DemSettings {
   // Viscous drag on every grain (F = -m rate v, T = -I rate w), 1/s. Zero in real runs; the
   // bed builder uses it to bring a freshly poured bed to rest faster.
   double drag_rate = 0;
+  // Active region for travel over long beds: > 0 freezes every grain whose first sphere lies
+  // farther than this (m) beyond the bounding spheres of all mesh bodies (judged at each
+  // neighbour rebuild; frozen grains keep their place and push on active ones, but are not
+  // moved and their mutual contacts are not evaluated). 0: every grain is simulated.
+  double active_distance = 0;
 };
 
 // A rigid triangle-mesh boundary (screw, wheel, STL part) driven by a prescribed motion: its

@@ -427,7 +427,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
                   {"particle_steps_per_second", loop_seconds > 0 ? particle_steps / loop_seconds : 0.0}}},
       {"results", {{"kinetic_energy_J", st.kinetic_energy}, {"rms_speed_m_s", st.rms_speed},
                    {"max_speed_m_s", st.max_speed}, {"contacts", st.contacts}, {"wall_contacts", st.wall_contacts},
-                   {"neighbour_builds", world.state().neighbours.builds}}},
+                   {"neighbour_builds", world.state().neighbours.builds}, {"frozen_grains", st.frozen_grains}}},
       {"outputs", {{"series", series_path}, {"particles", pvd_path}, {"checkpoint", ckpt}}}};
   if (!restarted) summary["bed"] = bed_report_json(bed);
   if (cosim) {

@@ -447,6 +447,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   auto& set = s.model.settings;
   set.time_step = ts.time_step;
   set.skin = sim.get_positive("skin", 0.1 * s.medium.mean_size);
+  set.active_distance = sim.get_in_range("active_distance", 0.0, 0.0, 1e3, false, false);
   set.threads = static_cast<int>(sim.get_int("threads", 1));
   if (set.threads < 1 || set.threads > 1024) sim.fail("threads", "must be in [1, 1024]");
   const std::string rolling = sim.get_string("rolling_model", "constant_torque");

@@ -127,6 +127,37 @@ void DemWorld::init_coupled_state() {
   }
 }
 
+std::size_t DemWorld::classify_active() {
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  const std::size_t nb = st.body_count(), ns = st.sphere_count();
+  body_active_.assign(nb, 1);
+  sphere_active_.assign(ns, 1);
+  frozen_ = 0;
+  const double reach = model_.settings.active_distance;
+  if (!(reach > 0) || model_.mesh_bodies.empty() || nl.position_at_build.size() != ns ||
+      nl.mesh_kinematics_at_build.size() != model_.mesh_bodies.size()) {
+    return 0;
+  }
+  std::vector<Vec3> centre(model_.mesh_bodies.size());
+  for (std::size_t m = 0; m < centre.size(); ++m) {
+    centre[m] = nl.mesh_kinematics_at_build[m].pose().to_world(model_.mesh_bodies[m].bound_centre);
+  }
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Vec3& x = nl.position_at_build[st.body_first_sphere[b]];
+    bool near = false;
+    for (std::size_t m = 0; m < centre.size() && !near; ++m) {
+      const double limit = model_.mesh_bodies[m].bound_radius + reach;
+      near = (x - centre[m]).squaredNorm() <= limit * limit;
+    }
+    if (near) continue;
+    body_active_[b] = 0;
+    ++frozen_;
+    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_active_[st.body_first_sphere[b] + k] = 0;
+  }
+  return frozen_;
+}
+
 void DemWorld::set_mesh_body_kinematics(std::size_t b, const BodyKinematics& kinematics) {
   if (b >= model_.mesh_bodies.size() || !model_.mesh_bodies[b].coupled) {
     throw Error(fmt::format("set_mesh_body_kinematics: mesh body {} is not a co-simulated body", b));
@@ -218,6 +249,7 @@ void DemWorld::set_state(DemState state) {
     prepare_scratch();
     build_mesh_candidates();
   }
+  classify_active();
 }
 
 std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int material, const Vec3& x,
@@ -592,6 +624,15 @@ void DemWorld::rebuild_neighbours() {
   prepare_scratch();
   ++nl.builds;
   nl.valid = true;
+  // Grains leaving the active region stop where they are (their little remaining motion is
+  // what the active distance must be large enough to make negligible).
+  if (classify_active() > 0) {
+    for (std::size_t b = 0; b < st.body_count(); ++b) {
+      if (body_active_[b]) continue;
+      st.body_v[b].setZero();
+      st.body_w[b].setZero();
+    }
+  }
 }
 
 void DemWorld::prepare_scratch() {
@@ -713,8 +754,16 @@ void DemWorld::compute_forces() {
       const double ri = st.sphere_radius[i];
       const std::uint32_t bi = st.sphere_body[i];
       const int mi = st.sphere_material[i];
+      const bool i_frozen = frozen_ > 0 && !sphere_active_[i];
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
         const std::uint32_t j = nl.pair_j[p];
+        if (i_frozen && !sphere_active_[j]) {
+          // Neither moves: the contact keeps its history and acts on nothing.
+          pair_force_[p].setZero();
+          pair_torque_i_[p].setZero();
+          pair_torque_j_[p].setZero();
+          continue;
+        }
         const Vec3 d = st.sphere_x[j] - xi;
         const double rsum = ri + st.sphere_radius[j];
         const double dist2 = d.squaredNorm();
@@ -753,6 +802,11 @@ void DemWorld::compute_forces() {
       }
       // Walls touching sphere i.
       for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
+        if (i_frozen) {
+          wall_force_[p].setZero();
+          wall_torque_[p].setZero();
+          continue;
+        }
         const Wall& wall = model_.walls[nl.wall_index[p]];
         Vec3 n_out;
         const double gap = wall.distance(xi, n_out);
@@ -883,6 +937,11 @@ void DemWorld::compute_forces() {
   const long nb = static_cast<long>(st.body_count());
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long b = 0; b < nb; ++b) {
+    if (frozen_ > 0 && !body_active_[b]) {
+      st.body_force[b].setZero();
+      st.body_torque[b].setZero();
+      continue;
+    }
     Vec3 f = st.body_mass[b] * g, t = Vec3::Zero();
     const std::uint32_t first = st.body_first_sphere[b];
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
@@ -1017,6 +1076,7 @@ DemStats DemWorld::stats() const {
   }
   s.max_overlap_ratio = max_overlap_seen_;
   for (std::uint32_t c : mesh_load_count_) s.mesh_contacts += c;
+  s.frozen_grains = static_cast<std::int64_t>(frozen_);
   return s;
 }
 

@@ -29,6 +29,7 @@ struct DemStats {
   double rms_speed = 0;
   double max_overlap_ratio = 0;     // max delta / R* over contacts
   std::int64_t mesh_contacts = 0;   // sphere-mesh contact regions at the last force evaluation
+  std::int64_t frozen_grains = 0;   // outside the active region (DemSettings::active_distance)
 };
 
 // Loads of the grains on one mesh body at the last force evaluation (time state().time).
@@ -81,6 +82,9 @@ class DemWorld {
  private:
   void rebuild_neighbours();
   void init_coupled_state();  // sizes DemState::coupled_* for the model's mesh bodies
+  // Active-region flags from the build positions and body poses of the last rebuild (so a
+  // restart reproduces them); returns the number of frozen grains.
+  std::size_t classify_active();
   void prepare_scratch();
   void reorder_bodies();
   void update_spheres();
@@ -95,6 +99,8 @@ class DemWorld {
   DemState state_;
   double drag_rate_ = 0;
   bool all_spheres_ = true;
+  std::vector<std::uint8_t> body_active_, sphere_active_;  // all 1 without an active region
+  std::size_t frozen_ = 0;
   double max_radius_ = 0;
 
   // Scratch, reused every step (no allocation inside step() except at rebuilds).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -463,6 +464,56 @@ rpm = 30
       ASSERT_EQ(ra[i][c], rb[i][c]) << "row " << i << " column " << na[c];
     }
   }
+}
+
+// The active region is a convergence parameter: freezing grains beyond d of the body must not
+// change the answer, checked by doubling d (and against no freezing at all). d = 5 mm (1.25
+// grains) is too small and fails this check (sinkage 1.5 instead of 2.2 mm); 10 mm passes.
+TEST(Vehicle, ActiveRegionDoublingLeavesTheRestingBoxUnchanged) {
+  const std::string part = cube_part(0.04) + R"(
+[vehicle]
+steady_window = 0.05
+average_last = 0.05
+[vehicle.chassis]
+mass = 0.001
+size = [0.01, 0.01, 0.01]
+position = [0.025, 0.02, 0.04]
+[[vehicle.parts]]
+body = "box"
+)";
+  struct Result {
+    double sink, fz;
+    long long frozen;
+  };
+  auto run_with = [&](double distance) {
+    const std::string out = scratch_dir("active_" + std::to_string(distance));
+    std::string text = bed_config("earth", part, out);
+    text.replace(text.find("threads = 1"), 11, "threads = 1\nactive_distance = " + std::to_string(distance));
+    Loaded l = load(text);
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    RunOptions o;
+    o.quiet = true;
+    o.duration_override = 0.25;
+    const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+    std::vector<std::string> names;
+    const auto rows = series(out, &names);
+    const double t0 = rows.back()[0] - 0.05;
+    return Result{column_mean(rows, names, "box_sinkage_m", t0), column_mean(rows, names, "box_fz_N", t0),
+                  summary["results"]["frozen_grains"].get<long long>()};
+  };
+  const Result all = run_with(0.0), d = run_with(0.01), d2 = run_with(0.02);
+  std::printf("active distance 0 / 10 / 20 mm: sinkage %.4g / %.4g / %.4g mm, load %.5g / %.5g / %.5g N, frozen %lld / "
+              "%lld / %lld\n", 1e3 * all.sink, 1e3 * d.sink, 1e3 * d2.sink, all.fz, d.fz, d2.fz, all.frozen, d.frozen,
+              d2.frozen);
+  EXPECT_EQ(all.frozen, 0);
+  EXPECT_GT(d.frozen, d2.frozen);  // a smaller region freezes more grains
+  EXPECT_GT(d2.frozen, 0);
+  // Grains settle a few microns differently once neighbours freeze; a quarter grain radius
+  // on the sinkage and 5 % on the load are far above that and far below a real change.
+  EXPECT_NEAR(d.sink, d2.sink, 5e-4);
+  EXPECT_NEAR(d2.sink, all.sink, 5e-4);
+  EXPECT_NEAR(d.fz, d2.fz, 0.05 * d2.fz);
+  EXPECT_NEAR(d2.fz, all.fz, 0.05 * all.fz);
 }
 
 TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
