@@ -191,31 +191,24 @@ std::string error_of(const std::string& dir, const std::string& text) {
 
 TEST(StudyConfig, BadStudyTablesAreRefusedNamingFileLineAndKey) {
   const std::string dir = scratch_dir("bad");
-  std::string e = error_of(dir, craft_config("[study]\nrpms = [30]\n"));
-  EXPECT_NE(e.find("craft.toml:"), std::string::npos) << e;
-  EXPECT_NE(e.find("[study] key 'rpms'"), std::string::npos) << e;
-  EXPECT_NE(e.find("did you mean 'rpm'"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [\"earth\", \"mon\"]\n"));
-  EXPECT_NE(e.find("key 'gravity'"), std::string::npos) << e;
-  EXPECT_NE(e.find("did you mean 'moon'"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [\"moon\", 1.62]\n"));
-  EXPECT_NE(e.find("listed twice"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = \"moon\"\n"));
-  EXPECT_NE(e.find("must be a list"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30, -75]\n"));
-  EXPECT_NE(e.find("key 'rpm'"), std::string::npos) << e;
-  EXPECT_NE(e.find("-75"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30, 30]\n"));
-  EXPECT_NE(e.find("listed twice"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\ngravity = [0]\n"));
-  EXPECT_NE(e.find("not usable"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\ndesigns = [\"nowhere.toml\"]\n"));
-  EXPECT_NE(e.find("key 'designs'"), std::string::npos) << e;
-  EXPECT_NE(e.find("does not exist"), std::string::npos) << e;
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\nscale_speed_with_gravity = \"yes\"\n"));
-  EXPECT_NE(e.find("key 'scale_speed_with_gravity'"), std::string::npos) << e;
+  // Each [study] table and the pieces its error must hold.
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"rpms = [30]\n", {"craft.toml:", "[study] key 'rpms'", "did you mean 'rpm'"}},
+      {"rpm = [30]\ngravity = [\"earth\", \"mon\"]\n", {"key 'gravity'", "did you mean 'moon'"}},
+      {"rpm = [30]\ngravity = [\"moon\", 1.62]\n", {"key 'gravity'", "listed twice"}},
+      {"rpm = [30]\ngravity = \"moon\"\n", {"key 'gravity'", "must be a list"}},
+      {"rpm = [30, -75]\n", {"key 'rpm'", "-75"}},
+      {"rpm = [30, 30]\n", {"key 'rpm'", "listed twice"}},
+      {"rpm = [30]\ngravity = [0]\n", {"key 'gravity'", "not usable"}},
+      {"rpm = [30]\ndesigns = [\"nowhere.toml\"]\n", {"key 'designs'", "does not exist"}},
+      {"rpm = [30]\nscale_speed_with_gravity = \"yes\"\n", {"key 'scale_speed_with_gravity'"}},
+  };
+  for (const auto& [study, pieces] : cases) {
+    const std::string e = error_of(dir, craft_config("[study]\n" + study));
+    for (const auto& piece : pieces) EXPECT_NE(e.find(piece), std::string::npos) << study << " -> " << e;
+  }
   // A study needs motors whose speeds it can set.
-  e = error_of(dir, craft_config("[study]\nrpm = [30]\n", "0"));
+  std::string e = error_of(dir, craft_config("[study]\nrpm = [30]\n", "0"));
   EXPECT_NE(e.find("every [[vehicle.motors]] rpm is 0"), std::string::npos) << e;
   // A design with the same file name as the config would share its folders.
   fs::create_directories(fs::path(dir) / "other");
