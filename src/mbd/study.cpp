@@ -576,7 +576,15 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       const nlohmann::json summary = run_dem(in.setup, ro, &cosim);
       entry["restarted"] = summary["restarted"];
       entry["wall_seconds"] = summary["timing"]["wall_seconds"];
-      entry["simulated_s"] = summary["time"]["end_s"].get<double>() - summary["time"]["start_s"].get<double>();
+      // Since the motors started (a restarted run's own span is only part of it).
+      double motion_start = summary["time"]["start_s"].get<double>();
+      const nlohmann::json bodies = summary["results"].value("bodies", nlohmann::json::object());
+      const std::string& first_motor = in.vehicle.motors.front().body;
+      if (bodies.contains(first_motor) && bodies[first_motor].contains("motion_start_s") &&
+          bodies[first_motor]["motion_start_s"].is_number()) {
+        motion_start = bodies[first_motor]["motion_start_s"].get<double>();
+      }
+      entry["simulated_s"] = summary["time"]["end_s"].get<double>() - motion_start;
       if (summary.contains("bed")) entry["bed"] = summary["bed"];
       const nlohmann::json vehicle = summary.value("vehicle", nlohmann::json::object());
       if (summary["status"] == "completed" && vehicle.contains("velocity_m_s")) {

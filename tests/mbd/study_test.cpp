@@ -366,6 +366,20 @@ scale_speed_with_gravity = true
   EXPECT_EQ(comparison.rows.size(), 2u);
   const nlohmann::json written = nlohmann::json::parse(read_text((fs::path(s.output) / "study.json").string()));
   EXPECT_EQ(written["runs"].size(), 4u);
+
+  // --restart: every run has its checkpoint at the end, so each is only summarised again.
+  StudyOptions again = o;
+  again.run.restart = true;
+  const nlohmann::json second = run_study(s, again);
+  ASSERT_EQ(second["runs"].size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& r = second["runs"][i];
+    EXPECT_TRUE(r["restarted"].get<bool>());
+    EXPECT_EQ(r["status"], "ok");
+    EXPECT_EQ(r["simulated_s"], runs[i]["simulated_s"]);
+    EXPECT_EQ(r["vehicle"]["velocity_m_s"], runs[i]["vehicle"]["velocity_m_s"]);
+    EXPECT_EQ(r["vehicle"]["total_power_W"], runs[i]["vehicle"]["total_power_W"]);
+  }
 }
 
 TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
