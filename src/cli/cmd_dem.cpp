@@ -36,17 +36,17 @@ struct DemArgs {
 };
 
 // With [vehicle], its motors' bodies become co-simulated and `vehicle` receives it.
-DemSetup load_setup(const DemArgs& a, std::optional<VehicleSpec>* vehicle = nullptr) {
+DemSetup load_setup(const DemArgs& a, std::optional<CraftSpec>* vehicle = nullptr) {
   ConfigDocument doc = ConfigDocument::from_file(a.config);
   DemSetup s = read_dem_setup(doc, a.output);
-  std::optional<VehicleSpec> v = read_vehicle_section(doc, s);
+  std::optional<CraftSpec> v = read_vehicle_section(doc, s);
   if (vehicle) *vehicle = std::move(v);
   check_top_level(doc.root());
   return s;
 }
 
 int info(const DemArgs& a) {
-  std::optional<VehicleSpec> vehicle;
+  std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
   const auto& ts = s.time_step;
   fmt::print("config            {}\n", s.config_path);
@@ -139,7 +139,7 @@ void print_body_loads(const nlohmann::json& summary) {
 }
 
 int run(const DemArgs& a) {
-  std::optional<VehicleSpec> vehicle;
+  std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
   const auto cosim = make_vehicle_cosim(vehicle, s);
   const auto summary = run_dem(s, run_options(a), cosim.get());
@@ -175,7 +175,7 @@ struct SweepArgs {
 };
 
 int sweep(const SweepArgs& a) {
-  std::optional<VehicleSpec> vehicle;
+  std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a.dem, &vehicle);
   if (vehicle) {
     throw Error(fmt::format("{}: sweep turns a prescribed body; this config drives its bodies with [vehicle] motors, "

@@ -8,17 +8,17 @@
 
 namespace helica::cli {
 
-std::optional<VehicleSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup) {
+std::optional<CraftSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup) {
   if (auto vt = doc.root().table("vehicle")) return read_vehicle(*vt, setup, doc.directory());
   return std::nullopt;
 }
 
-std::unique_ptr<CoSimulator> make_vehicle_cosim(const std::optional<VehicleSpec>& vehicle, const DemSetup& setup) {
+std::unique_ptr<CoSimulator> make_vehicle_cosim(const std::optional<CraftSpec>& vehicle, const DemSetup& setup) {
   if (!vehicle) return nullptr;
   return std::make_unique<VehicleCoSimulator>(*vehicle, setup);
 }
 
-void print_vehicle_info(const VehicleSpec& v) {
+void print_vehicle_info(const CraftSpec& v) {
   fmt::print("vehicle: {} motor(s), craft mass {:.4g} kg, multibody step every {} DEM step(s), servo time constant "
              "{:.3g} s\n",
              v.motors.size(), v.craft_mass(), v.coupling_interval, v.servo_time_constant);

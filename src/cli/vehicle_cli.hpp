@@ -15,10 +15,10 @@
 namespace helica::cli {
 
 // [vehicle] when present (marking its motors' bodies co-simulated in `setup`), else nothing.
-std::optional<VehicleSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup);
+std::optional<CraftSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup);
 // The co-simulator for `helica run`, or null without a vehicle.
-std::unique_ptr<CoSimulator> make_vehicle_cosim(const std::optional<VehicleSpec>& vehicle, const DemSetup& setup);
-void print_vehicle_info(const VehicleSpec& vehicle);
+std::unique_ptr<CoSimulator> make_vehicle_cosim(const std::optional<CraftSpec>& vehicle, const DemSetup& setup);
+void print_vehicle_info(const CraftSpec& vehicle);
 void print_vehicle_results(const nlohmann::json& vehicle_summary);
 
 }  // namespace helica::cli

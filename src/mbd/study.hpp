@@ -51,7 +51,7 @@ StudySpec read_study_spec(const ConfigTable& study, const std::string& config_di
 struct StudyDesign {
   std::string name;    // the config file's stem; names the design's folder and table rows
   DemSetup setup;      // with the motors' bodies marked co-simulated
-  VehicleSpec vehicle;
+  CraftSpec vehicle;
   bool settle_speed_given = false;  // [bed] settle_speed is explicit (else it follows gravity)
   scaling::VehicleKind law_kind = scaling::VehicleKind::wheel;  // screws: HGSL, else GSL
   std::string law_note;  // why the law was chosen when the motors' bodies are not all one kind
@@ -106,7 +106,7 @@ std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravit
 // and settling, motor speeds (each keeping its config sign), output folder, time scaling.
 struct StudyRunInputs {
   DemSetup setup;
-  VehicleSpec vehicle;
+  CraftSpec vehicle;
 };
 StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& gravity, const StudyRun& run);
 

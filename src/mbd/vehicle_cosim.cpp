@@ -24,7 +24,7 @@ std::string inertial_box(const BoxMass& b) {
 
 }  // namespace
 
-std::string vehicle_mjcf(const VehicleSpec& spec, const DemSetup& setup) {
+std::string vehicle_mjcf(const CraftSpec& spec, const DemSetup& setup) {
   const double dt = setup.model.settings.time_step * spec.coupling_interval;
   std::string xml;
   xml += "<mujoco model=\"helica_vehicle\">\n";
@@ -73,7 +73,7 @@ std::string vehicle_mjcf(const VehicleSpec& spec, const DemSetup& setup) {
   return xml;
 }
 
-VehicleCoSimulator::VehicleCoSimulator(VehicleSpec spec, const DemSetup& setup)
+VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
     : spec_(std::move(spec)),
       system_(spec_.mjcf_file.empty() ? MujocoSystem::from_xml(vehicle_mjcf(spec_, setup), "generated vehicle")
                                       : MujocoSystem::from_file(spec_.mjcf_file)),

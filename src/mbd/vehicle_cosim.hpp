@@ -15,7 +15,7 @@ namespace helica {
 
 // The MJCF text of a generated vehicle (chassis with free joint, optional welded weight box,
 // one hinge child per motor placed at its body's initial pose), gravity and time step set.
-std::string vehicle_mjcf(const VehicleSpec& spec, const DemSetup& setup);
+std::string vehicle_mjcf(const CraftSpec& spec, const DemSetup& setup);
 
 // Coupling scheme (docs/mbd.md): at the start of each interval of k = coupling_interval DEM
 // steps the multibody pose and velocity of every motor body go to the DEM, whose geometry then
@@ -24,7 +24,7 @@ std::string vehicle_mjcf(const VehicleSpec& spec, const DemSetup& setup);
 // MuJoCo integrates the interval (one step of k dt) with the averaged loads.
 class VehicleCoSimulator final : public CoSimulator {
  public:
-  VehicleCoSimulator(VehicleSpec spec, const DemSetup& setup);
+  VehicleCoSimulator(CraftSpec spec, const DemSetup& setup);
 
   void start(DemWorld& world, double bed_surface_z) override;
   void restore(DemWorld& world, const std::string& saved_state) override;
@@ -36,7 +36,7 @@ class VehicleCoSimulator final : public CoSimulator {
   nlohmann::json summary(const std::string& series_path) const override;
   std::string name() const override { return "vehicle"; }
 
-  const VehicleSpec& spec() const { return spec_; }
+  const CraftSpec& spec() const { return spec_; }
   const MujocoSystem& system() const { return system_; }
   // Per motor, the servo torque applied over the last multibody step, N m (on the body).
   const std::vector<double>& motor_torques() const { return torque_; }
@@ -47,7 +47,7 @@ class VehicleCoSimulator final : public CoSimulator {
   void hand_poses(DemWorld& world);
   void servo_and_integrate();
 
-  VehicleSpec spec_;
+  CraftSpec spec_;
   MujocoSystem system_;
   double dem_time_step_ = 0;
   int chassis_ = -1;

@@ -24,7 +24,7 @@ Vec3 BoxMass::inertia() const {
   return mass / 12.0 * Vec3(s2.y() + s2.z(), s2.x() + s2.z(), s2.x() + s2.y());
 }
 
-double VehicleSpec::craft_mass() const {
+double CraftSpec::craft_mass() const {
   double m = chassis.mass + (weight_box ? weight_box->mass : 0.0);
   for (const auto& mo : motors) m += mo.mass.mass;
   for (const auto& a : attached) m += a.mass.mass;
@@ -62,8 +62,8 @@ BoxMass read_box(const ConfigTable& t, bool need_mass) {
 
 }  // namespace
 
-VehicleSpec read_vehicle(const ConfigTable& vt, DemSetup& setup, const std::string& config_dir) {
-  VehicleSpec v;
+CraftSpec read_vehicle(const ConfigTable& vt, DemSetup& setup, const std::string& config_dir) {
+  CraftSpec v;
   auto& bodies = setup.model.mesh_bodies;
   if (vt.has("mjcf")) {
     fs::path p = vt.require_string("mjcf");

@@ -49,7 +49,7 @@ struct BoxMass {
   Vec3 inertia() const;         // principal moments m (b^2 + c^2) / 12, ..., kg m^2
 };
 
-struct VehicleSpec {
+struct CraftSpec {
   std::string mjcf_file;        // user MJCF/URDF (absolute); empty: generated from the fields below
   double total_mass = 0;        // kg; > 0: the chassis mass is what makes the craft this heavy
   BoxMass chassis;              // generated model: the free body that carries the motors
@@ -72,6 +72,6 @@ struct VehicleSpec {
 // motors' mesh bodies as co-simulated in setup.model. Every key is checked; errors name file,
 // line and key (a motor naming no [[bodies]] entry, a part that also has [bodies.motion], a
 // craft mass below the parts' mass, an open mesh without an explicit mass, ...).
-VehicleSpec read_vehicle(const ConfigTable& vehicle, DemSetup& setup, const std::string& config_dir);
+CraftSpec read_vehicle(const ConfigTable& vehicle, DemSetup& setup, const std::string& config_dir);
 
 }  // namespace helica

@@ -61,7 +61,7 @@ progress_interval = 0
 
 struct Loaded {
   DemSetup setup;
-  VehicleSpec vehicle;
+  CraftSpec vehicle;
 };
 
 Loaded load(const std::string& text, const std::string& dir = ".") {
