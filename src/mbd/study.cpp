@@ -20,6 +20,7 @@
 #include "materials/gravity.hpp"
 #include "mbd/vehicle_cosim.hpp"
 #include "scaling/compare.hpp"
+#include "scaling/plot.hpp"
 
 namespace helica {
 
@@ -613,6 +614,36 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
     write_file_atomic((root / "scaling_comparison.csv").string(), comparison_table(result["scaling_comparison"]));
     write_json_atomic((root / "study.json").string(), result);
   }
+  // One predicted-against-simulated figure per design and other gravity (PNG + SVG).
+  nlohmann::json plots = nlohmann::json::array();
+  for (const auto& e : result["scaling_comparison"]["entries"]) {
+    if (!e.contains("rows") || e["rows"].empty()) continue;
+    std::vector<scaling::PlotPoint> points;
+    for (const auto& r : e["rows"]) {
+      const std::string label = fmt::format("{:.3g} rpm", number_at(r, "rpm"));
+      const double pp = number_at(r, "predicted_power_W"), ps = number_at(r, "simulated_power_W");
+      if (std::isfinite(pp) && std::isfinite(ps)) points.push_back({"power", "W", label, pp, ps});
+      const double vp = number_at(r, "predicted_velocity_m_s"), vs = number_at(r, "simulated_velocity_m_s");
+      if (std::isfinite(vp) && std::isfinite(vs)) points.push_back({"velocity", "m/s", label, vp, vs});
+    }
+    if (points.empty()) continue;
+    const std::string prefix =
+        (root / fmt::format("scaling_{}_{}", e["design"].get<std::string>(), e["gravity"].get<std::string>())).string();
+    try {
+      scaling::write_comparison_plot(prefix, points,
+                                     fmt::format("{} at {}: {} law from Earth runs vs simulated",
+                                                 e["design"].get<std::string>(), e["gravity"].get<std::string>(),
+                                                 e["law"].get<std::string>()));
+      plots.push_back(prefix + ".png");
+      if (!options.run.quiet) std::fprintf(stderr, "study: figure %s.png (and .svg)\n", prefix.c_str());
+    } catch (const Error& err) {
+      // A missing matplotlib costs the figure, not the study.
+      result["plot_note"] = err.what();
+      if (!options.run.quiet) std::fprintf(stderr, "study: no plot: %s\n", err.what());
+    }
+  }
+  result["plots"] = plots;
+  write_json_atomic((root / "study.json").string(), result);
   return result;
 }
 

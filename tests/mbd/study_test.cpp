@@ -305,6 +305,12 @@ scale_speed_with_gravity = true
   o.run.quiet = true;
   const nlohmann::json result = run_study(s, o);
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+  // The predicted-against-simulated figure of the lunar comparison, unless matplotlib is absent
+  // (then the study says why instead of failing).
+  if (!result.contains("plot_note")) {
+    ASSERT_EQ(result["plots"].size(), 1u);
+    EXPECT_TRUE(std::filesystem::exists(result["plots"][0].get<std::string>()));
+  }
 
   const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
   EXPECT_EQ(table.header, study_columns(1));
