@@ -267,6 +267,21 @@ position = [0.025, 0.02, )" + std::to_string(z) + R"(]
 )";
 }
 
+// The cube alone on a 1 g chassis, its centre 2 cm above the bed's target surface.
+std::string floating_cube_craft() {
+  return cube_part(0.04) + R"(
+[vehicle]
+steady_window = 0.05
+average_last = 0.05
+[vehicle.chassis]
+mass = 0.001
+size = [0.01, 0.01, 0.01]
+position = [0.025, 0.02, 0.04]
+[[vehicle.parts]]
+body = "box"
+)";
+}
+
 TEST(Vehicle, RestartOfACoupledRunContinuesBitIdentically) {
   // A free craft (the cube as a float, a spinning wheel beside it) dropping onto the bed:
   // MuJoCo's free joint, the servo integral and loads averaged over a coupling interval of 3
@@ -328,26 +343,7 @@ rpm = 30
 // The example 2 cm ABS cube (STL) fixed to a 1 g chassis, dropped from 1 cm above the bed.
 TEST(Vehicle, DroppedBoxComesToRestWhereTheBedCarriesItsWeight) {
   const std::string out = scratch_dir("box");
-  const std::string cube = std::string(HELICA_SOURCE_DIR) + "/examples/geometry/cube_20mm.stl";
-  const std::string part = R"(
-[[bodies]]
-name = "box"
-[bodies.mesh]
-file = ")" + cube + R"("
-scale = 0.001
-origin = [0.01, 0.01, 0.01]
-[bodies.pose]
-position = [0.025, 0.02, 0.04]
-[vehicle]
-steady_window = 0.05
-average_last = 0.05
-[vehicle.chassis]
-mass = 0.001
-size = [0.01, 0.01, 0.01]
-position = [0.025, 0.02, 0.04]
-[[vehicle.parts]]
-body = "box"
-)";
+  const std::string part = floating_cube_craft();
   Loaded l = load(bed_config("earth", part, out));
   VehicleCoSimulator cosim(l.vehicle, l.setup);
   RunOptions o;
@@ -470,17 +466,7 @@ rpm = 30
 // change the answer, checked by doubling d (and against no freezing at all). d = 5 mm (1.25
 // grains) is too small and fails this check (sinkage 1.5 instead of 2.2 mm); 10 mm passes.
 TEST(Vehicle, ActiveRegionDoublingLeavesTheRestingBoxUnchanged) {
-  const std::string part = cube_part(0.04) + R"(
-[vehicle]
-steady_window = 0.05
-average_last = 0.05
-[vehicle.chassis]
-mass = 0.001
-size = [0.01, 0.01, 0.01]
-position = [0.025, 0.02, 0.04]
-[[vehicle.parts]]
-body = "box"
-)";
+  const std::string part = floating_cube_craft();
   struct Result {
     double sink, fz;
     long long frozen;
@@ -527,6 +513,14 @@ TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
     return std::string("no error");
   };
   std::string t = kTwinScrews;
+  std::string negative = bed_config("earth", t, dir);
+  negative.replace(negative.find("threads = 1"), 11, "threads = 1\nactive_distance = -0.01");
+  try {
+    load(negative);
+    ADD_FAILURE() << "a negative active_distance was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("active_distance"), std::string::npos) << e.what();
+  }
   EXPECT_NE(error_of(t + "coupling_intervall = 2\n").find("coupling_intervall"), std::string::npos);
   std::string missing = kWheelOnBed;
   missing.replace(missing.find("body = \"wheel\""), 14, "body = \"whel\"");
