@@ -34,6 +34,17 @@ foreach(folder IN ITEMS dem s1 mbd)
     add_test(NAME example_${folder}_info_${stem} COMMAND helica info ${cfg})
   endforeach()
 endforeach()
+# Every vehicle config that drives a study of several designs ([study] designs = ...) plans it:
+# `helica study --dry-run` loads each design, its own speeds and the pairs, and runs nothing.
+file(GLOB example_mbd_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/mbd/*.toml)
+foreach(cfg IN LISTS example_mbd_configs)
+  file(STRINGS ${cfg} study_designs REGEX "^designs = ")
+  if(study_designs)
+    get_filename_component(stem ${cfg} NAME_WE)
+    add_test(NAME example_mbd_study_plan_${stem} COMMAND helica study ${cfg} --dry-run)
+    set_tests_properties(example_mbd_study_plan_${stem} PROPERTIES LABELS examples)
+  endif()
+endforeach()
 set(tiny_out ${PROJECT_BINARY_DIR}/test_scratch/example_tiny)
 add_test(NAME example_dem_tiny_run
   COMMAND helica run ${PROJECT_SOURCE_DIR}/examples/dem/glass_beads_tiny.toml --output ${tiny_out} --quiet --rebuild-bed)
@@ -50,6 +61,11 @@ add_test(NAME example_mbd_s2_ci_restart
 set_tests_properties(example_mbd_s2_ci_run example_mbd_s2_ci_restart PROPERTIES
   ENVIRONMENT "OMP_WAIT_POLICY=passive" LABELS examples)
 set_tests_properties(example_mbd_s2_ci_restart PROPERTIES DEPENDS example_mbd_s2_ci_run)
+# The restarted CI run's time-series figure (vehicle_series.png/.svg; skipped without matplotlib).
+add_test(NAME example_mbd_s2_ci_figure
+  COMMAND ${CMAKE_COMMAND} -DRUN_DIR=${s2_ci_out} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_vehicle_figure.cmake)
+set_tests_properties(example_mbd_s2_ci_figure PROPERTIES DEPENDS example_mbd_s2_ci_restart LABELS examples
+  SKIP_REGULAR_EXPRESSION "SKIP: no python3 with matplotlib")
 file(GLOB example_rft_configs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/rft/*.toml)
 foreach(cfg IN LISTS example_rft_configs)
   get_filename_component(stem ${cfg} NAME_WE)

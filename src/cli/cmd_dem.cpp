@@ -3,6 +3,7 @@
 // `bench` (LAMMPS-data benchmark).
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 #include <string>
@@ -19,6 +20,7 @@
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
 #include "cli/vehicle_cli.hpp"
+#include "mbd/vehicle_plot.hpp"
 
 namespace helica::cli {
 
@@ -142,7 +144,11 @@ int run(const DemArgs& a) {
   std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
   const auto cosim = make_vehicle_cosim(vehicle, s);
-  const auto summary = run_dem(s, run_options(a), cosim.get());
+  auto summary = run_dem(s, run_options(a), cosim.get());
+  // The vehicle's time-series figure; a missing matplotlib costs the figure, not the run.
+  const std::string figure_note = add_vehicle_figure(
+      summary, s.output.directory, fmt::format("helica run {}", std::filesystem::path(s.config_path).filename().string()));
+  if (!figure_note.empty()) std::fprintf(stderr, "helica: warning: no vehicle figure: %s\n", figure_note.c_str());
   const auto& t = summary["timing"];
   const auto& r = summary["results"];
   fmt::print("run {} ({})\n", s.config_path, summary["status"].get<std::string>());
@@ -161,6 +167,9 @@ int run(const DemArgs& a) {
   }
   print_body_loads(summary);
   if (summary.contains("vehicle")) print_vehicle_results(summary["vehicle"]);
+  if (summary.contains("vehicle") && summary["vehicle"].contains("figures")) {
+    fmt::print("  figure {} (and .svg)\n", summary["vehicle"]["figures"][0].get<std::string>());
+  }
   if (summary["status"] == "stopped") {
     fmt::print("  stopped early (--stop-after); continue with --restart\n");
   }
@@ -228,6 +237,7 @@ struct BenchArgs {
   int threads = 1;
   double skin = 2e-4, dt = 5e-6;
   std::string rolling = "constant_torque";
+  std::string kernel = "fast";
 };
 
 // The reference bed of ../shared/bench: walls at x = 0, xhi, y = 0, yhi, z = 0 (top open),
@@ -248,6 +258,7 @@ int bench(const BenchArgs& a) {
     m.settings.skin = a.skin;
     m.settings.threads = a.threads;
     m.settings.rolling = a.rolling == "none" ? RollingModel::none : RollingModel::constant_torque;
+    m.settings.kernel = a.kernel == "reference" ? ForceKernel::reference : ForceKernel::fast;
     m.settings.domain_lo = d.box_lo - Vec3::Constant(0.1);
     m.settings.domain_hi = d.box_hi + Vec3::Constant(1.0);
     ContainerSpec box;
@@ -348,7 +359,10 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     sub->add_option("--threads", a->threads, "OpenMP threads")->check(CLI::Range(1, 1024));
     sub->add_option("--skin", a->skin, "neighbour skin, m");
     sub->add_option("--dt", a->dt, "time step, s");
-    sub->add_option("--rolling", a->rolling, "rolling model: constant_torque or none");
+    sub->add_option("--rolling", a->rolling, "rolling model: constant_torque or none")
+        ->check(CLI::IsMember({"constant_torque", "none"}));
+    sub->add_option("--kernel", a->kernel, "force kernel: fast (default) or reference (the per-pair-buffer path)")
+        ->check(CLI::IsMember({"fast", "reference"}));
     commands.add(sub, [a] { return bench(*a); });
   }
 }

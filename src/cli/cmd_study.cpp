@@ -38,11 +38,29 @@ void print_plan(const Study& study, const StudyPlan& plan) {
   fmt::print("  speeds at Earth gravity: {} rpm; {}scaled with sqrt(g / {:g}); times {}scaled with sqrt({:g} / g)\n",
              fmt::join(plan.rpm, ", "), study.spec.scale_speed_with_gravity ? "" : "not ", kStudyEarthGravity,
              study.spec.scale_time_with_gravity ? "" : "not ", kStudyEarthGravity);
-  for (const auto& d : study.designs) {
+  for (std::size_t i = 0; i < study.designs.size(); ++i) {
+    const StudyDesign& d = study.designs[i];
     fmt::print("  design {} ({}, {} motor(s), craft {:.4g} kg, law {}){}\n", d.name, d.setup.config_path,
                d.vehicle.motors.size(), d.vehicle.craft_mass(),
                d.law_kind == scaling::VehicleKind::screw ? "HGSL" : "GSL", d.law_note.empty() ? "" : ": " + d.law_note);
+    if (study.spec.per_design_rpm) fmt::print("    its own speeds: {} rpm\n", fmt::join(plan.design_rpm[i], ", "));
     for (const auto& g : plan.gravities) fmt::print("    bed at {:<8} {}\n", g.label, study_bed_file(d, g));
+  }
+  const auto designs = study_pair_designs(study, plan);
+  for (const auto& pair : study.spec.pairs) {
+    const auto find = [&](const std::string& n) {
+      return *std::find_if(designs.begin(), designs.end(), [&](const StudyPairDesign& d) { return d.name == n; });
+    };
+    const StudyPairDesign b = find(pair.base), c = find(pair.companion);
+    if (b.kind != c.kind || !(b.length > 0) || !(c.length > 0)) {
+      fmt::print("  pair {} -> {}: not comparable (different kinds of vehicle)\n", pair.base, pair.companion);
+      continue;
+    }
+    const scaling::LawFactors f = study_pair_law(b, c);
+    fmt::print("  pair {} -> {}: fixed-gravity {} with size x{:.4g}, mass x{:.4g}: speed x{:.4g}, power x{:.4g}, "
+               "velocity x{:.4g}\n",
+               pair.base, pair.companion, b.kind == scaling::VehicleKind::screw ? "HGSL" : "GSL", c.length / b.length,
+               c.mass / b.mass, f.speed, f.power, f.velocity);
   }
   std::size_t width = 6;
   for (const auto& d : study.designs) width = std::max(width, d.name.size());
@@ -94,6 +112,34 @@ void print_results(const nlohmann::json& result) {
                  number_or_nan(r, "simulated_power_W"), 100 * number_or_nan(r, "power_error"),
                  number_or_nan(r, "predicted_velocity_m_s"), number_or_nan(r, "simulated_velocity_m_s"),
                  100 * number_or_nan(r, "velocity_error"), r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
+    }
+    if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
+  }
+  if (!result.contains("design_comparison")) return;
+  fmt::print("design pairs, fixed-gravity law from the base's runs against the companion's -> {}\n",
+             result["design_comparison_table"].get<std::string>());
+  for (const auto& e : result["design_comparison"]["entries"]) {
+    fmt::print("  {} -> {} at {}", e["base"].get<std::string>(), e["companion"].get<std::string>(),
+               e["gravity"].get<std::string>());
+    if (e.contains("law_factors")) {
+      const auto& f = e["law_factors"];
+      fmt::print(", {}: speed x{:.4g}, power x{:.4g}, velocity x{:.4g}", e["law"].get<std::string>(),
+                 f["speed"].get<double>(), f["power"].get<double>(), f["velocity"].get<double>());
+    }
+    fmt::print("\n");
+    if (e.contains("note")) {
+      fmt::print("    {}\n", e["note"].get<std::string>());
+      continue;
+    }
+    fmt::print("    {:<8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}\n", "motor", "base rpm", "rpm", "P base W",
+               "P comp W", "P ratio", "P err", "V ratio", "V err");
+    for (const auto& r : e["rows"]) {
+      fmt::print("    {:<8} {:>8.4g} {:>8.4g} {:>10.4g} {:>10.4g} {:>8.4g} {:>7.1f}% {:>8.4g} {:>7.1f}%{}\n",
+                 r["motor"].get<std::string>(), number_or_nan(r, "base_rpm"), number_or_nan(r, "companion_rpm"),
+                 number_or_nan(r, "base_power_W"), number_or_nan(r, "companion_power_W"),
+                 number_or_nan(r, "power_ratio"), 100 * number_or_nan(r, "power_error"),
+                 number_or_nan(r, "velocity_ratio"), 100 * number_or_nan(r, "velocity_error"),
+                 r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
   }

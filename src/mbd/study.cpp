@@ -19,6 +19,7 @@
 #include "io/summary.hpp"
 #include "materials/gravity.hpp"
 #include "mbd/vehicle_cosim.hpp"
+#include "mbd/vehicle_plot.hpp"
 #include "scaling/compare.hpp"
 #include "scaling/plot.hpp"
 
@@ -210,11 +211,41 @@ std::vector<StudyPoint> finished_points(const nlohmann::json& runs) {
   for (const auto& run : runs) {
     if (run["status"] != "ok") continue;
     const auto& v = run["vehicle"];
-    points.push_back({run["design"].get<std::string>(), run["gravity"].get<std::string>(),
-                      run["gravity_m_s2"].get<double>(), run["rpm"].get<double>(), number_at(v, "total_power_W"),
-                      number_at(v, "velocity_m_s"), v.value("steady", false)});
+    StudyPoint p{run["design"].get<std::string>(), run["gravity"].get<std::string>(),
+                 run["gravity_m_s2"].get<double>(), run["rpm"].get<double>(), number_at(v, "total_power_W"),
+                 number_at(v, "velocity_m_s"), v.value("steady", false), {}};
+    for (const auto& m : v.value("motors", nlohmann::json::array())) p.motor_power_W.push_back(number_at(m, "power_W"));
+    points.push_back(p);
   }
   return points;
+}
+
+// The runs of some points as scaling::compare takes them; `motor` >= 0 takes that motor's
+// power instead of the total.
+std::vector<scaling::Run> scaling_runs(const std::vector<StudyPoint>& points, int motor = -1) {
+  std::vector<scaling::Run> runs;
+  for (const auto& p : points) {
+    const double power = motor < 0 ? p.power_W
+                         : static_cast<std::size_t>(motor) < p.motor_power_W.size()
+                             ? p.motor_power_W[static_cast<std::size_t>(motor)]
+                             : std::nan("");
+    runs.push_back({p.design, scaling::rpm_to_rad_s(p.rpm), power, p.velocity_m_s, "",
+                    fmt::format("{} at {}, {:g} rpm", p.design, p.gravity_label, p.rpm)});
+  }
+  return runs;
+}
+
+bool all_steady(const std::vector<StudyPoint>& a, const std::vector<StudyPoint>& b) {
+  const auto steady = [](const StudyPoint& p) { return p.steady; };
+  return std::all_of(a.begin(), a.end(), steady) && std::all_of(b.begin(), b.end(), steady);
+}
+
+std::vector<StudyPoint> points_of(const std::vector<StudyPoint>& points, const std::string& design, double gravity) {
+  std::vector<StudyPoint> out;
+  for (const auto& p : points) {
+    if (p.design == design && same_gravity(p.gravity, gravity)) out.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace
@@ -274,6 +305,13 @@ StudySpec read_study_spec(const ConfigTable& t, const std::string& config_dir, d
     if (!fs::exists(p)) t.fail("designs", fmt::format("design config '{}' does not exist", p.string()));
     s.designs.push_back(fs::absolute(p).lexically_normal().string());
   }
+  s.per_design_rpm = t.get_bool("per_design_rpm", false);
+  for (const ConfigTable& pt : t.table_array("pairs")) {
+    StudySpec::Pair pair{pt.require_string("base"), pt.require_string("companion"), pt.where("companion")};
+    if (pair.base == pair.companion) pt.fail("companion", fmt::format("'{}' is the base itself", pair.base));
+    pt.finish();
+    s.pairs.push_back(pair);
+  }
   t.finish();
   return s;
 }
@@ -298,8 +336,19 @@ Study load_study(const std::string& config_path, const std::string& output_overr
     // No [study]: speeds must come from the command line; the gravity is the config's.
     study.spec = read_study_spec(ConfigDocument::from_string("", config_path).root(), doc.directory(), g);
   }
+  if (study.spec.per_design_rpm) study.designs.front().own_rpm = study.spec.rpm;
   for (const std::string& path : study.spec.designs) {
-    StudyDesign d = load_study_design(path);
+    const ConfigDocument design_doc = ConfigDocument::from_file(path);
+    StudyDesign d = design_from(design_doc);
+    if (study.spec.per_design_rpm) {
+      // The design's own [study] rpm; the rest of its [study] is checked but not used.
+      const auto st = design_doc.root().table("study");
+      if (!st || !st->has("rpm")) {
+        throw Error(fmt::format("{}: [study] per_design_rpm = true, but design {} has no [study] rpm = [...] "
+                                "(its own speeds)", study.config_path, path));
+      }
+      d.own_rpm = read_study_spec(*st, design_doc.directory(), d.setup.model.settings.gravity.norm()).rpm;
+    }
     for (const auto& other : study.designs) {
       if (other.name == d.name) {
         throw Error(fmt::format("{}: [study] designs: '{}' and '{}' are both named '{}' (designs are named by their "
@@ -308,6 +357,16 @@ Study load_study(const std::string& config_path, const std::string& output_overr
       }
     }
     study.designs.push_back(std::move(d));
+  }
+  for (const auto& pair : study.spec.pairs) {
+    std::vector<std::string> names;
+    for (const auto& d : study.designs) names.push_back(d.name);
+    for (const std::string& n : {pair.base, pair.companion}) {
+      if (std::find(names.begin(), names.end(), n) != names.end()) continue;
+      const std::string hint = closest_match(n, names);
+      throw Error(fmt::format("{}: [[study.pairs]] names no design '{}'{} (designs: {})", pair.where, n,
+                              hint.empty() ? "" : fmt::format(", did you mean '{}'?", hint), fmt::join(names, ", ")));
+    }
   }
   return study;
 }
@@ -328,6 +387,10 @@ StudyPlan plan_study(const Study& study, const StudyOptions& options) {
   if (const std::string problem = speed_problem(plan.rpm); !problem.empty()) {
     throw Error(fmt::format("{}: {}", study.config_path, problem));
   }
+  // --rpm replaces every design's list; per_design_rpm gives each design its own.
+  for (const auto& d : study.designs) {
+    plan.design_rpm.push_back(options.rpm.empty() && study.spec.per_design_rpm ? d.own_rpm : plan.rpm);
+  }
   if (plan.gravities.empty()) throw Error(fmt::format("{}: no gravity to study", study.config_path));
   if (const std::string problem = gravity_problem(plan.gravities); !problem.empty()) {
     throw Error(fmt::format("{}: {}", study.config_path, problem));
@@ -345,8 +408,9 @@ StudyPlan plan_study(const Study& study, const StudyOptions& options) {
       const StudyGravity& gravity = plan.gravities[g];
       const double speed_factor = spec.scale_speed_with_gravity ? std::sqrt(gravity.magnitude / kStudyEarthGravity) : 1;
       const double time_factor = spec.scale_time_with_gravity ? std::sqrt(kStudyEarthGravity / gravity.magnitude) : 1;
+      const std::vector<double>& earth_rpm = plan.design_rpm[d];
       std::vector<double> speeds;
-      for (double rpm : plan.rpm) speeds.push_back(rpm * speed_factor);
+      for (double rpm : earth_rpm) speeds.push_back(rpm * speed_factor);
       if (const std::string problem = speed_problem(speeds); !problem.empty()) {
         throw Error(fmt::format("{}: {} at {}: {}", study.config_path, design.name, gravity.label, problem));
       }
@@ -354,7 +418,7 @@ StudyPlan plan_study(const Study& study, const StudyOptions& options) {
         StudyRun run;
         run.design = d;
         run.gravity = g;
-        run.earth_rpm = plan.rpm[i];
+        run.earth_rpm = earth_rpm[i];
         run.rpm = speeds[i];
         run.time_factor = time_factor;
         run.duration = earth_duration * time_factor;
@@ -416,7 +480,8 @@ const std::vector<std::string>& scaling_comparison_columns() {
 
 nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
                                         const std::vector<StudyGravity>& gravities,
-                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs) {
+                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
+                                        const std::vector<std::vector<double>>& design_rpm) {
   nlohmann::json out{{"entries", nlohmann::json::array()}, {"notes", nlohmann::json::array()}};
   const bool earth_planned =
       std::any_of(gravities.begin(), gravities.end(), [](const StudyGravity& g) { return is_earth(g.magnitude); });
@@ -431,17 +496,13 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
                                        "predicts from: add \"earth\" to [study] gravity", kStudyEarthGravity));
     return out;
   }
-  for (const auto& [name, kind] : designs) {
-    std::vector<StudyPoint> earth;
-    for (const auto& p : points) {
-      if (p.design == name && is_earth(p.gravity)) earth.push_back(p);
-    }
+  for (std::size_t k = 0; k < designs.size(); ++k) {
+    const auto& [name, kind] = designs[k];
+    const std::vector<double>& own_rpm = k < design_rpm.size() ? design_rpm[k] : earth_rpm;
+    const std::vector<StudyPoint> earth = points_of(points, name, kStudyEarthGravity);
     for (const StudyGravity& g : gravities) {
       if (is_earth(g.magnitude)) continue;
-      std::vector<StudyPoint> other;
-      for (const auto& p : points) {
-        if (p.design == name && same_gravity(p.gravity, g.magnitude)) other.push_back(p);
-      }
+      const std::vector<StudyPoint> other = points_of(points, name, g.magnitude);
       const double q = g.magnitude / kStudyEarthGravity;
       const bool screw = kind == scaling::VehicleKind::screw;
       const scaling::LawFactors law = screw ? scaling::hgsl(1, 1, q) : scaling::gsl(1, 1, q);
@@ -468,24 +529,15 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
       base.kind = kind;
       base.name = name;
       base.gravity = kStudyEarthGravity;
-      base.omega = scaling::rpm_to_rad_s(earth_rpm);
-      const auto runs_of = [&](const std::vector<StudyPoint>& pts) {
-        std::vector<scaling::Run> runs;
-        for (const auto& p : pts) {
-          runs.push_back({p.design, scaling::rpm_to_rad_s(p.rpm), p.power_W, p.velocity_m_s, "",
-                          fmt::format("{} at {}, {:g} rpm", p.design, p.gravity_label, p.rpm)});
-        }
-        return runs;
-      };
-      const bool steady = std::all_of(earth.begin(), earth.end(), [](const StudyPoint& p) { return p.steady; }) &&
-                          std::all_of(other.begin(), other.end(), [](const StudyPoint& p) { return p.steady; });
+      base.omega = scaling::rpm_to_rad_s(own_rpm);
+      const bool steady = all_steady(earth, other);
       try {
         const scaling::Comparison c =
-            scaling::compare(base, scaling::Scalars{1.0, 1.0, q}, runs_of(earth), runs_of(other));
+            scaling::compare(base, scaling::Scalars{1.0, 1.0, q}, scaling_runs(earth), scaling_runs(other));
         for (std::size_t i = 0; i < c.rows.size(); ++i) {
           const scaling::ComparisonRow& r = c.rows[i];
           // Rows follow the base design's speeds, which are earth_rpm (kept exact, not via rad/s).
-          e["rows"].push_back({{"earth_rpm", earth_rpm[i]},
+          e["rows"].push_back({{"earth_rpm", own_rpm[i]},
                                {"rpm", scaling::rad_s_to_rpm(r.p.target_omega)},
                                {"earth_power_W", r.p.base_power},
                                {"predicted_power_W", r.p.predicted_power},
@@ -512,6 +564,167 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
   return out;
 }
 
+const std::vector<std::string>& design_comparison_columns() {
+  static const std::vector<std::string> columns = {
+      "base",          "companion",         "gravity",          "gravity_m_s2",      "law",
+      "size_scalar",   "mass_scalar",       "motor",            "base_motor",        "companion_motor",
+      "base_rpm",      "companion_rpm",     "base_power_W",     "companion_power_W", "power_ratio",
+      "law_power_ratio", "power_error",     "base_velocity_m_s", "companion_velocity_m_s", "velocity_ratio",
+      "law_velocity_ratio", "velocity_error", "extrapolated",   "steady"};
+  return columns;
+}
+
+nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
+                                       const std::vector<StudyPairDesign>& designs,
+                                       const std::vector<StudySpec::Pair>& pairs) {
+  nlohmann::json out{{"entries", nlohmann::json::array()}};
+  const auto find = [&](const std::string& name) -> const StudyPairDesign* {
+    for (const auto& d : designs) {
+      if (d.name == name) return &d;
+    }
+    return nullptr;
+  };
+  for (const auto& pair : pairs) {
+    const StudyPairDesign* b = find(pair.base);
+    const StudyPairDesign* c = find(pair.companion);
+    for (const StudyGravity& g : gravities) {
+      nlohmann::json e{{"base", pair.base}, {"companion", pair.companion}, {"gravity", g.label},
+                       {"gravity_m_s2", g.magnitude}, {"rows", nlohmann::json::array()}};
+      if (!b || !c) {
+        e["note"] = "not compared: the pair names a design the study does not have";
+        out["entries"].push_back(e);
+        continue;
+      }
+      if (b->kind != c->kind || !(b->length > 0) || !(c->length > 0) || !(b->mass > 0) || !(c->mass > 0)) {
+        e["note"] = fmt::format("not compared: {} and {} are not both wheel or both screw vehicles with a rim "
+                                "radius or pitch and a craft mass", pair.base, pair.companion);
+        out["entries"].push_back(e);
+        continue;
+      }
+      const bool screw = b->kind == scaling::VehicleKind::screw;
+      const scaling::Scalars sc{c->length / b->length, c->mass / b->mass, 1.0};
+      const scaling::LawFactors law = study_pair_law(*b, *c);
+      e["law"] = screw ? "HGSL" : "GSL";
+      e["scalars"] = screw ? nlohmann::json{{"a", sc.size}, {"b", sc.mass}} : nlohmann::json{{"r", sc.size}, {"s", sc.mass}};
+      e["law_factors"] = {{"speed", law.speed}, {"power", law.power}, {"velocity", law.velocity}};
+      const std::vector<StudyPoint> pb = points_of(points, pair.base, g.magnitude);
+      const std::vector<StudyPoint> pc = points_of(points, pair.companion, g.magnitude);
+      if (distinct_speeds(pb) < 2 || distinct_speeds(pc) < 2) {
+        e["note"] = fmt::format(
+            "not compared: the law is applied through linear fits of power and velocity against speed, which need "
+            "finished runs at two or more speeds of each design; at {} there are {} of {} and {} of {}", g.label,
+            distinct_speeds(pb), pair.base, distinct_speeds(pc), pair.companion);
+        out["entries"].push_back(e);
+        continue;
+      }
+      scaling::Design base;
+      base.kind = b->kind;
+      base.name = pair.base;
+      base.gravity = g.magnitude;  // base.omega empty: the law is evaluated at the base's speeds run
+      const bool steady = all_steady(pb, pc);
+      const int motors = static_cast<int>(std::min(b->motors.size(), c->motors.size()));
+      try {
+        for (int m = -1; m < motors; ++m) {
+          const scaling::Comparison cmp = scaling::compare(base, sc, scaling_runs(pb, m), scaling_runs(pc, m));
+          for (const scaling::ComparisonRow& r : cmp.rows) {
+            const bool total = m < 0;
+            const std::size_t mi = static_cast<std::size_t>(std::max(m, 0));
+            e["rows"].push_back(
+                {{"motor", total ? std::string("total") : fmt::format("motor{}", m + 1)},
+                 {"base_motor", total ? std::string() : b->motors[mi]},
+                 {"companion_motor", total ? std::string() : c->motors[mi]},
+                 {"base_rpm", scaling::rad_s_to_rpm(r.p.base_omega)},
+                 {"companion_rpm", scaling::rad_s_to_rpm(r.p.target_omega)},
+                 {"base_power_W", r.p.base_power},
+                 {"companion_power_W", r.actual_power},
+                 {"power_ratio", r.power_ratio},
+                 {"law_power_ratio", law.power},
+                 {"power_error", r.power_error},
+                 {"base_velocity_m_s", total ? r.p.base_velocity : std::nan("")},
+                 {"companion_velocity_m_s", total ? r.actual_velocity : std::nan("")},
+                 {"velocity_ratio", total ? r.velocity_ratio : std::nan("")},
+                 {"law_velocity_ratio", law.velocity},
+                 {"velocity_error", total ? r.velocity_error : std::nan("")},
+                 {"extrapolated", r.p.base_extrapolated || r.companion_extrapolated},
+                 {"steady", steady}});
+          }
+          if (m < 0) {
+            e["mean_abs_power_error"] = cmp.mean_abs_power_error;
+            e["mean_abs_velocity_error"] = cmp.mean_abs_velocity_error;
+          }
+        }
+        if (!steady) e["warning"] = "some of the runs compared did not reach steady state: for information only";
+      } catch (const Error& err) {
+        e["rows"] = nlohmann::json::array();
+        e["note"] = fmt::format("not compared: {}", err.what());
+      }
+      out["entries"].push_back(e);
+    }
+  }
+  return out;
+}
+
+namespace {
+
+std::string design_comparison_table(const nlohmann::json& comparison) {
+  std::string text =
+      "# helica study: the fixed-gravity scaling law from each base design's runs against its companion's (linear "
+      "fits against speed, the companion's evaluated at the law's speeds); power_error = (power_ratio - "
+      "law_power_ratio) / law_power_ratio; rows per motor compare motor i of both designs\n";
+  for (const auto& e : comparison["entries"]) {
+    if (e.contains("note")) {
+      text += fmt::format("# {} -> {} at {}: {}\n", e["base"].get<std::string>(), e["companion"].get<std::string>(),
+                          e["gravity"].get<std::string>(), e["note"].get<std::string>());
+    }
+  }
+  text += fmt::format("{}\n", fmt::join(design_comparison_columns(), ","));
+  for (const auto& e : comparison["entries"]) {
+    if (e.contains("note")) continue;
+    const auto& sc = e["scalars"];
+    const bool screw = e["law"] == "HGSL";
+    for (const auto& r : e["rows"]) {
+      std::vector<std::string> cells = {e["base"].get<std::string>(), e["companion"].get<std::string>(),
+                                        e["gravity"].get<std::string>(), number_cell(e["gravity_m_s2"].get<double>()),
+                                        e["law"].get<std::string>(),
+                                        number_cell(sc[screw ? "a" : "r"].get<double>()),
+                                        number_cell(sc[screw ? "b" : "s"].get<double>()),
+                                        r["motor"].get<std::string>(), r["base_motor"].get<std::string>(),
+                                        r["companion_motor"].get<std::string>()};
+      for (const char* key : {"base_rpm", "companion_rpm", "base_power_W", "companion_power_W", "power_ratio",
+                              "law_power_ratio", "power_error", "base_velocity_m_s", "companion_velocity_m_s",
+                              "velocity_ratio", "law_velocity_ratio", "velocity_error"}) {
+        cells.push_back(number_cell(number_at(r, key)));
+      }
+      cells.push_back(r["extrapolated"].get<bool>() ? "1" : "0");
+      cells.push_back(r["steady"].get<bool>() ? "1" : "0");
+      text += fmt::format("{}\n", fmt::join(cells, ","));
+    }
+  }
+  return text;
+}
+
+}  // namespace
+
+std::vector<StudyPairDesign> study_pair_designs(const Study& study, const StudyPlan& plan) {
+  std::vector<StudyPairDesign> out;
+  for (std::size_t i = 0; i < study.designs.size(); ++i) {
+    const StudyDesign& d = study.designs[i];
+    StudyPairDesign p{d.name, d.law_kind, 0.0, d.vehicle.craft_mass(), plan.design_rpm[i], {}};
+    const auto& body = d.setup.model.mesh_bodies[d.vehicle.motors.front().mesh_body];
+    p.length = body.shape_kind == "screw" ? body.pitch : body.shape_kind == "wheel" ? body.rim_radius : 0.0;
+    if (body.shape_kind == "screw" && d.law_kind != scaling::VehicleKind::screw) p.length = 0;
+    for (const auto& m : d.vehicle.motors) p.motors.push_back(m.body);
+    out.push_back(p);
+  }
+  return out;
+}
+
+scaling::LawFactors study_pair_law(const StudyPairDesign& base, const StudyPairDesign& companion) {
+  const double size = companion.length / base.length, mass = companion.mass / base.mass;
+  return base.kind == scaling::VehicleKind::screw ? scaling::hgsl_fixed_gravity(size, mass)
+                                                  : scaling::gsl_fixed_gravity(size, mass);
+}
+
 nlohmann::json run_study(const Study& study, const StudyOptions& options) {
   const StudyPlan plan = plan_study(study, options);
   const fs::path root(study.output);
@@ -531,6 +744,7 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
     nlohmann::json beds = nlohmann::json::object();
     for (const auto& g : plan.gravities) beds[g.label] = study_bed_file(d, g);
     dj["bed_files"] = beds;
+    dj["earth_rpm"] = plan.design_rpm[designs.size()];
     designs.push_back(dj);
     kinds.emplace_back(d.name, d.law_kind);
   }
@@ -541,6 +755,7 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
                         {"config_hash", study.config_hash},
                         {"output", root.string()},
                         {"earth_rpm", plan.rpm},
+                        {"per_design_rpm", study.spec.per_design_rpm},
                         {"gravities", gravities},
                         {"earth_gravity_m_s2", kStudyEarthGravity},
                         {"scale_speed_with_gravity", study.spec.scale_speed_with_gravity},
@@ -549,6 +764,8 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
                         {"columns", study_columns(most_motors(study))},
                         {"table", (root / "study.csv").string()},
                         {"comparison_table", (root / "scaling_comparison.csv").string()},
+                        {"design_comparison_table",
+                         study.spec.pairs.empty() ? std::string() : (root / "design_comparison.csv").string()},
                         {"runs", nlohmann::json::array()}};
   std::set<std::string> rebuilt_beds;
   std::size_t failed = 0;
@@ -574,7 +791,13 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       for (const auto& m : in.vehicle.motors) motor_rpm.push_back(m.rpm);
       entry["motor_rpm"] = motor_rpm;
       VehicleCoSimulator cosim(in.vehicle, in.setup);
-      const nlohmann::json summary = run_dem(in.setup, ro, &cosim);
+      nlohmann::json summary = run_dem(in.setup, ro, &cosim);
+      // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
+      // matplotlib costs the figure, not the run.
+      const std::string figure_note = add_vehicle_figure(
+          summary, run.folder, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name, gravity.label,
+                                           gravity.magnitude, run.rpm));
+      if (!figure_note.empty() && !ro.quiet) std::fprintf(stderr, "study: no run figure: %s\n", figure_note.c_str());
       entry["restarted"] = summary["restarted"];
       entry["wall_seconds"] = summary["timing"]["wall_seconds"];
       // Since the motors started (a restarted run's own span is only part of it).
@@ -608,38 +831,64 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
     }
     result["runs"].push_back(entry);
     result["failed_runs"] = failed;
-    result["scaling_comparison"] = study_scaling_comparison(finished_points(result["runs"]), plan.rpm,
-                                                            plan.gravities, kinds);
+    const std::vector<StudyPoint> points = finished_points(result["runs"]);
+    result["scaling_comparison"] = study_scaling_comparison(points, plan.rpm, plan.gravities, kinds, plan.design_rpm);
     write_file_atomic((root / "study.csv").string(), study_table(study, result));
     write_file_atomic((root / "scaling_comparison.csv").string(), comparison_table(result["scaling_comparison"]));
+    if (!study.spec.pairs.empty()) {
+      result["design_comparison"] =
+          study_design_comparison(points, plan.gravities, study_pair_designs(study, plan), study.spec.pairs);
+      write_file_atomic((root / "design_comparison.csv").string(), design_comparison_table(result["design_comparison"]));
+    }
     write_json_atomic((root / "study.json").string(), result);
   }
-  // One predicted-against-simulated figure per design and other gravity (PNG + SVG).
+  // One predicted-against-simulated figure per design and other gravity, and per design pair
+  // and gravity (PNG + SVG).
   nlohmann::json plots = nlohmann::json::array();
-  for (const auto& e : result["scaling_comparison"]["entries"]) {
-    if (!e.contains("rows") || e["rows"].empty()) continue;
+  const auto plot = [&](const nlohmann::json& rows, const char* rpm_key, const char* pred_power, const char* sim_power,
+                        const char* pred_velocity, const char* sim_velocity, const std::string& name,
+                        const std::string& title) {
     std::vector<scaling::PlotPoint> points;
-    for (const auto& r : e["rows"]) {
-      const std::string label = fmt::format("{:.3g} rpm", number_at(r, "rpm"));
-      const double pp = number_at(r, "predicted_power_W"), ps = number_at(r, "simulated_power_W");
+    for (const auto& r : rows) {
+      if (r.contains("motor") && r["motor"] != "total") continue;
+      const std::string label = fmt::format("{:.3g} rpm", number_at(r, rpm_key));
+      const double pp = number_at(r, pred_power), ps = number_at(r, sim_power);
       if (std::isfinite(pp) && std::isfinite(ps)) points.push_back({"power", "W", label, pp, ps});
-      const double vp = number_at(r, "predicted_velocity_m_s"), vs = number_at(r, "simulated_velocity_m_s");
+      const double vp = number_at(r, pred_velocity), vs = number_at(r, sim_velocity);
       if (std::isfinite(vp) && std::isfinite(vs)) points.push_back({"velocity", "m/s", label, vp, vs});
     }
-    if (points.empty()) continue;
-    const std::string prefix =
-        (root / fmt::format("scaling_{}_{}", e["design"].get<std::string>(), e["gravity"].get<std::string>())).string();
+    if (points.empty()) return;
+    const std::string prefix = (root / name).string();
     try {
-      scaling::write_comparison_plot(prefix, points,
-                                     fmt::format("{} at {}: {} law from Earth runs vs simulated",
-                                                 e["design"].get<std::string>(), e["gravity"].get<std::string>(),
-                                                 e["law"].get<std::string>()));
+      scaling::write_comparison_plot(prefix, points, title);
       plots.push_back(prefix + ".png");
       if (!options.run.quiet) std::fprintf(stderr, "study: figure %s.png (and .svg)\n", prefix.c_str());
     } catch (const Error& err) {
       // A missing matplotlib costs the figure, not the study.
       result["plot_note"] = err.what();
       if (!options.run.quiet) std::fprintf(stderr, "study: no plot: %s\n", err.what());
+    }
+  };
+  for (const auto& e : result["scaling_comparison"]["entries"]) {
+    if (!e.contains("rows") || e["rows"].empty()) continue;
+    const std::string design = e["design"].get<std::string>(), gravity = e["gravity"].get<std::string>();
+    plot(e["rows"], "rpm", "predicted_power_W", "simulated_power_W", "predicted_velocity_m_s", "simulated_velocity_m_s",
+         fmt::format("scaling_{}_{}", design, gravity),
+         fmt::format("{} at {}: {} law from Earth runs vs simulated", design, gravity, e["law"].get<std::string>()));
+  }
+  if (result.contains("design_comparison")) {
+    for (auto& e : result["design_comparison"]["entries"]) {
+      if (!e.contains("rows") || e["rows"].empty()) continue;
+      // Predicted companion values: the base fits times the law's factors.
+      for (auto& r : e["rows"]) {
+        r["predicted_power_W"] = number_at(r, "base_power_W") * number_at(r, "law_power_ratio");
+        r["predicted_velocity_m_s"] = number_at(r, "base_velocity_m_s") * number_at(r, "law_velocity_ratio");
+      }
+      const std::string base = e["base"].get<std::string>(), companion = e["companion"].get<std::string>();
+      const std::string gravity = e["gravity"].get<std::string>();
+      plot(e["rows"], "companion_rpm", "predicted_power_W", "companion_power_W", "predicted_velocity_m_s",
+           "companion_velocity_m_s", fmt::format("pair_{}_{}_{}", base, companion, gravity),
+           fmt::format("{} from {} at {}: {} law vs simulated", companion, base, gravity, e["law"].get<std::string>()));
     }
   }
   result["plots"] = plots;

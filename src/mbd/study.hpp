@@ -41,6 +41,16 @@ struct StudySpec {
   // multiplied by sqrt(g_earth / g): every gravity covers the same dimensionless time t sqrt(g/L).
   bool scale_time_with_gravity = false;
   std::vector<std::string> designs;     // other vehicle configs, absolute paths
+  // Each design runs at the speeds of its own [study] rpm (this config's for itself) instead of
+  // this config's list: designs of different sizes run at their own listed speeds (S3, S4).
+  bool per_design_rpm = false;
+  // [[study.pairs]] base / companion (design names): the fixed-gravity law from the base's runs
+  // against the companion's, per gravity, total and per motor (design_comparison.csv).
+  struct Pair {
+    std::string base, companion;
+    std::string where;  // file:line of the entry, for messages
+  };
+  std::vector<Pair> pairs;
 };
 
 // Reads [study]; every key is checked (errors name file, line and key). Relative design paths
@@ -55,6 +65,7 @@ struct StudyDesign {
   bool settle_speed_given = false;  // [bed] settle_speed is explicit (else it follows gravity)
   scaling::VehicleKind law_kind = scaling::VehicleKind::wheel;  // screws: HGSL, else GSL
   std::string law_note;  // why the law was chosen when the motors' bodies are not all one kind
+  std::vector<double> own_rpm;  // its own [study] rpm, read when the study has per_design_rpm
 };
 
 // Reads a vehicle config (its [study] is not read); errors when it has no [vehicle] motors.
@@ -91,7 +102,8 @@ struct StudyRun {
   std::string bed_file;                 // settled under this gravity
 };
 struct StudyPlan {
-  std::vector<double> rpm;
+  std::vector<double> rpm;                      // the config's own Earth speeds
+  std::vector<std::vector<double>> design_rpm;  // each design's Earth speeds (all `rpm` unless per_design_rpm)
   std::vector<StudyGravity> gravities;
   std::vector<StudyRun> runs;  // design by design, gravity by gravity, speed by speed
 };
@@ -126,6 +138,7 @@ struct StudyPoint {
   double power_W = 0;      // total motor power
   double velocity_m_s = 0;
   bool steady = false;
+  std::vector<double> motor_power_W;  // per motor, [[vehicle.motors]] order
 };
 // Per design: the law of its kind with size and mass unchanged and the gravity scalar
 // g / g_earth (HGSL c, GSL q), applied to the linear fits of its Earth runs against speed at
@@ -134,9 +147,37 @@ struct StudyPoint {
 // speeds at a gravity) the entry says so in "note" instead of failing.
 // Returns {"entries": [one per design and non-Earth gravity, with "rows" or a "note"],
 // "notes": [why nothing is compared, when no gravity or no Earth gravity allows it]}.
+// `design_rpm`, when given, holds each design's own Earth speeds (in `designs` order) in place
+// of `earth_rpm`.
 nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
                                         const std::vector<StudyGravity>& gravities,
-                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs);
+                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
+                                        const std::vector<std::vector<double>>& design_rpm = {});
+
+// What the design-to-design comparison needs of a design.
+struct StudyPairDesign {
+  std::string name;
+  scaling::VehicleKind kind = scaling::VehicleKind::wheel;
+  double length = 0;  // characteristic length of its first motor's body: wheel rim radius, screw pitch, m
+  double mass = 0;    // craft mass, kg
+  std::vector<double> earth_rpm;    // its speeds (the base's are where the law is evaluated)
+  std::vector<std::string> motors;  // motor bodies, [[vehicle.motors]] order
+};
+// For each pair and gravity: the fixed-gravity law of the base's kind (GSL r, s or HGSL a, b;
+// size = companion / base characteristic length, mass = craft mass ratio) applied to the linear
+// fits of the base's runs at its speeds, beside the companion's fits at the law's speeds
+// (scaling::compare), for the total power and velocity and for each motor's power (motor i
+// against motor i). Rows give the simulated ratio companion / base, the law's ratio and the
+// error (ratio - law ratio) / law ratio. Pairs that cannot be compared (kinds differ, fewer than
+// two speeds) get a "note". Returns {"entries": [...]}.
+nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
+                                       const std::vector<StudyPairDesign>& designs,
+                                       const std::vector<StudySpec::Pair>& pairs);
+const std::vector<std::string>& design_comparison_columns();
+// The study's designs as the pair comparison sees them (speeds from the plan), and the
+// fixed-gravity law between two of them (GSL r, s or HGSL a, b from length and mass ratios).
+std::vector<StudyPairDesign> study_pair_designs(const Study& study, const StudyPlan& plan);
+scaling::LawFactors study_pair_law(const StudyPairDesign& base, const StudyPairDesign& companion);
 
 // Runs the plan into <output>, writing study.csv, study.json and scaling_comparison.csv
 // (atomically, after every run, so a study cut short keeps the table of the runs done). A run

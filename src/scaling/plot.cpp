@@ -26,7 +26,7 @@ int run_process(const std::vector<std::string>& args, bool quiet) {
   std::fflush(stdout);
   std::fflush(stderr);
   const pid_t pid = fork();
-  if (pid < 0) throw Error("scale plot: cannot start a process (fork failed)");
+  if (pid < 0) throw Error("plot: cannot start a process (fork failed)");
   if (pid == 0) {
     if (quiet) {
       if (FILE* f = std::freopen("/dev/null", "w", stderr)) (void)f;
@@ -53,35 +53,39 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-std::string find_plot_script() {
+std::string find_plot_script(const std::string& name, const std::string& source_dir) {
   namespace fs = std::filesystem;
   std::vector<fs::path> candidates;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
-    candidates.push_back(exe.parent_path() / "plot_scaling.py");
-    candidates.push_back(exe.parent_path().parent_path() / "plot_scaling.py");
+    candidates.push_back(exe.parent_path() / name);
+    candidates.push_back(exe.parent_path().parent_path() / name);
   }
-  candidates.push_back(fs::path(HELICA_SCALING_SOURCE_DIR) / "plot_scaling.py");
+  candidates.push_back(fs::path(source_dir.empty() ? std::string(HELICA_SCALING_SOURCE_DIR) : source_dir) / name);
   for (const auto& c : candidates) {
     if (fs::exists(c, ec)) return c.string();
   }
   std::string list;
   for (const auto& c : candidates) list += (list.empty() ? "" : ", ") + c.string();
-  throw Error(fmt::format("scale plot: plot_scaling.py not found (looked in {})", list));
+  throw Error(fmt::format("plot: {} not found (looked in {})", name, list));
 }
 
-std::string find_python_with_matplotlib() {
+std::string find_python_with_matplotlib(const std::string& only) {
   std::vector<std::string> tried;
-  if (const char* env = std::getenv("HELICA_PYTHON"); env && *env) {
+  if (!only.empty()) {
+    if (has_matplotlib(only)) return only;
+    tried.push_back(only);
+  } else if (const char* env = std::getenv("HELICA_PYTHON"); env && *env) {
     if (has_matplotlib(env)) return env;
     tried.emplace_back(fmt::format("$HELICA_PYTHON={}", env));
   }
   for (const char* p : {"python3", "/usr/bin/python3"}) {
+    if (!only.empty()) break;  // only the interpreter asked for
     if (has_matplotlib(p)) return p;
     tried.emplace_back(p);
   }
-  throw Error(fmt::format("scale plot: no python3 with matplotlib found (tried {}); install Debian's "
+  throw Error(fmt::format("plot: no python3 with matplotlib found (tried {}); install Debian's "
                           "python3-matplotlib (apt install python3-matplotlib) or set HELICA_PYTHON to an "
                           "interpreter that has it",
                           fmt::join(tried, ", ")));
@@ -97,11 +101,17 @@ void write_comparison_plot(const std::string& prefix, const std::vector<PlotPoin
   }
   const std::string data = prefix + ".csv";
   write_file_atomic(data, csv.str());
-  const std::string script = find_plot_script();
-  const std::string python = find_python_with_matplotlib();
-  const int rc = run_process({python, script, data, prefix, title}, false);
+  run_plot_script(find_plot_script(), {data, prefix, title}, data);
+}
+
+void run_plot_script(const std::string& script, const std::vector<std::string>& args, const std::string& data,
+                     const std::string& python) {
+  const std::string interpreter = find_python_with_matplotlib(python);
+  std::vector<std::string> argv = {interpreter, script};
+  argv.insert(argv.end(), args.begin(), args.end());
+  const int rc = run_process(argv, false);
   if (rc != 0) {
-    throw Error(fmt::format("scale plot: {} {} failed (exit status {}); the data are in {}", python, script, rc, data));
+    throw Error(fmt::format("plot: {} {} failed (exit status {}); the data are in {}", interpreter, script, rc, data));
   }
 }
 

@@ -21,8 +21,16 @@ struct PlotPoint {
 // (Debian's, which python3-matplotlib installs into), whichever first imports matplotlib.
 void write_comparison_plot(const std::string& prefix, const std::vector<PlotPoint>& points, const std::string& title);
 
-// plot_scaling.py next to the running executable (CMake copies it there) or in the source tree.
-std::string find_plot_script();
-std::string find_python_with_matplotlib();
+// `name` (a plot script) next to the running executable (CMake copies it there), one folder up,
+// or in `source_dir`; plot_scaling.py by default. Throws helica::Error listing where it looked.
+std::string find_plot_script(const std::string& name = "plot_scaling.py", const std::string& source_dir = "");
+// The interpreter as described above; with `only` non-empty, that one alone is tried (tests use
+// a path without matplotlib to take the missing-matplotlib path). Throws helica::Error saying
+// what to install.
+std::string find_python_with_matplotlib(const std::string& only = "");
+// Runs `python script args...` (no shell) with find_python_with_matplotlib(python); throws
+// helica::Error naming the script and `data` (what the figure was drawn from) when it fails.
+void run_plot_script(const std::string& script, const std::vector<std::string>& args, const std::string& data,
+                     const std::string& python = "");
 
 }  // namespace helica::scaling

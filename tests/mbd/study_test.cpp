@@ -55,9 +55,9 @@ std::vector<StudyPoint> law_points(const std::vector<double>& earth_rpm, double 
   for (double rpm : earth_rpm) {
     const double w = rpm * 2 * kPi / 60;
     const double p = 0.02 + 0.01 * w, v = 0.004 * w;
-    points.push_back({"craft", "earth", kStudyEarthGravity, rpm, p, v, true});
+    points.push_back({"craft", "earth", kStudyEarthGravity, rpm, p, v, true, {}});
     points.push_back({"craft", "moon", kMoon, rpm * std::sqrt(kQ), moon_power_factor * std::pow(kQ, 1.5) * p,
-                      moon_velocity_factor * std::sqrt(kQ) * v, true});
+                      moon_velocity_factor * std::sqrt(kQ) * v, true, {}});
   }
   return points;
 }
@@ -418,6 +418,130 @@ TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
   EXPECT_NE(result["scaling_comparison"]["notes"][0].get<std::string>().find("nothing to predict"), std::string::npos);
   EXPECT_NE(read_text(result["comparison_table"].get<std::string>()).find("# every run is at Earth gravity"),
             std::string::npos);
+}
+
+}  // namespace
+}  // namespace helica
+
+namespace helica {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Design pairs (S3/S4/S5): the fixed-gravity law from a base design's runs against a companion's.
+
+namespace pairs {
+
+// GSL1G (rim radius 3.75 cm, 1.46 kg) and GSL2G (5 cm, 2.59 kg): r = 4/3, s = 2.59 / 1.46.
+const StudyPairDesign kBase{"gsl1", scaling::VehicleKind::wheel, 0.0375, 1.46, {15, 30, 45, 60, 75},
+                            {"rear", "front"}};
+const StudyPairDesign kCompanion{"gsl2", scaling::VehicleKind::wheel, 0.05, 2.59, {13, 26, 39, 52, 65},
+                                 {"rear", "front"}};
+
+// Base power P(w) = 0.1 + 0.05 w, shared 40 / 60 % by the trailing / leading motor, velocity
+// 0.03 w; the companion at w / sqrt(r) draws `factor` x the law's power (its leading motor
+// `lead_factor` x), and moves at sqrt(r) x the base velocity.
+std::vector<StudyPoint> points(double factor, double lead_factor) {
+  const double r = 0.05 / 0.0375, s = 2.59 / 1.46;
+  std::vector<StudyPoint> out;
+  for (double rpm : kBase.earth_rpm) {
+    const double w = rpm * 2 * kPi / 60;
+    const double p = 0.1 + 0.05 * w, v = 0.03 * w;
+    out.push_back({"gsl1", "earth", kStudyEarthGravity, rpm, p, v, true, {0.4 * p, 0.6 * p}});
+    const double law = s * std::sqrt(r) * p;
+    const double trail = 0.4 * law * factor, lead = 0.6 * law * factor * lead_factor;
+    out.push_back({"gsl2", "earth", kStudyEarthGravity, rpm / std::sqrt(r), trail + lead, std::sqrt(r) * v, true,
+                   {trail, lead}});
+  }
+  return out;
+}
+
+const std::vector<StudyGravity> kEarth = {{"earth", kStudyEarthGravity}};
+
+}  // namespace pairs
+
+TEST(StudyPairs, RunsThatFollowTheFixedGravityLawGiveTheLawsRatio) {
+  const std::vector<StudySpec::Pair> pair = {{"gsl1", "gsl2", ""}};
+  const nlohmann::json c =
+      study_design_comparison(pairs::points(1.0, 1.0), pairs::kEarth, {pairs::kBase, pairs::kCompanion}, pair);
+  ASSERT_EQ(c["entries"].size(), 1u);
+  const auto& e = c["entries"][0];
+  ASSERT_FALSE(e.contains("note")) << e.dump(1);
+  EXPECT_EQ(e["law"], "GSL");
+  const double law = 2.59 / 1.46 * std::sqrt(4.0 / 3.0);  // 2.0487, the study's "2.05"
+  EXPECT_NEAR(e["law_factors"]["power"].get<double>(), law, 1e-12);
+  EXPECT_NEAR(e["law_factors"]["velocity"].get<double>(), std::sqrt(4.0 / 3.0), 1e-12);
+  // Total, motor1 and motor2, five base speeds each.
+  ASSERT_EQ(e["rows"].size(), 15u);
+  for (const auto& r : e["rows"]) {
+    EXPECT_NEAR(r["power_ratio"].get<double>(), law, 1e-9) << r.dump();
+    EXPECT_NEAR(r["power_error"].get<double>(), 0.0, 1e-9);
+    EXPECT_NEAR(r["companion_rpm"].get<double>(), r["base_rpm"].get<double>() / std::sqrt(4.0 / 3.0), 1e-9);
+    if (r["motor"] == "total") {
+      EXPECT_NEAR(r["velocity_error"].get<double>(), 0.0, 1e-9);
+    }
+  }
+  EXPECT_EQ(e["rows"][5]["motor"], "motor1");
+  EXPECT_EQ(e["rows"][10]["companion_motor"], "front");
+}
+
+TEST(StudyPairs, ErrorsAreTotalAndPerMotorAndMissingRunsGiveNotes) {
+  const std::vector<StudySpec::Pair> pair = {{"gsl1", "gsl2", ""}};
+  // 10 % more power in all, the leading motor a further 20 %: total 1.1 (0.4 + 0.6 x 1.2) - 1.
+  const nlohmann::json c =
+      study_design_comparison(pairs::points(1.1, 1.2), pairs::kEarth, {pairs::kBase, pairs::kCompanion}, pair);
+  const auto& rows = c["entries"][0]["rows"];
+  EXPECT_NEAR(rows[0]["power_error"].get<double>(), 1.1 * (0.4 + 0.6 * 1.2) - 1, 1e-9);
+  EXPECT_NEAR(rows[5]["power_error"].get<double>(), 0.1, 1e-9);         // trailing
+  EXPECT_NEAR(rows[10]["power_error"].get<double>(), 1.1 * 1.2 - 1, 1e-9);  // leading
+  // One companion speed only: a note, no rows, no exception.
+  std::vector<StudyPoint> few;
+  for (const auto& p : pairs::points(1.0, 1.0)) {
+    if (p.design == "gsl1" || p.rpm < 20) few.push_back(p);
+  }
+  nlohmann::json n = study_design_comparison(few, pairs::kEarth, {pairs::kBase, pairs::kCompanion}, pair);
+  EXPECT_NE(n["entries"][0]["note"].get<std::string>().find("two or more speeds"), std::string::npos);
+  // A screw craft against a wheeled one is not a pair.
+  StudyPairDesign screw = pairs::kCompanion;
+  screw.kind = scaling::VehicleKind::screw;
+  n = study_design_comparison(pairs::points(1.0, 1.0), pairs::kEarth, {pairs::kBase, screw}, pair);
+  EXPECT_NE(n["entries"][0]["note"].get<std::string>().find("not both wheel or both screw"), std::string::npos);
+}
+
+TEST(StudyPairs, PerDesignSpeedsAndPairsFromTheConfig) {
+  const std::string dir = scratch_dir("pairs");
+  write_file(dir, "big.toml", craft_config("[study]\nrpm = [13, 26]\n", "-45"));
+  write_file(dir, "nospeeds.toml", craft_config(""));
+  const std::string main = craft_config(R"([study]
+rpm = [15, 30, 45]
+per_design_rpm = true
+designs = ["big.toml"]
+[[study.pairs]]
+base = "craft"
+companion = "big"
+)");
+  const Study s = load_study(write_file(dir, "craft.toml", main));
+  ASSERT_TRUE(s.spec.per_design_rpm);
+  ASSERT_EQ(s.spec.pairs.size(), 1u);
+  EXPECT_EQ(s.spec.pairs[0].companion, "big");
+  const StudyPlan plan = plan_study(s, {});
+  ASSERT_EQ(plan.runs.size(), 5u);
+  EXPECT_EQ(plan.design_rpm[1], (std::vector<double>{13, 26}));
+  EXPECT_EQ(plan.runs[3].design, 1u);
+  EXPECT_EQ(plan.runs[3].rpm, 13);
+  // --rpm replaces every design's list.
+  StudyOptions o;
+  o.rpm = {20};
+  EXPECT_EQ(plan_study(s, o).runs.size(), 2u);
+  // A pair naming no design, a pair of one design, a design without its own speeds.
+  std::string e = error_of(dir, main.substr(0, main.rfind("big")) + "bog\"\n");
+  EXPECT_NE(e.find("names no design 'bog', did you mean 'big'?"), std::string::npos) << e;
+  e = error_of(dir, main.substr(0, main.rfind("big")) + "craft\"\n");
+  EXPECT_NE(e.find("is the base itself"), std::string::npos) << e;
+  std::string without = main;
+  without.replace(without.find("big.toml"), 8, "nospeeds.toml");
+  without = without.substr(0, without.find("[[study.pairs]]"));
+  e = error_of(dir, without);
+  EXPECT_NE(e.find("per_design_rpm = true, but design"), std::string::npos) << e;
 }
 
 }  // namespace
