@@ -67,7 +67,7 @@ std::vector<std::string> write_vehicle_figure(const std::string& series_path, co
       {"summary_lines", summary_lines(vehicle)}};
   const std::string data = prefix + ".json";
   write_json_atomic(data, spec);
-  scaling::run_plot_script(scaling::find_plot_script("plot_vehicle.py", HELICA_MBD_SOURCE_DIR), {data, prefix}, data,
+  scaling::run_plot_script(scaling::find_plot_script("plot_vehicle.py"), {data, prefix}, data,
                            python);
   return {prefix + ".png", prefix + ".svg"};
 }

@@ -1,7 +1,7 @@
 // Time-series figure of a co-simulated vehicle run (PNG and SVG): forward position and
 // velocity, sinkage, pitch and roll, per-motor speed, torque and power against time, with the
 // steady/averaging window of the vehicle summary shaded. Drawn by Debian's matplotlib through
-// src/mbd/plot_vehicle.py, like the scaling figures (scaling/plot.hpp).
+// src/scaling/plot_vehicle.py, like the scaling figures (scaling/plot.hpp).
 #pragma once
 
 #include <string>

@@ -6,8 +6,9 @@ writes PREFIX.png and PREFIX.svg: one panel per quantity (power, velocity), each
 with the perfect-prediction line y = x and dotted +-10 % lines for reference.
 """
 import csv
-import os
 import sys
+
+from plot_common import pyplot, save
 
 
 def main(argv):
@@ -16,13 +17,8 @@ def main(argv):
         return 2
     data_path, prefix = argv[1], argv[2]
     title = argv[3] if len(argv) > 3 else ""
-    try:
-        import matplotlib
-        matplotlib.use("Agg")  # files only; no display on build machines
-        import matplotlib.pyplot as plt
-    except ImportError as e:
-        print(f"plot_scaling.py: matplotlib is not available ({e}); on Debian: apt install python3-matplotlib",
-              file=sys.stderr)
+    plt = pyplot("plot_scaling.py")
+    if plt is None:
         return 3
 
     panels = {}
@@ -56,11 +52,7 @@ def main(argv):
     if title:
         fig.suptitle(title, fontsize=10)
     fig.tight_layout()
-    # Temporary file then rename, like every Helica output: readers never see half a figure.
-    for ext, opts in (("png", {"dpi": 150}), ("svg", {})):
-        tmp = f"{prefix}.{ext}.tmp"
-        fig.savefig(tmp, format=ext, **opts)
-        os.replace(tmp, f"{prefix}.{ext}")
+    save(fig, prefix)
     return 0
 
 

@@ -12,8 +12,9 @@ averaging window shaded (green when steady, orange when not), plus a panel of th
 """
 import json
 import math
-import os
 import sys
+
+from plot_common import pyplot, save
 
 
 def read_series(path, wanted):
@@ -43,13 +44,8 @@ def main(argv):
     with open(argv[1]) as f:
         spec = json.load(f)
     prefix = argv[2]
-    try:
-        import matplotlib
-        matplotlib.use("Agg")  # files only; no display on build machines
-        import matplotlib.pyplot as plt
-    except ImportError as e:
-        print(f"plot_vehicle.py: matplotlib is not available ({e}); on Debian: apt install python3-matplotlib",
-              file=sys.stderr)
+    plt = pyplot("plot_vehicle.py")
+    if plt is None:
         return 3
 
     motors = spec["motors"]
@@ -138,11 +134,7 @@ def main(argv):
                transform=ax[7].transAxes, wrap=True)
     fig.suptitle(spec.get("title", ""), fontsize=10)
     fig.tight_layout()
-    # Temporary file then rename, like every Helica output: readers never see half a figure.
-    for ext, opts in (("png", {"dpi": 110}), ("svg", {})):
-        tmp = f"{prefix}.{ext}.tmp"
-        fig.savefig(tmp, format=ext, **opts)
-        os.replace(tmp, f"{prefix}.{ext}")
+    save(fig, prefix, dpi=110)
     return 0
 
 
