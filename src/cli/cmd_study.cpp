@@ -27,6 +27,7 @@ struct StudyArgs {
   bool rebuild_bed = false;
   bool quiet = false;
   bool dry_run = false;
+  bool no_run_figures = false;
 };
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
@@ -134,11 +135,13 @@ void print_results(const nlohmann::json& result) {
     fmt::print("    {:<8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}\n", "motor", "base rpm", "rpm", "P base W",
                "P comp W", "P ratio", "P err", "V ratio", "V err");
     for (const auto& r : e["rows"]) {
-      fmt::print("    {:<8} {:>8.4g} {:>8.4g} {:>10.4g} {:>10.4g} {:>8.4g} {:>7.1f}% {:>8.4g} {:>7.1f}%{}\n",
+      // Velocity belongs to the craft: per-motor rows leave it blank.
+      const double vr = number_or_nan(r, "velocity_ratio"), ve = number_or_nan(r, "velocity_error");
+      fmt::print("    {:<8} {:>8.4g} {:>8.4g} {:>10.4g} {:>10.4g} {:>8.4g} {:>7.1f}% {:>8} {:>8}{}\n",
                  r["motor"].get<std::string>(), number_or_nan(r, "base_rpm"), number_or_nan(r, "companion_rpm"),
                  number_or_nan(r, "base_power_W"), number_or_nan(r, "companion_power_W"),
                  number_or_nan(r, "power_ratio"), 100 * number_or_nan(r, "power_error"),
-                 number_or_nan(r, "velocity_ratio"), 100 * number_or_nan(r, "velocity_error"),
+                 std::isfinite(vr) ? fmt::format("{:.4g}", vr) : "", std::isfinite(ve) ? fmt::format("{:.1f}%", 100 * ve) : "",
                  r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
@@ -155,6 +158,7 @@ int study(const StudyArgs& a) {
   o.run.restart = a.restart;
   o.run.rebuild_bed = a.rebuild_bed;
   o.run.quiet = a.quiet;
+  o.run_figures = !a.no_run_figures;
   if (a.dry_run) {
     print_plan(s, plan_study(s, o));
     return 0;
@@ -192,6 +196,7 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines");
   sub->add_flag("--restart", a->restart, "continue each run that has a checkpoint in its folder (others start afresh)");
   sub->add_flag("--rebuild-bed", a->rebuild_bed, "build each gravity's bed again (before its first run)");
+  sub->add_flag("--no-run-figures", a->no_run_figures, "skip each run's time-series figure (vehicle_series.png)");
   sub->add_flag("--dry-run", a->dry_run, "print the runs, speeds, durations, folders and bed files, and run nothing");
   commands.add(sub, [a] { return study(*a); });
 }

@@ -794,9 +794,11 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       nlohmann::json summary = run_dem(in.setup, ro, &cosim);
       // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
       // matplotlib costs the figure, not the run.
-      const std::string figure_note = add_vehicle_figure(
-          summary, run.folder, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name, gravity.label,
-                                           gravity.magnitude, run.rpm));
+      const std::string figure_note =
+          options.run_figures
+              ? add_vehicle_figure(summary, run.folder, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name,
+                                                                    gravity.label, gravity.magnitude, run.rpm))
+              : std::string();
       if (!figure_note.empty() && !ro.quiet) std::fprintf(stderr, "study: no run figure: %s\n", figure_note.c_str());
       entry["restarted"] = summary["restarted"];
       entry["wall_seconds"] = summary["timing"]["wall_seconds"];

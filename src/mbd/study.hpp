@@ -89,6 +89,9 @@ struct StudyOptions {
   // scales with gravity); rebuild_bed rebuilds each bed file once, before its first run;
   // restart continues each run that has a checkpoint in its folder.
   RunOptions run;
+  // Each run's time-series figure (vehicle_series.png/.svg in its folder; matplotlib, about a
+  // second or two per run).
+  bool run_figures = true;
 };
 
 // One run of the study.

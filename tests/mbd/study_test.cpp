@@ -153,6 +153,7 @@ settle_drag_rate = 30.0
 [simulation]
 duration = 0.03
 threads = 1
+force_kernel = "reference"
 [output]
 series_interval = 0.001
 checkpoint_interval = 0.05
@@ -311,6 +312,13 @@ scale_speed_with_gravity = true
     ASSERT_EQ(result["plots"].size(), 1u);
     EXPECT_TRUE(std::filesystem::exists(result["plots"][0].get<std::string>()));
   }
+  // Each run's time-series figure in its folder, or the note saying why there is none.
+  for (const auto& r : result["runs"]) {
+    const auto& v = r["vehicle"];
+    if (v.contains("figure_note")) continue;
+    ASSERT_TRUE(v.contains("figures")) << v.dump(1);
+    EXPECT_TRUE(fs::exists(fs::path(r["folder"].get<std::string>()) / "vehicle_series.png"));
+  }
 
   const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
   EXPECT_EQ(table.header, study_columns(1));
@@ -335,6 +343,7 @@ scale_speed_with_gravity = true
     const double set = expected_rpm[i] * 2 * kPi / 60 * 0.01;
     EXPECT_NEAR(std::stod(cells[7]), set, 0.1 * set);
     EXPECT_GT(std::stod(cells[11]), 0.0);  // the motor drives against the grains
+    std::printf("ROW %zu power %s\n", i, cells[11].c_str());
   }
   // One bed per gravity: built once at each, under that gravity, and reused by the next speed.
   const auto& runs = result["runs"];
@@ -376,6 +385,7 @@ scale_speed_with_gravity = true
   // --restart: every run has its checkpoint at the end, so each is only summarised again.
   StudyOptions again = o;
   again.run.restart = true;
+  again.run_figures = false;
   const nlohmann::json second = run_study(s, again);
   ASSERT_EQ(second["runs"].size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -399,6 +409,7 @@ TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
   const Study s = load_study(write_file(dir, "broken.toml", broken));
   StudyOptions o;
   o.run.quiet = true;
+  o.run_figures = false;
   const nlohmann::json result = run_study(s, o);
   EXPECT_EQ(result["failed_runs"].get<std::size_t>(), 1u);
   ASSERT_EQ(result["runs"].size(), 2u);
