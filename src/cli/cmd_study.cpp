@@ -73,6 +73,13 @@ void print_plan(const Study& study, const StudyPlan& plan) {
   }
 }
 
+// A comparison entry's note ("not compared: ..."), when it has one.
+bool print_note(const nlohmann::json& entry) {
+  if (!entry.contains("note")) return false;
+  fmt::print("    {}\n", entry["note"].get<std::string>());
+  return true;
+}
+
 void print_results(const nlohmann::json& result) {
   fmt::print("study {} -> {}\n", result["config"].get<std::string>(), result["table"].get<std::string>());
   fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8}\n", "design", "gravity", "rpm",
@@ -101,10 +108,7 @@ void print_results(const nlohmann::json& result) {
                e["design"].get<std::string>(), e["gravity"].get<std::string>(), e["gravity_m_s2"].get<double>(),
                e["law"].get<std::string>(), f["speed"].get<double>(), f["power"].get<double>(),
                f["velocity"].get<double>());
-    if (e.contains("note")) {
-      fmt::print("    {}\n", e["note"].get<std::string>());
-      continue;
-    }
+    if (print_note(e)) continue;
     fmt::print("    {:>9} {:>9} {:>11} {:>11} {:>8} {:>11} {:>11} {:>8}{}\n", "earth rpm", "rpm", "P pred W", "P sim W",
                "P err", "V pred m/s", "V sim m/s", "V err", "");
     for (const auto& r : e["rows"]) {
@@ -128,10 +132,7 @@ void print_results(const nlohmann::json& result) {
                  f["speed"].get<double>(), f["power"].get<double>(), f["velocity"].get<double>());
     }
     fmt::print("\n");
-    if (e.contains("note")) {
-      fmt::print("    {}\n", e["note"].get<std::string>());
-      continue;
-    }
+    if (print_note(e)) continue;
     fmt::print("    {:<8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}\n", "motor", "base rpm", "rpm", "P base W",
                "P comp W", "P ratio", "P err", "V ratio", "V err");
     for (const auto& r : e["rows"]) {
