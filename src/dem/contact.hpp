@@ -55,7 +55,7 @@ enum class RollingModel { none, constant_torque };
 // The tangential history is first rotated into the current contact plane (keeping its length),
 // then advanced by v_t dt; on sliding it is truncated so the spring alone gives mu |F_n|.
 template <RollingModel Rolling>
-inline ContactResult hertz_mindlin(const PairParams& p, const ContactKinematics& k, ContactHistory& h) {
+[[gnu::always_inline]] inline ContactResult hertz_mindlin(const PairParams& p, const ContactKinematics& k, ContactHistory& h) {
   const Vec3& n = k.normal;
   const double contact_radius = std::sqrt(k.r_eff * k.overlap);  // a = sqrt(R* delta)
   const double s_n = 2.0 * p.e_star * contact_radius;

@@ -17,12 +17,22 @@
 
 namespace helica {
 
+// Which implementation evaluates the contact forces. `fast` (default) accumulates straight into
+// the bodies (threads own contiguous body ranges, spill buffers at the seams); `reference` is
+// the plain per-pair-buffer path kept to verify it (same physics, differs only by round-off).
+enum class ForceKernel { fast, reference };
+
 struct DemSettings {
   Vec3 gravity = Vec3(0, 0, -9.81);
   double time_step = 0;       // s
   double skin = 0;            // Verlet skin, m (rebuild when a sphere moved skin/2)
   RollingModel rolling = RollingModel::constant_torque;
   int threads = 1;
+  ForceKernel kernel = ForceKernel::fast;
+  // Below this many grains per thread a run uses one thread (same results, no team
+  // synchronisation, which costs more than the work on a few hundred grains and collapses
+  // when other jobs share the cores). Tests set 0 to exercise the threaded path.
+  std::size_t min_grains_per_thread = 2000;
   double max_overlap_ratio = 0.2;  // stop if any overlap exceeds this fraction of R*
   Vec3 domain_lo = Vec3::Constant(-1e3), domain_hi = Vec3::Constant(1e3);  // leaving it stops
   int check_interval = 100;   // steps between NaN/domain/overlap checks

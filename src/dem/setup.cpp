@@ -458,6 +458,14 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   } else {
     sim.fail("rolling_model", fmt::format("unknown rolling model '{}' (constant_torque, none)", rolling));
   }
+  const std::string kernel = sim.get_string("force_kernel", "fast");
+  if (kernel == "fast") {
+    set.kernel = ForceKernel::fast;
+  } else if (kernel == "reference") {
+    set.kernel = ForceKernel::reference;
+  } else {
+    sim.fail("force_kernel", fmt::format("unknown force kernel '{}' (fast, reference)", kernel));
+  }
   set.max_overlap_ratio = sim.get_in_range("max_overlap_ratio", 0.2, 0.0, 1.0, true, false);
   set.check_interval = static_cast<int>(sim.get_int("check_interval", 100));
   if (set.check_interval < 1) sim.fail("check_interval", "must be >= 1");

@@ -330,6 +330,7 @@ void DemWorld::remove_bodies(const std::vector<bool>& keep) {
 }
 
 void DemWorld::update_spheres() {
+  const int team = team_size();
   auto& st = state_;
   if (all_spheres_) {
     // One sphere per body, same index: positions coincide.
@@ -337,7 +338,7 @@ void DemWorld::update_spheres() {
     return;
   }
   const long nb = static_cast<long>(st.body_count());
-#pragma omp parallel for num_threads(model_.settings.threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nb; ++b) {
     const Mat3 r = st.body_q[b].toRotationMatrix();
     const std::uint32_t first = st.body_first_sphere[b];
@@ -348,11 +349,12 @@ void DemWorld::update_spheres() {
 }
 
 double DemWorld::max_displacement2() const {
+  const int team = team_size();
   const auto& st = state_;
   const auto& ref = st.neighbours.position_at_build;
   const long n = static_cast<long>(st.sphere_count());
   double m = 0;
-#pragma omp parallel for num_threads(model_.settings.threads) schedule(static) reduction(max : m)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : m)
   for (long s = 0; s < n; ++s) m = std::max(m, (st.sphere_x[s] - ref[s]).squaredNorm());
   return m;
 }
@@ -415,9 +417,9 @@ void DemWorld::reorder_bodies() {
 }
 
 void DemWorld::rebuild_neighbours() {
+  const int team = team_size();
   auto& st = state_;
   auto& nl = st.neighbours;
-  const int threads = model_.settings.threads;
   const double skin = model_.settings.skin;
 
   // 1. Keep the history of live contacts, keyed by persistent ids, oriented from the
@@ -537,7 +539,7 @@ void DemWorld::rebuild_neighbours() {
   };
   nl.pair_start.assign(ns + 1, 0);
   const long nsl = static_cast<long>(ns);
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long i = 0; i < nsl; ++i) {
     std::uint32_t count = 0;
     for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t) { ++count; });
@@ -547,7 +549,7 @@ void DemWorld::rebuild_neighbours() {
   const std::size_t npairs = nl.pair_start[ns];
   nl.pair_j.resize(npairs);
   nl.pair_history.assign(npairs, ContactHistory{});
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long i = 0; i < nsl; ++i) {
     std::uint32_t p = nl.pair_start[i];
     for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
@@ -636,10 +638,21 @@ void DemWorld::rebuild_neighbours() {
 }
 
 void DemWorld::prepare_scratch() {
-  // Derived from the neighbour list: the reverse index (for each sphere, the pairs in which
-  // it is j, ascending) and the per-contact result slots.
-  const auto& nl = state_.neighbours;
-  const std::size_t ns = state_.sphere_count();
+  // Derived from the neighbour list and the body order of the last rebuild.
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  const std::size_t ns = st.sphere_count();
+  const std::size_t nm = nl.mesh_body.size();
+  body_inv_inertia_.resize(st.body_count());
+  for (std::size_t b = 0; b < st.body_count(); ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
+  mesh_load_count_.assign(nm, 0);
+  mesh_loads_.resize(nm * kMeshSlots);
+  if (model_.settings.kernel == ForceKernel::fast) {
+    partition_chunks();
+    return;
+  }
+  // Reference kernel: the reverse index (for each sphere, the pairs in which it is j,
+  // ascending) and the per-contact result slots.
   const std::size_t npairs = nl.pair_j.size();
   rev_start_.assign(ns + 1, 0);
   for (std::uint32_t j : nl.pair_j) ++rev_start_[j + 1];
@@ -658,11 +671,8 @@ void DemWorld::prepare_scratch() {
   wall_torque_.resize(nl.wall_index.size());
   sphere_force_.resize(ns);
   sphere_torque_.resize(ns);
-  const std::size_t nm = nl.mesh_body.size();
   mesh_force_.resize(nm);
   mesh_torque_.resize(nm);
-  mesh_load_count_.assign(nm, 0);
-  mesh_loads_.resize(nm * kMeshSlots);
 }
 
 void DemWorld::build_mesh_candidates() {
@@ -715,38 +725,352 @@ void DemWorld::accumulate_body_loads() {
   }
 }
 
-void DemWorld::compute_forces() {
+void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts,
+                                 ForceScan& scan, Vec3& force, Vec3& torque) {
+  // Mesh body near sphere i (i = grain, j = body; docs/dem_mesh.md section 4).
   auto& st = state_;
   auto& nl = st.neighbours;
-  const int threads = model_.settings.threads;
   const double dt = model_.settings.time_step;
-  const RollingModel rolling = model_.settings.rolling;
-  const long ns = static_cast<long>(st.sphere_count());
-  const double overlap_bound = model_.settings.max_overlap_ratio;
-  double worst = 0;
-  long worst_sphere = -1;
-  long crowded_sphere = -1;  // a sphere with more than kMeshSlots regions on one body
-  const bool meshes = !model_.mesh_bodies.empty();
-  if (meshes) {
+  const Vec3 xi = st.sphere_x[i];
+  const double ri = st.sphere_radius[i];
+  const std::uint32_t bi = st.sphere_body[i];
+  const std::uint16_t b = nl.mesh_body[p];
+  const MeshBodySpec& mb = model_.mesh_bodies[b];
+  const BodyKinematics& kin = mesh_kin_[b];
+  mb.collider->query(body_frame(kin, xi), ri, mesh_cand_[p], contacts);
+  MeshContactSlot* slots = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
+  std::array<MeshContactSlot, kMeshSlots> old;
+  std::copy(slots, slots + kMeshSlots, old.begin());
+  std::fill(slots, slots + kMeshSlots, MeshContactSlot{});
+  std::array<bool, kMeshSlots> used{};
+  if (contacts.size() > kMeshSlots && scan.crowded < 0) scan.crowded = i;
+  const std::size_t n = std::min(contacts.size(), kMeshSlots);
+  Vec3 f_sum = Vec3::Zero(), t_sum = Vec3::Zero();
+  const PairParams& pp = model_.pair(st.sphere_material[i], mb.material);
+  const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
+  for (std::size_t c = 0; c < n; ++c) {
+    const MeshContact& mc = contacts[c];
+    // The region is the previous step's slot with the nearest normal (within 60 deg).
+    int best = -1;
+    double best_dot = 0.5;
+    for (std::size_t q = 0; q < kMeshSlots; ++q) {
+      if (used[q] || old[q].normal.isZero(0.0)) continue;
+      const double d = old[q].normal.dot(mc.normal);
+      if (d > best_dot) {
+        best_dot = d;
+        best = static_cast<int>(q);
+      }
+    }
+    ContactHistory hist;
+    if (best >= 0) {
+      used[best] = true;
+      hist.tangential = old[best].tangential;
+    }
+    Vec3 cp, li;
+    ContactKinematics k = boundary_kinematics(st, bi, xi, ri, mc.overlap, -(kin.orientation * mc.normal), dt, cp, li);
+    k.v_rel -= kin.point_velocity(cp);
+    k.w_rel -= kin.angular_velocity;
+    scan.note(k.overlap, k.r_eff, i);
+    const ContactResult r = rolling ? hertz_mindlin<RollingModel::constant_torque>(pp, k, hist)
+                                    : hertz_mindlin<RollingModel::none>(pp, k, hist);
+    slots[c].normal = mc.normal;
+    slots[c].tangential = hist.tangential;
+    const Vec3 rolling_torque = k.lever_i * r.rolling_on_i;
+    f_sum += r.force_on_i;
+    t_sum += li.cross(r.force_on_i) + rolling_torque;
+    mesh_loads_[std::size_t(p) * kMeshSlots + c] = ContactLoad{cp, -r.force_on_i, -rolling_torque};
+  }
+  mesh_load_count_[p] = static_cast<std::uint32_t>(n);
+  force = f_sum;
+  torque = t_sum;
+}
+
+void DemWorld::partition_chunks() {
+  // Contiguous body ranges of about equal work (pairs, walls, mesh entries), one per thread of
+  // DemSettings::threads; fixed by the neighbour list alone, so results depend on the thread
+  // count setting but not on how many threads OpenMP actually provides.
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  const std::size_t nb = st.body_count();
+  const std::size_t chunks = static_cast<std::size_t>(std::max(1, model_.settings.threads));
+  std::vector<double> cost(nb + 1, 0.0);
+  for (std::size_t b = 0; b < nb; ++b) {
+    double c = 0;
+    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+      const std::uint32_t s = st.body_first_sphere[b] + k;
+      c += 1.0 + (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
+           8.0 * (nl.mesh_start[s + 1] - nl.mesh_start[s]);
+    }
+    cost[b + 1] = cost[b] + c;
+  }
+  chunk_body_.assign(chunks + 1, static_cast<std::uint32_t>(nb));
+  chunk_body_[0] = 0;
+  for (std::size_t c = 1; c < chunks; ++c) {
+    const double target = cost[nb] * static_cast<double>(c) / static_cast<double>(chunks);
+    const auto it = std::lower_bound(cost.begin(), cost.end(), target);
+    chunk_body_[c] = std::max(chunk_body_[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
+  }
+  spill_force_.resize(chunks);
+  spill_torque_.resize(chunks);
+  chunk_scan_.resize(chunks);
+  chunk_contacts_.resize(chunks);
+  for (std::size_t c = 0; c < chunks; ++c) {
+    const std::uint32_t end = chunk_body_[c + 1];
+    std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end
+    for (std::uint32_t b = chunk_body_[c]; b < end; ++b) {
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+        const std::uint32_t s = st.body_first_sphere[b] + k;
+        for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
+          const std::uint32_t bj = st.sphere_body[nl.pair_j[p]];
+          if (bj >= end) last = std::max(last, bj + 1 - end);
+        }
+      }
+    }
+    spill_force_[c].assign(last, Vec3::Zero());
+    spill_torque_[c].assign(last, Vec3::Zero());
+  }
+}
+
+template <bool Spheres, RollingModel Rolling>
+void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan) {
+  auto& st = state_;
+  auto& nl = st.neighbours;
+  const double dt = model_.settings.time_step;
+  const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
+  if (b_begin == b_end) return;
+  const std::uint32_t s_begin = st.body_first_sphere[b_begin];
+  const std::uint32_t s_end = st.body_first_sphere[b_end - 1] + st.body_sphere_count[b_end - 1];
+  Vec3* const force = st.body_force.data();
+  Vec3* const torque = st.body_torque.data();
+  Vec3* const spill_f = spill_force_[chunk].data();
+  Vec3* const spill_t = spill_torque_[chunk].data();
+  std::fill(force + b_begin, force + b_end, Vec3::Zero());
+  std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
+  std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
+  std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
+  const bool any_frozen = frozen_ > 0;
+  const std::uint8_t* const active = sphere_active_.data();
+  const Vec3* const sx = st.sphere_x.data();
+  const double* const sr = st.sphere_radius.data();
+  const Vec3* const bv = st.body_v.data();
+  const Vec3* const bw = st.body_w.data();
+  const double* const bm = st.body_mass.data();
+  const double* const inv_inertia = body_inv_inertia_.data();
+
+  for (std::uint32_t i = s_begin; i < s_end; ++i) {
+    const Vec3 xi = sx[i];
+    const double ri = sr[i];
+    const std::uint32_t bi = Spheres ? i : st.sphere_body[i];
+    const int mi = st.sphere_material[i];
+    const bool i_frozen = any_frozen && !active[i];
+    const Vec3 vi = bv[bi], wi = bw[bi];
+    const double mbi = bm[bi], inv_ii = inv_inertia[bi];
+    Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+    for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+      const std::uint32_t j = nl.pair_j[p];
+      if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
+      const Vec3 d = sx[j] - xi;
+      const double rj = sr[j];
+      const double rsum = ri + rj;
+      const double dist2 = d.squaredNorm();
+      if (dist2 >= rsum * rsum) {
+        nl.pair_history[p].tangential.setZero();
+        continue;
+      }
+      const double dist = std::sqrt(dist2);
+      const std::uint32_t bj = Spheres ? j : st.sphere_body[j];
+      ContactKinematics k;
+      k.overlap = rsum - dist;
+      k.normal = d / dist;
+      Vec3 li, lj;
+      if constexpr (Spheres) {
+        // The centre of mass is the sphere centre: the levers lie along the normal.
+        k.lever_i = ri - 0.5 * k.overlap;
+        k.lever_j = rj - 0.5 * k.overlap;
+        li = k.lever_i * k.normal;
+        lj = -k.lever_j * k.normal;
+      } else {
+        const Vec3 c = xi + (ri - 0.5 * k.overlap) * k.normal;
+        li = c - st.body_x[bi];
+        lj = c - st.body_x[bj];
+        k.lever_i = li.norm();
+        k.lever_j = lj.norm();
+      }
+      k.v_rel = (vi + wi.cross(li)) - (bv[bj] + bw[bj].cross(lj));
+      k.w_rel = wi - bw[bj];
+      k.r_eff = ri * rj / rsum;
+      const double mbj = bm[bj];
+      k.m_eff = mbi * mbj / (mbi + mbj);
+      k.inv_inertia_i = inv_ii;
+      k.inv_inertia_j = inv_inertia[bj];
+      k.dt = dt;
+      scan.note(k.overlap, k.r_eff, i);
+      const ContactResult r = hertz_mindlin<Rolling>(model_.pair(mi, st.sphere_material[j]), k, nl.pair_history[p]);
+      Vec3 t_i, t_j;
+      if constexpr (Spheres) {
+        const Vec3 nxf = k.normal.cross(r.force_on_i);
+        t_i = k.lever_i * (nxf + r.rolling_on_i);
+        t_j = k.lever_j * (nxf - r.rolling_on_i);
+      } else {
+        t_i = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+        t_j = -lj.cross(r.force_on_i) - k.lever_j * r.rolling_on_i;
+      }
+      fi += r.force_on_i;
+      ti += t_i;
+      if (bj < b_end) {
+        force[bj] -= r.force_on_i;
+        torque[bj] += t_j;
+      } else {
+        spill_f[bj - b_end] -= r.force_on_i;
+        spill_t[bj - b_end] += t_j;
+      }
+    }
+    if (!i_frozen) {
+      for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
+        const Wall& wall = model_.walls[nl.wall_index[p]];
+        Vec3 n_out;
+        const double gap = wall.distance(xi, n_out);
+        if (gap >= ri) {
+          nl.wall_history[p].tangential.setZero();
+          continue;
+        }
+        Vec3 c, li;
+        const ContactKinematics k = boundary_kinematics(st, bi, xi, ri, ri - gap, -n_out, dt, c, li);
+        scan.note(k.overlap, k.r_eff, i);
+        const ContactResult r = hertz_mindlin<Rolling>(model_.pair(mi, wall.material), k, nl.wall_history[p]);
+        fi += r.force_on_i;
+        ti += li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+      }
+    }
+    for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
+      Vec3 f, t;
+      mesh_entry_forces(p, i, contacts, scan, f, t);
+      fi += f;
+      ti += t;
+    }
+    force[bi] += fi;
+    torque[bi] += ti;
+  }
+}
+
+void DemWorld::finish_chunk(std::size_t chunk) {
+  auto& st = state_;
+  const Vec3 g = model_.settings.gravity;
+  const double drag = drag_rate_;
+  const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
+  for (std::size_t u = 0; u < chunk; ++u) {
+    // Earlier chunks' loads on this chunk's bodies, in chunk order.
+    const std::uint32_t first = chunk_body_[u + 1];
+    const std::uint32_t last = first + static_cast<std::uint32_t>(spill_force_[u].size());
+    for (std::uint32_t b = std::max(first, b_begin); b < std::min(last, b_end); ++b) {
+      st.body_force[b] += spill_force_[u][b - first];
+      st.body_torque[b] += spill_torque_[u][b - first];
+    }
+  }
+  for (std::uint32_t b = b_begin; b < b_end; ++b) {
+    if (frozen_ > 0 && !body_active_[b]) {
+      st.body_force[b].setZero();
+      st.body_torque[b].setZero();
+      continue;
+    }
+    st.body_force[b] += st.body_mass[b] * g;
+    if (drag > 0) {
+      st.body_force[b] -= (drag * st.body_mass[b]) * st.body_v[b];
+      const Vec3 wb = st.body_q[b].conjugate() * st.body_w[b];
+      st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
+    }
+  }
+}
+
+void DemWorld::check_scan(const ForceScan& scan) const {
+  const auto& st = state_;
+  if (scan.crowded >= 0) {
+    const auto s = static_cast<std::size_t>(scan.crowded);
+    throw SimulationError(fmt::format("step {} (t = {:.6g} s): sphere id {} touches more than {} separate regions "
+                                      "of one mesh body (a mesh with many overlapping parts or a crushed grain)",
+                                      st.step, st.time, st.sphere_id[s], kMeshSlots));
+  }
+  if (scan.worst > model_.settings.max_overlap_ratio) {
+    const auto s = static_cast<std::size_t>(scan.worst_sphere);
+    const Vec3 x = st.sphere_x[s];
+    throw SimulationError(fmt::format(
+        "step {} (t = {:.6g} s): overlap of {:.3g} R* at sphere id {} (body id {}) at ({:.6g}, {:.6g}, {:.6g}) m "
+        "exceeds the bound {:.3g} R*: the time step is too large for the impact speeds, or grains were "
+        "inserted overlapping",
+        st.step, st.time, scan.worst, st.sphere_id[s], st.body_id[st.sphere_body[s]], x.x(), x.y(), x.z(),
+        model_.settings.max_overlap_ratio));
+  }
+}
+
+void DemWorld::compute_forces() {
+  auto& st = state_;
+  if (!model_.mesh_bodies.empty()) {
     mesh_kin_.resize(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < mesh_kin_.size(); ++b) mesh_kin_[b] = mesh_body_kinematics(b, st.time);
   }
+  if (model_.settings.kernel == ForceKernel::reference) {
+    compute_forces_reference();
+    if (!model_.mesh_bodies.empty()) accumulate_body_loads();
+    return;
+  }
+  const std::size_t chunks = chunk_body_.size() - 1;
+  const bool spheres = all_spheres_;
+  const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
+  auto run_chunk = [&](std::size_t c) {
+    chunk_scan_[c] = ForceScan{};
+    if (spheres) {
+      if (rolling) force_chunk<true, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
+      else force_chunk<true, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
+    } else {
+      if (rolling) force_chunk<false, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
+      else force_chunk<false, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
+    }
+  };
+  const int team = team_size();
+  if (team == 1) {
+    for (std::size_t c = 0; c < chunks; ++c) run_chunk(c);
+    for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c);
+  } else {
+#pragma omp parallel num_threads(team)
+    {
+      // Chunks are fixed by the settings; which thread runs one does not change its sums.
+      const auto nt = static_cast<std::size_t>(omp_get_num_threads());
+      const auto t = static_cast<std::size_t>(omp_get_thread_num());
+      for (std::size_t c = t; c < chunks; c += nt) run_chunk(c);
+#pragma omp barrier
+      for (std::size_t c = t; c < chunks; c += nt) finish_chunk(c);
+    }
+  }
+  ForceScan all;
+  for (const ForceScan& s : chunk_scan_) {
+    // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
+    // sphere are those of the lowest chunk, as in a serial scan.
+    if (s.worst > all.worst) {
+      all.worst = s.worst;
+      all.worst_sphere = s.worst_sphere;
+    }
+    if (all.crowded < 0) all.crowded = s.crowded;
+  }
+  check_scan(all);
+  max_overlap_seen_ = all.worst;
+  max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
+  if (!model_.mesh_bodies.empty()) accumulate_body_loads();
+}
+
+void DemWorld::compute_forces_reference() {
+  const int team = team_size();
+  auto& st = state_;
+  auto& nl = st.neighbours;
+  const double dt = model_.settings.time_step;
+  const RollingModel rolling = model_.settings.rolling;
+  const long ns = static_cast<long>(st.sphere_count());
+  ForceScan all;
 
   // Sphere-sphere contacts: each pair writes its own slots, so threads never collide and the
   // later gather sums in a fixed order (bit-identical for any thread count).
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(team) if (team > 1)
   {
-    double my_worst = 0;
-    long my_worst_sphere = -1;
-    // The deepest overlap (relative to R*) this thread saw, for the overlap bound.
-    auto note_overlap = [&my_worst, &my_worst_sphere](const ContactKinematics& k, long sphere) {
-      const double ratio = k.overlap / k.r_eff;
-      if (ratio > my_worst) {
-        my_worst = ratio;
-        my_worst_sphere = sphere;
-      }
-    };
-    long my_crowded = -1;
+    ForceScan scan;  // this thread's
     std::vector<MeshContact> contacts;
 #pragma omp for schedule(static) nowait
     for (long i = 0; i < ns; ++i) {
@@ -791,7 +1115,7 @@ void DemWorld::compute_forces() {
         k.inv_inertia_i = 1.0 / st.body_inertia[bi].minCoeff();
         k.inv_inertia_j = 1.0 / st.body_inertia[bj].minCoeff();
         k.dt = dt;
-        note_overlap(k, i);
+        scan.note(k.overlap, k.r_eff, i);
         const PairParams& pp = model_.pair(mi, st.sphere_material[j]);
         const ContactResult r = rolling == RollingModel::constant_torque
                                     ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.pair_history[p])
@@ -818,7 +1142,7 @@ void DemWorld::compute_forces() {
         }
         Vec3 c, li;
         const ContactKinematics k = boundary_kinematics(st, bi, xi, ri, ri - gap, -n_out, dt, c, li);
-        note_overlap(k, i);
+        scan.note(k.overlap, k.r_eff, i);
         const PairParams& pp = model_.pair(mi, wall.material);
         const ContactResult r = rolling == RollingModel::constant_torque
                                     ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.wall_history[p])
@@ -826,90 +1150,27 @@ void DemWorld::compute_forces() {
         wall_force_[p] = r.force_on_i;
         wall_torque_[p] = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
       }
-      // Mesh bodies near sphere i (i = grain, j = body; docs/dem_mesh.md section 4).
       for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
-        const std::uint16_t b = nl.mesh_body[p];
-        const MeshBodySpec& mb = model_.mesh_bodies[b];
-        const BodyKinematics& kin = mesh_kin_[b];
-        mb.collider->query(body_frame(kin, xi), ri, mesh_cand_[p], contacts);
-        MeshContactSlot* slots = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
-        std::array<MeshContactSlot, kMeshSlots> old;
-        std::copy(slots, slots + kMeshSlots, old.begin());
-        std::fill(slots, slots + kMeshSlots, MeshContactSlot{});
-        std::array<bool, kMeshSlots> used{};
-        if (contacts.size() > kMeshSlots && my_crowded < 0) my_crowded = i;
-        const std::size_t n = std::min(contacts.size(), kMeshSlots);
-        Vec3 f_sum = Vec3::Zero(), t_sum = Vec3::Zero();
-        const PairParams& pp = model_.pair(mi, mb.material);
-        for (std::size_t c = 0; c < n; ++c) {
-          const MeshContact& mc = contacts[c];
-          // The region is the previous step's slot with the nearest normal (within 60 deg).
-          int best = -1;
-          double best_dot = 0.5;
-          for (std::size_t q = 0; q < kMeshSlots; ++q) {
-            if (used[q] || old[q].normal.isZero(0.0)) continue;
-            const double d = old[q].normal.dot(mc.normal);
-            if (d > best_dot) {
-              best_dot = d;
-              best = static_cast<int>(q);
-            }
-          }
-          ContactHistory hist;
-          if (best >= 0) {
-            used[best] = true;
-            hist.tangential = old[best].tangential;
-          }
-          Vec3 cp, li;
-          ContactKinematics k =
-              boundary_kinematics(st, bi, xi, ri, mc.overlap, -(kin.orientation * mc.normal), dt, cp, li);
-          k.v_rel -= kin.point_velocity(cp);
-          k.w_rel -= kin.angular_velocity;
-          note_overlap(k, i);
-          const ContactResult r = rolling == RollingModel::constant_torque
-                                      ? hertz_mindlin<RollingModel::constant_torque>(pp, k, hist)
-                                      : hertz_mindlin<RollingModel::none>(pp, k, hist);
-          slots[c].normal = mc.normal;
-          slots[c].tangential = hist.tangential;
-          const Vec3 rolling_torque = k.lever_i * r.rolling_on_i;
-          f_sum += r.force_on_i;
-          t_sum += li.cross(r.force_on_i) + rolling_torque;
-          mesh_loads_[std::size_t(p) * kMeshSlots + c] = ContactLoad{cp, -r.force_on_i, -rolling_torque};
-        }
-        mesh_force_[p] = f_sum;
-        mesh_torque_[p] = t_sum;
-        mesh_load_count_[p] = static_cast<std::uint32_t>(n);
+        mesh_entry_forces(p, static_cast<std::uint32_t>(i), contacts, scan, mesh_force_[p], mesh_torque_[p]);
       }
     }
 #pragma omp critical
     {
-      if (my_crowded >= 0 && (crowded_sphere < 0 || my_crowded < crowded_sphere)) crowded_sphere = my_crowded;
-      if (my_worst > worst || (my_worst == worst && my_worst_sphere >= 0 && my_worst_sphere < worst_sphere)) {
-        worst = my_worst;
-        worst_sphere = my_worst_sphere;
+      // Ties and the crowded sphere go to the lowest sphere index, whatever thread saw them.
+      if (scan.crowded >= 0 && (all.crowded < 0 || scan.crowded < all.crowded)) all.crowded = scan.crowded;
+      if (scan.worst > all.worst ||
+          (scan.worst == all.worst && scan.worst_sphere >= 0 && scan.worst_sphere < all.worst_sphere)) {
+        all.worst = scan.worst;
+        all.worst_sphere = scan.worst_sphere;
       }
     }
   }
-  if (crowded_sphere >= 0) {
-    const auto s = static_cast<std::size_t>(crowded_sphere);
-    throw SimulationError(fmt::format("step {} (t = {:.6g} s): sphere id {} touches more than {} separate regions "
-                                      "of one mesh body (a mesh with many overlapping parts or a crushed grain)",
-                                      st.step, st.time, st.sphere_id[s], kMeshSlots));
-  }
-  max_overlap_seen_ = worst;
-  max_overlap_sphere_ = worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(worst_sphere);
-  if (worst > overlap_bound) {
-    const auto s = static_cast<std::size_t>(worst_sphere);
-    const Vec3 x = st.sphere_x[s];
-    throw SimulationError(fmt::format(
-        "step {} (t = {:.6g} s): overlap of {:.3g} R* at sphere id {} (body id {}) at ({:.6g}, {:.6g}, {:.6g}) m "
-        "exceeds the bound {:.3g} R*: the time step is too large for the impact speeds, or grains were "
-        "inserted overlapping",
-        st.step, st.time, worst, st.sphere_id[s], st.body_id[st.sphere_body[s]], x.x(), x.y(), x.z(),
-        overlap_bound));
-  }
+  check_scan(all);
+  max_overlap_seen_ = all.worst;
+  max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
 
   // Gather per sphere in a fixed order, then per body with gravity.
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long s = 0; s < ns; ++s) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
@@ -935,7 +1196,7 @@ void DemWorld::compute_forces() {
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
   const long nb = static_cast<long>(st.body_count());
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nb; ++b) {
     if (frozen_ > 0 && !body_active_[b]) {
       st.body_force[b].setZero();
@@ -956,7 +1217,6 @@ void DemWorld::compute_forces() {
     st.body_force[b] = f;
     st.body_torque[b] = t;
   }
-  if (meshes) accumulate_body_loads();
 }
 
 void DemWorld::check_state() const {
@@ -981,10 +1241,10 @@ void DemWorld::check_state() const {
 }
 
 void DemWorld::step() {
+  const int team = team_size();
   auto& st = state_;
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
-  const int threads = model_.settings.threads;
   const long nb = static_cast<long>(st.body_count());
   if (!st.neighbours.valid) {
     update_spheres();
@@ -993,7 +1253,7 @@ void DemWorld::step() {
   }
   // First half kick and drift.
   const bool spheres = all_spheres_;
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nb; ++b) {
     const double inv_m = 1.0 / st.body_mass[b];
     st.body_v[b] += (half * inv_m) * st.body_force[b];
@@ -1028,7 +1288,7 @@ void DemWorld::step() {
   }
   compute_forces();
   // Second half kick.
-#pragma omp parallel for num_threads(threads) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nb; ++b) {
     st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
     if (spheres) {

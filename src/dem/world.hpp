@@ -80,6 +80,13 @@ class DemWorld {
   void set_mesh_body_kinematics(std::size_t b, const BodyKinematics& kinematics);
 
  private:
+  // Threads to use: DemSettings::threads, or 1 for a system too small to repay the team's
+  // synchronisation (DemSettings::min_grains_per_thread). Results do not depend on it: the
+  // work split (chunks) follows DemSettings::threads alone.
+  int team_size() const {
+    const int t = model_.settings.threads;
+    return t > 1 && state_.body_count() >= model_.settings.min_grains_per_thread * static_cast<std::size_t>(t) ? t : 1;
+  }
   void rebuild_neighbours();
   void init_coupled_state();  // sizes DemState::coupled_* for the model's mesh bodies
   // Active-region flags from the build positions and body poses of the last rebuild (so a
@@ -88,7 +95,30 @@ class DemWorld {
   void prepare_scratch();
   void reorder_bodies();
   void update_spheres();
-  void compute_forces();
+  void compute_forces();            // dispatches on DemSettings::kernel
+  void compute_forces_reference();  // per-pair result buffers, then a gather per sphere
+  // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
+  struct ForceScan {
+    double worst = 0;
+    long worst_sphere = -1;
+    long crowded = -1;  // a sphere with more than kMeshSlots regions on one body
+    void note(double overlap, double r_eff, long sphere) {
+      const double ratio = overlap / r_eff;
+      if (ratio > worst) {
+        worst = ratio;
+        worst_sphere = sphere;
+      }
+    }
+  };
+  template <bool Spheres, RollingModel Rolling>
+  void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
+  void finish_chunk(std::size_t chunk);  // adds the spills of earlier chunks, gravity, drag
+  void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
+  // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
+  // returns the force and torque on the grain about its body's centre of mass.
+  void mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts, ForceScan& scan,
+                         Vec3& force, Vec3& torque);
+  void partition_chunks();  // chunk_body_ and spill sizes from the current neighbour list
   void check_state() const;
   double max_displacement2() const;
   void build_mesh_candidates();  // per-entry triangle lists from position_at_build
@@ -104,6 +134,15 @@ class DemWorld {
   double max_radius_ = 0;
 
   // Scratch, reused every step (no allocation inside step() except at rebuilds).
+  // Fast kernel: chunk c owns bodies [chunk_body_[c], chunk_body_[c+1]); its loads on later
+  // bodies go to spill_force_/spill_torque_[c] (indexed from chunk_body_[c+1]), added by the
+  // owner after a barrier in chunk order (bit-identical for a fixed thread count).
+  std::vector<std::uint32_t> chunk_body_;
+  std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
+  std::vector<ForceScan> chunk_scan_;
+  std::vector<std::vector<MeshContact>> chunk_contacts_;
+  std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
+  // Reference kernel only.
   std::vector<Vec3> pair_force_, pair_torque_i_, pair_torque_j_;
   std::vector<std::uint32_t> rev_start_, rev_pair_;
   std::vector<Vec3> wall_force_, wall_torque_;

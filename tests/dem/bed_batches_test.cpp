@@ -11,8 +11,9 @@ namespace helica {
 namespace {
 
 TEST(BedBatches, LowContainerIsFilledInSeveralPours) {
-  // 2 mm spheres in a 12 x 12 mm box only 12 mm tall: the lattice (spacing 2.2 mm) has at
-  // most 5 x 5 x 5 sites, the fill to 8 mm needs 0.62 V / v = 170 grains.
+  // 2 mm spheres in a 12 x 12 mm box only 13 mm tall: the lattice (spacing 2.2 mm) has at
+  // most 5 x 5 x 5 sites, the fill to 8 mm needs 0.62 V / v = 170 grains. (At 12 mm the last
+  // batch's single lattice layer fitted or not depending on round-off in the settled top.)
   const DemSetup s = read_dem_setup(ConfigDocument::from_string(R"(
 [medium]
 material = "glass_beads"
@@ -20,7 +21,7 @@ shape = "sphere"
 diameter = 0.002
 [container]
 type = "box"
-max = [0.012, 0.012, 0.012]
+max = [0.012, 0.012, 0.013]
 material = "abs"
 [bed]
 fill_height = 0.008

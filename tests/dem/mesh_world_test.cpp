@@ -219,7 +219,8 @@ TEST(MeshWorld, CheckpointRoundTripContinuesBitIdentically) {
   EXPECT_TRUE(live);
 }
 
-TEST(MeshWorld, ThreadCountDoesNotChangeResults) {
+TEST(MeshWorld, TwelveGrainsOnOnePlateAgreeForOneAndTwoThreads) {
+  // Exact here: the few grains touch only the plate, so no load crosses a thread seam.
   DemWorld a = grains_on_spinning_plane(1), b = grains_on_spinning_plane(2);
   a.run(3000);
   b.run(3000);

@@ -64,13 +64,30 @@ TEST(Determinism, RepeatedRunsAreBitIdentical) {
   EXPECT_GT(a.stats().contacts, 100);
 }
 
-TEST(Determinism, ThreadCountDoesNotChangeResults) {
-  // Every pair writes its own slot and the gather sums in a fixed order, so even different
-  // thread counts agree bit for bit (stronger than the required same-count determinism).
-  DemWorld a = poured_world(1), b = poured_world(2);
+TEST(Determinism, RepeatedTwoThreadRunsAreBitIdentical) {
+  DemWorld a = poured_world(2), b = poured_world(2);
   a.run(2000);
   b.run(2000);
   EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
+}
+
+TEST(Determinism, ThreadCountChangesOnlyRoundOff) {
+  // The fast kernel sums the loads at the seams between thread chunks in another order, so
+  // one and two threads differ by round-off, which the chaotic dynamics then amplifies: after
+  // 20 steps the positions still agree to far below a nanometre.
+  DemWorld a = poured_world(1);
+  DemModel two = a.model();
+  two.settings.threads = 2;
+  DemWorld b(two);
+  b.set_state(a.state());
+  a.run(20);
+  b.run(20);
+  double d = 0;
+  for (std::size_t i = 0; i < a.state().body_count(); ++i) {
+    d = std::max(d, (a.state().body_x[i] - b.state().body_x[i]).norm());
+  }
+  EXPECT_LT(d, 1e-12);
+  EXPECT_EQ(a.state().body_id, b.state().body_id);
 }
 
 TEST(Checkpoint, RoundTripContinuesBitIdentically) {
@@ -221,6 +238,10 @@ TEST(Config, BadInputsGiveClearErrors) {
   e = err(base + "time_step = 2.0e-5\n");
   EXPECT_NE(e.find("safe bound is 40 %"), std::string::npos) << e;
   EXPECT_EQ(err(base + "time_step = 2.0e-5\nallow_unsafe_time_step = true\n"), "");
+  // Force kernel names.
+  e = err(base + "force_kernel = \"quick\"\n");
+  EXPECT_NE(e.find("unknown force kernel 'quick' (fast, reference)"), std::string::npos) << e;
+  EXPECT_EQ(err(base + "force_kernel = \"reference\"\n"), "");
   // Out-of-range material values.
   e = err("[materials.x]\ndensity = 1000.0\nyoungs_modulus = 1e7\npoisson_ratio = 0.6\n" + base);
   EXPECT_NE(e.find("poisson_ratio"), std::string::npos) << e;

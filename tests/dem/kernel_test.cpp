@@ -1,0 +1,190 @@
+// The fast force kernel (loads accumulated straight into the bodies, threads owning contiguous
+// body ranges with spill buffers at the seams) against the reference per-pair-buffer kernel on
+// random dense configurations: spheres, clumps, walls, a spinning mesh and frozen grains.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "dem/checkpoint.hpp"
+#include "dem/setup.hpp"
+#include "dem_test_util.hpp"
+
+namespace helica {
+namespace {
+
+constexpr double kR = 1e-3;  // m
+
+enum class Grains { spheres, clumps };
+
+// A 6 x 6 x 5 jittered lattice of grains pressed together (overlaps up to ~0.1 R*) in a
+// walled box, with random velocities and spins, so that nearly every pair is in contact.
+DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64_t seed) {
+  DemModel m = test::simple_model(2e7, 0.3, 2500, 0.6, 0.4, 0.05, 2e-6);
+  m.settings.kernel = kernel;
+  m.settings.threads = threads;
+  m.settings.min_grains_per_thread = 0;  // real threads even on these few grains
+  m.settings.max_overlap_ratio = 1.0;
+  m.shapes.push_back(sphere_shape(2 * kR));
+  m.shapes.push_back(bisphere_shape(2 * kR, 1.3));
+  m.shapes.push_back(tetrasphere_shape(2.4 * kR));
+  const double spacing = grains == Grains::spheres ? 1.96 * kR : 2.2 * kR;
+  ContainerSpec box;
+  box.min = Vec3(-0.49 * spacing, -0.49 * spacing, -0.49 * spacing);
+  box.max = Vec3(5.49 * spacing, 5.49 * spacing, 5.0 * spacing);
+  box.open_top = true;
+  add_container_walls(box, m);
+  DemWorld w(std::move(m));
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 5; ++k) {
+    for (int j = 0; j < 6; ++j) {
+      for (int i = 0; i < 6; ++i) {
+        const Vec3 x = spacing * Vec3(i, j, k) + 0.02 * kR * Vec3(u(rng), u(rng), u(rng));
+        const Vec3 v = 0.05 * Vec3(u(rng), u(rng), u(rng));
+        const Vec3 om = 50.0 * Vec3(u(rng), u(rng), u(rng));
+        const double scale = 1.0 + 0.05 * u(rng);
+        if (grains == Grains::spheres) {
+          w.add_body(0, scale, 0, x, Quat::Identity(), v, om);
+        } else {
+          const Quat q = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+          w.add_body(1 + static_cast<std::uint32_t>((i + j + k) % 2), scale, 0, x, q, v, om);
+        }
+      }
+    }
+  }
+  return w;
+}
+
+double max_abs(const std::vector<Vec3>& a) {
+  double m = 0;
+  for (const auto& x : a) m = std::max(m, x.cwiseAbs().maxCoeff());
+  return m;
+}
+
+double max_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double m = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).cwiseAbs().maxCoeff());
+  return m;
+}
+
+// Forces, torques and tangential histories after each step agree to round-off (relative to
+// the largest load), with identical neighbour lists; positions stay within 1e-12 m. `first`:
+// the reference's statistics after the first step (how dense the check was).
+void expect_same_physics(DemWorld& ref, DemWorld& fast, int steps, DemStats& first) {
+  for (int s = 0; s < steps; ++s) {
+    ref.step();
+    fast.step();
+    const DemState& a = ref.state();
+    const DemState& b = fast.state();
+    ASSERT_EQ(a.neighbours.pair_j, b.neighbours.pair_j) << "step " << s;
+    ASSERT_EQ(a.body_id, b.body_id);
+    const double f_scale = max_abs(a.body_force), t_scale = max_abs(a.body_torque);
+    ASSERT_GT(f_scale, 0.0);
+    ASSERT_GT(t_scale, 0.0);
+    EXPECT_LE(max_diff(a.body_force, b.body_force), 1e-9 * f_scale) << "step " << s;
+    EXPECT_LE(max_diff(a.body_torque, b.body_torque), 1e-9 * t_scale) << "step " << s;
+    double h_scale = 0, h_diff = 0;
+    for (std::size_t p = 0; p < a.neighbours.pair_history.size(); ++p) {
+      const Vec3& ha = a.neighbours.pair_history[p].tangential;
+      h_scale = std::max(h_scale, ha.cwiseAbs().maxCoeff());
+      h_diff = std::max(h_diff, (ha - b.neighbours.pair_history[p].tangential).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LE(h_diff, 1e-9 * h_scale) << "step " << s;
+    EXPECT_LE(max_diff(a.body_x, b.body_x), 1e-12) << "step " << s;
+    if (s == 0) first = ref.stats();
+  }
+}
+
+TEST(ForceKernel, FastMatchesReferenceForSpheres) {
+  for (int threads : {1, 2, 3}) {
+    DemWorld ref = random_pack(Grains::spheres, ForceKernel::reference, 1, 17);
+    DemWorld fast = random_pack(Grains::spheres, ForceKernel::fast, threads, 17);
+    DemStats first;
+    expect_same_physics(ref, fast, 60, first);
+    EXPECT_GT(first.contacts, 300) << "the pack must be dense for the check to mean anything";
+    EXPECT_GT(first.wall_contacts, 20);
+  }
+}
+
+TEST(ForceKernel, FastMatchesReferenceForClumps) {
+  for (int threads : {1, 2}) {
+    DemWorld ref = random_pack(Grains::clumps, ForceKernel::reference, 1, 5);
+    DemWorld fast = random_pack(Grains::clumps, ForceKernel::fast, threads, 5);
+    DemStats first;
+    expect_same_physics(ref, fast, 60, first);
+    EXPECT_GT(first.contacts, 100);
+  }
+}
+
+// Grains on a spinning triangulated plate, the outer ones frozen by the active region.
+DemWorld grains_on_plate(ForceKernel kernel, int threads) {
+  DemModel m = test::simple_model(1e7, 0.3, 2500, 0.5, 0.5, 0.05, 1e-5);
+  m.settings.kernel = kernel;
+  m.settings.threads = threads;
+  m.settings.min_grains_per_thread = 0;
+  m.settings.active_distance = 0.003;
+  m.shapes.push_back(sphere_shape(2 * kR));
+  TriangleMesh plate;
+  const int n = 8;
+  const double h = 0.005;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) plate.vertices.emplace_back(-h + 2 * h * i / n, -h + 2 * h * j / n, 0.0);
+  }
+  auto v = [&](int i, int j) { return static_cast<std::uint32_t>(j * (n + 1) + i); };
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      plate.triangles.push_back({v(i, j), v(i + 1, j), v(i + 1, j + 1)});
+      plate.triangles.push_back({v(i, j), v(i + 1, j + 1), v(i, j + 1)});
+    }
+  }
+  PrescribedMotion motion;
+  motion.axis_world = Vec3::UnitZ();
+  motion.rpm = 60;
+  m.mesh_bodies.push_back(make_mesh_body("plate", plate, 1, Pose{}, motion));
+  m.walls.push_back(test::floor_plane(-1e-4));
+  DemWorld w(std::move(m));
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int k = 0; k < 2; ++k) {
+    for (int j = 0; j < 10; ++j) {
+      for (int i = 0; i < 10; ++i) {
+        const Vec3 x(1.98 * kR * (i - 4.5), 1.98 * kR * (j - 4.5), 0.99 * kR + 1.96 * kR * k);
+        w.add_body(0, 1.0, 0, x + 0.01 * kR * Vec3(u(rng), u(rng), 0.0), Quat::Identity(),
+                   0.02 * Vec3(u(rng), u(rng), u(rng)));
+      }
+    }
+  }
+  return w;
+}
+
+TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) {
+  for (int threads : {1, 2}) {
+    DemWorld ref = grains_on_plate(ForceKernel::reference, 1);
+    DemWorld fast = grains_on_plate(ForceKernel::fast, threads);
+    DemStats first;
+    expect_same_physics(ref, fast, 100, first);
+    EXPECT_GT(first.frozen_grains, 10);
+    EXPECT_LT(first.frozen_grains, 180);
+    EXPECT_EQ(ref.stats().frozen_grains, fast.stats().frozen_grains);
+    EXPECT_GT(first.mesh_contacts, 10);
+    EXPECT_GT(first.contacts, 50);
+    const Vec3 fa = ref.body_loads()[0].loads.force_world(), fb = fast.body_loads()[0].loads.force_world();
+    EXPECT_LE((fa - fb).norm(), 1e-9 * fa.norm());
+    EXPECT_NEAR(ref.body_loads()[0].axis_torque, fast.body_loads()[0].axis_torque,
+                1e-9 * std::abs(ref.body_loads()[0].axis_torque));
+  }
+}
+
+TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
+  for (int threads : {1, 2}) {
+    DemWorld a = random_pack(Grains::clumps, ForceKernel::fast, threads, 9);
+    DemWorld b = random_pack(Grains::clumps, ForceKernel::fast, threads, 9);
+    a.run(100);
+    b.run(100);
+    EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
+  }
+}
+
+}  // namespace
+}  // namespace helica
