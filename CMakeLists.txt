@@ -23,11 +23,15 @@ pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(HELICA_NATIVE)
+  # The machine's own instruction set; the batched contact kernel then needs no per-ISA clones.
   add_compile_options(-march=native)
+  add_compile_definitions(HELICA_NATIVE_BUILD)
 endif()
 # Determinism: no fast-math (it reorders sums); FMA contraction is pinned off so that
 # results do not depend on whether the compiler fused a multiply-add.
 add_compile_options(-ffp-contract=off)
+# sqrt without errno: lets the batched contact kernel vectorise; results are unchanged.
+add_compile_options(-fno-math-errno)
 
 # Every subsystem is one folder with one static library, named helica_<folder>.
 set(HELICA_SUBSYSTEMS core materials io geometry dem analysis rft scaling mbd)

@@ -814,6 +814,7 @@ void DemWorld::partition_chunks() {
   spill_torque_.resize(chunks);
   chunk_scan_.resize(chunks);
   chunk_contacts_.resize(chunks);
+  while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
   for (std::size_t c = 0; c < chunks; ++c) {
     const std::uint32_t end = chunk_body_[c + 1];
     std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end
@@ -857,6 +858,32 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const double* const bm = st.body_mass.data();
   const double* const inv_inertia = body_inv_inertia_.data();
 
+  // Touching grain pairs are collected into a batch and evaluated together by the vectorised
+  // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
+  ContactBatch& batch = *chunk_batch_[chunk];
+  batch.size = 0;
+  constexpr bool kRolling = Rolling == RollingModel::constant_torque;
+  auto flush = [&]() {
+    hertz_mindlin_batch<!Spheres, kRolling>(batch, dt);
+    for (std::size_t k = 0; k < batch.size; ++k) {
+      nl.pair_history[batch.pair[k]].tangential = Vec3(batch.hx[k], batch.hy[k], batch.hz[k]);
+      const Vec3 f(batch.fx[k], batch.fy[k], batch.fz[k]);
+      const std::uint32_t bi = batch.body_i[k], bj = batch.body_j[k];
+      force[bi] += f;
+      torque[bi] += Vec3(batch.tix[k], batch.tiy[k], batch.tiz[k]);
+      const Vec3 tj(batch.tjx[k], batch.tjy[k], batch.tjz[k]);
+      if (bj < b_end) {
+        force[bj] -= f;
+        torque[bj] += tj;
+      } else {
+        spill_f[bj - b_end] -= f;
+        spill_t[bj - b_end] += tj;
+      }
+      scan.note_ratio(batch.overlap_ratio[k], batch.sphere_i[k]);
+    }
+    batch.size = 0;
+  };
+
   for (std::uint32_t i = s_begin; i < s_end; ++i) {
     const Vec3 xi = sx[i];
     const double ri = sr[i];
@@ -865,11 +892,12 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     const bool i_frozen = any_frozen && !active[i];
     const Vec3 vi = bv[bi], wi = bw[bi];
     const double mbi = bm[bi], inv_ii = inv_inertia[bi];
-    Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
+    const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - st.body_x[bi]);
     for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
       const std::uint32_t j = nl.pair_j[p];
       if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
-      const Vec3 d = sx[j] - xi;
+      const Vec3 xj = sx[j];
+      const Vec3 d = xj - xi;
       const double rj = sr[j];
       const double rsum = ri + rj;
       const double dist2 = d.squaredNorm();
@@ -877,54 +905,55 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         nl.pair_history[p].tangential.setZero();
         continue;
       }
-      const double dist = std::sqrt(dist2);
       const std::uint32_t bj = Spheres ? j : st.sphere_body[j];
-      ContactKinematics k;
-      k.overlap = rsum - dist;
-      k.normal = d / dist;
-      Vec3 li, lj;
-      if constexpr (Spheres) {
-        // The centre of mass is the sphere centre: the levers lie along the normal.
-        k.lever_i = ri - 0.5 * k.overlap;
-        k.lever_j = rj - 0.5 * k.overlap;
-        li = k.lever_i * k.normal;
-        lj = -k.lever_j * k.normal;
-      } else {
-        const Vec3 c = xi + (ri - 0.5 * k.overlap) * k.normal;
-        li = c - st.body_x[bi];
-        lj = c - st.body_x[bj];
-        k.lever_i = li.norm();
-        k.lever_j = lj.norm();
+      const std::size_t k = batch.size;
+      batch.dx[k] = d.x();
+      batch.dy[k] = d.y();
+      batch.dz[k] = d.z();
+      batch.dist2[k] = dist2;
+      batch.ri[k] = ri;
+      batch.rj[k] = rj;
+      batch.mi[k] = mbi;
+      batch.mj[k] = bm[bj];
+      batch.inv_ii[k] = inv_ii;
+      batch.inv_ij[k] = inv_inertia[bj];
+      const Vec3 v = vi - bv[bj];
+      batch.vx[k] = v.x();
+      batch.vy[k] = v.y();
+      batch.vz[k] = v.z();
+      const Vec3 wj = bw[bj];
+      batch.wix[k] = wi.x();
+      batch.wiy[k] = wi.y();
+      batch.wiz[k] = wi.z();
+      batch.wjx[k] = wj.x();
+      batch.wjy[k] = wj.y();
+      batch.wjz[k] = wj.z();
+      if constexpr (!Spheres) {
+        const Vec3 oj = xj - st.body_x[bj];
+        batch.oix[k] = oi.x();
+        batch.oiy[k] = oi.y();
+        batch.oiz[k] = oi.z();
+        batch.ojx[k] = oj.x();
+        batch.ojy[k] = oj.y();
+        batch.ojz[k] = oj.z();
       }
-      k.v_rel = (vi + wi.cross(li)) - (bv[bj] + bw[bj].cross(lj));
-      k.w_rel = wi - bw[bj];
-      k.r_eff = ri * rj / rsum;
-      const double mbj = bm[bj];
-      k.m_eff = mbi * mbj / (mbi + mbj);
-      k.inv_inertia_i = inv_ii;
-      k.inv_inertia_j = inv_inertia[bj];
-      k.dt = dt;
-      scan.note(k.overlap, k.r_eff, i);
-      const ContactResult r = hertz_mindlin<Rolling>(model_.pair(mi, st.sphere_material[j]), k, nl.pair_history[p]);
-      Vec3 t_i, t_j;
-      if constexpr (Spheres) {
-        const Vec3 nxf = k.normal.cross(r.force_on_i);
-        t_i = k.lever_i * (nxf + r.rolling_on_i);
-        t_j = k.lever_j * (nxf - r.rolling_on_i);
-      } else {
-        t_i = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
-        t_j = -lj.cross(r.force_on_i) - k.lever_j * r.rolling_on_i;
-      }
-      fi += r.force_on_i;
-      ti += t_i;
-      if (bj < b_end) {
-        force[bj] -= r.force_on_i;
-        torque[bj] += t_j;
-      } else {
-        spill_f[bj - b_end] -= r.force_on_i;
-        spill_t[bj - b_end] += t_j;
-      }
+      const Vec3& h = nl.pair_history[p].tangential;
+      batch.hx[k] = h.x();
+      batch.hy[k] = h.y();
+      batch.hz[k] = h.z();
+      const PairParams& pp = model_.pair(mi, st.sphere_material[j]);
+      batch.e_star[k] = pp.e_star;
+      batch.g_star[k] = pp.g_star;
+      batch.damping[k] = pp.damping_factor;
+      batch.friction[k] = pp.friction;
+      batch.rolling[k] = pp.rolling_friction;
+      batch.pair[k] = p;
+      batch.body_i[k] = bi;
+      batch.body_j[k] = bj;
+      batch.sphere_i[k] = i;
+      if (++batch.size == kContactBatch) flush();
     }
+    Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {
       for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
         const Wall& wall = model_.walls[nl.wall_index[p]];
@@ -951,6 +980,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     force[bi] += fi;
     torque[bi] += ti;
   }
+  flush();
 }
 
 void DemWorld::finish_chunk(std::size_t chunk) {

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "dem/contact_batch.hpp"
 #include "dem/model.hpp"
 #include "dem/state.hpp"
 
@@ -102,8 +104,8 @@ class DemWorld {
     double worst = 0;
     long worst_sphere = -1;
     long crowded = -1;  // a sphere with more than kMeshSlots regions on one body
-    void note(double overlap, double r_eff, long sphere) {
-      const double ratio = overlap / r_eff;
+    void note(double overlap, double r_eff, long sphere) { note_ratio(overlap / r_eff, sphere); }
+    void note_ratio(double ratio, long sphere) {
       if (ratio > worst) {
         worst = ratio;
         worst_sphere = sphere;
@@ -141,6 +143,7 @@ class DemWorld {
   std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
   std::vector<ForceScan> chunk_scan_;
   std::vector<std::vector<MeshContact>> chunk_contacts_;
+  std::vector<std::unique_ptr<ContactBatch>> chunk_batch_;  // grain-grain contacts in flight
   std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
   // Reference kernel only.
   std::vector<Vec3> pair_force_, pair_torque_i_, pair_torque_j_;

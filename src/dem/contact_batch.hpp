@@ -1,0 +1,47 @@
+// The Hertz-Mindlin law of contact.hpp (constant-torque rolling) for a batch of grain-grain
+// contacts held as structure of arrays, branch-free so that the compiler vectorises it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace helica {
+
+inline constexpr std::size_t kContactBatch = 64;
+
+// One batch of touching pairs: the engine fills the inputs, hertz_mindlin_batch() the outputs.
+// Lever arms follow from the normal: l_i = o_i + (R_i - delta/2) n and l_j = o_j - (R_j - delta/2) n,
+// with o the sphere centre minus its body's centre of mass (zero for one-sphere grains).
+struct ContactBatch {
+  std::size_t size = 0;
+  // Inputs.
+  alignas(64) double dx[kContactBatch], dy[kContactBatch], dz[kContactBatch];  // x_j - x_i, m
+  alignas(64) double dist2[kContactBatch];                                     // |d|^2
+  alignas(64) double ri[kContactBatch], rj[kContactBatch];                     // sphere radii
+  alignas(64) double mi[kContactBatch], mj[kContactBatch];                     // body masses
+  alignas(64) double inv_ii[kContactBatch], inv_ij[kContactBatch];  // 1 / smallest principal moment
+  alignas(64) double vx[kContactBatch], vy[kContactBatch], vz[kContactBatch];  // v_i - v_j (COM)
+  alignas(64) double wix[kContactBatch], wiy[kContactBatch], wiz[kContactBatch];
+  alignas(64) double wjx[kContactBatch], wjy[kContactBatch], wjz[kContactBatch];
+  alignas(64) double oix[kContactBatch], oiy[kContactBatch], oiz[kContactBatch];  // clumps only
+  alignas(64) double ojx[kContactBatch], ojy[kContactBatch], ojz[kContactBatch];
+  alignas(64) double hx[kContactBatch], hy[kContactBatch], hz[kContactBatch];  // history in and out
+  alignas(64) double e_star[kContactBatch], g_star[kContactBatch], damping[kContactBatch];
+  alignas(64) double friction[kContactBatch], rolling[kContactBatch];
+  // Outputs: force on i (j gets the opposite), torques on i and j about their centres of mass,
+  // and overlap / R* for the overlap bound.
+  alignas(64) double fx[kContactBatch], fy[kContactBatch], fz[kContactBatch];
+  alignas(64) double tix[kContactBatch], tiy[kContactBatch], tiz[kContactBatch];
+  alignas(64) double tjx[kContactBatch], tjy[kContactBatch], tjz[kContactBatch];
+  alignas(64) double overlap_ratio[kContactBatch];
+  // Book-keeping for the scatter.
+  std::uint32_t pair[kContactBatch], body_i[kContactBatch], body_j[kContactBatch], sphere_i[kContactBatch];
+};
+
+// Evaluates every contact of the batch. `Clumps`: use the o_i, o_j offsets (multisphere
+// grains); `Rolling`: the constant-torque rolling model. Same formulas as hertz_mindlin(), so
+// the results agree with it to round-off (tested in tests/dem/kernel_test.cpp).
+template <bool Clumps, bool Rolling>
+void hertz_mindlin_batch(ContactBatch& b, double dt);
+
+}  // namespace helica
