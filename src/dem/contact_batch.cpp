@@ -18,7 +18,9 @@ template <bool Clumps, bool Rolling>
     const double nx = b.dx[k] * inv_dist, ny = b.dy[k] * inv_dist, nz = b.dz[k] * inv_dist;
     const double ri = b.ri[k], rj = b.rj[k];
     const double rsum = ri + rj;
-    const double overlap = rsum - dist;
+    // Pairs not touching give zero loads and a cleared history (overlap 0 keeps every term finite).
+    const bool touch = b.dist2[k] < rsum * rsum;
+    const double overlap = touch ? rsum - dist : 0.0;
     const double arm_i = ri - 0.5 * overlap, arm_j = rj - 0.5 * overlap;
     double lix = arm_i * nx, liy = arm_i * ny, liz = arm_i * nz;
     double ljx = -arm_j * nx, ljy = -arm_j * ny, ljz = -arm_j * nz;
@@ -73,9 +75,9 @@ template <bool Clumps, bool Rolling>
     fty *= cut;
     ftz *= cut;
     const double inv_st = 1.0 / s_t;
-    b.hx[k] = slide ? -ftx * inv_st : hx;
-    b.hy[k] = slide ? -fty * inv_st : hy;
-    b.hz[k] = slide ? -ftz * inv_st : hz;
+    b.hx[k] = touch ? (slide ? -ftx * inv_st : hx) : 0.0;
+    b.hy[k] = touch ? (slide ? -fty * inv_st : hy) : 0.0;
+    b.hz[k] = touch ? (slide ? -ftz * inv_st : hz) : 0.0;
     const double fx = -f_n * nx + ftx, fy = -f_n * ny + fty, fz = -f_n * nz + ftz;
     b.fx[k] = fx;
     b.fy[k] = fy;

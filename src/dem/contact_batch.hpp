@@ -9,7 +9,9 @@ namespace helica {
 
 inline constexpr std::size_t kContactBatch = 64;
 
-// One batch of touching pairs: the engine fills the inputs, hertz_mindlin_batch() the outputs.
+// One batch of neighbour pairs: the engine fills the inputs, hertz_mindlin_batch() the outputs.
+// Pairs that do not touch (|d| >= R_i + R_j) come out with zero loads and a zero history, so
+// the caller need not branch on contact.
 // Lever arms follow from the normal: l_i = o_i + (R_i - delta/2) n and l_j = o_j - (R_j - delta/2) n,
 // with o the sphere centre minus its body's centre of mass (zero for one-sphere grains).
 struct ContactBatch {

@@ -858,15 +858,26 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const double* const bm = st.body_mass.data();
   const double* const inv_inertia = body_inv_inertia_.data();
 
-  // Touching grain pairs are collected into a batch and evaluated together by the vectorised
-  // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
+  // Grain pairs are collected into a batch and evaluated together by the vectorised law
+  // (contact_batch.hpp), touching or not (a branch on contact would be mispredicted about a
+  // third of the time); walls and meshes, a few per grain, are evaluated one by one.
   ContactBatch& batch = *chunk_batch_[chunk];
-  batch.size = 0;
   constexpr bool kRolling = Rolling == RollingModel::constant_torque;
+  // Raw pointers, so the compiler need not reload them after every store into the batch.
+  const std::uint32_t* const pair_start = nl.pair_start.data();
+  const std::uint32_t* const pair_j = nl.pair_j.data();
+  ContactHistory* const history = nl.pair_history.data();
+  const std::uint32_t* const sphere_body = st.sphere_body.data();
+  const std::int32_t* const material = st.sphere_material.data();
+  const Vec3* const bx = st.body_x.data();
+  const PairParams* const pair_table = model_.pair_table.data();
+  const std::size_t n_materials = model_.materials.size();
+  std::size_t nk = 0;  // contacts in the batch
   auto flush = [&]() {
+    batch.size = nk;
     hertz_mindlin_batch<!Spheres, kRolling>(batch, dt);
-    for (std::size_t k = 0; k < batch.size; ++k) {
-      nl.pair_history[batch.pair[k]].tangential = Vec3(batch.hx[k], batch.hy[k], batch.hz[k]);
+    for (std::size_t k = 0; k < nk; ++k) {
+      history[batch.pair[k]].tangential = Vec3(batch.hx[k], batch.hy[k], batch.hz[k]);
       const Vec3 f(batch.fx[k], batch.fy[k], batch.fz[k]);
       const std::uint32_t bi = batch.body_i[k], bj = batch.body_j[k];
       force[bi] += f;
@@ -881,38 +892,33 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       }
       scan.note_ratio(batch.overlap_ratio[k], batch.sphere_i[k]);
     }
-    batch.size = 0;
+    nk = 0;
   };
 
   for (std::uint32_t i = s_begin; i < s_end; ++i) {
     const Vec3 xi = sx[i];
     const double ri = sr[i];
-    const std::uint32_t bi = Spheres ? i : st.sphere_body[i];
-    const int mi = st.sphere_material[i];
+    const std::uint32_t bi = Spheres ? i : sphere_body[i];
+    const int mi = material[i];
     const bool i_frozen = any_frozen && !active[i];
     const Vec3 vi = bv[bi], wi = bw[bi];
     const double mbi = bm[bi], inv_ii = inv_inertia[bi];
-    const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - st.body_x[bi]);
-    for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-      const std::uint32_t j = nl.pair_j[p];
+    const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - bx[bi]);
+    const PairParams* const params_i = pair_table + static_cast<std::size_t>(mi) * n_materials;
+    const std::uint32_t p_end = pair_start[i + 1];
+    for (std::uint32_t p = pair_start[i]; p < p_end; ++p) {
+      const std::uint32_t j = pair_j[p];
       if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
       const Vec3 xj = sx[j];
       const Vec3 d = xj - xi;
-      const double rj = sr[j];
-      const double rsum = ri + rj;
-      const double dist2 = d.squaredNorm();
-      if (dist2 >= rsum * rsum) {
-        nl.pair_history[p].tangential.setZero();
-        continue;
-      }
-      const std::uint32_t bj = Spheres ? j : st.sphere_body[j];
-      const std::size_t k = batch.size;
+      const std::uint32_t bj = Spheres ? j : sphere_body[j];
+      const std::size_t k = nk;
       batch.dx[k] = d.x();
       batch.dy[k] = d.y();
       batch.dz[k] = d.z();
-      batch.dist2[k] = dist2;
+      batch.dist2[k] = d.squaredNorm();
       batch.ri[k] = ri;
-      batch.rj[k] = rj;
+      batch.rj[k] = sr[j];
       batch.mi[k] = mbi;
       batch.mj[k] = bm[bj];
       batch.inv_ii[k] = inv_ii;
@@ -929,7 +935,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.wjy[k] = wj.y();
       batch.wjz[k] = wj.z();
       if constexpr (!Spheres) {
-        const Vec3 oj = xj - st.body_x[bj];
+        const Vec3 oj = xj - bx[bj];
         batch.oix[k] = oi.x();
         batch.oiy[k] = oi.y();
         batch.oiz[k] = oi.z();
@@ -937,11 +943,11 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         batch.ojy[k] = oj.y();
         batch.ojz[k] = oj.z();
       }
-      const Vec3& h = nl.pair_history[p].tangential;
+      const Vec3 h = history[p].tangential;
       batch.hx[k] = h.x();
       batch.hy[k] = h.y();
       batch.hz[k] = h.z();
-      const PairParams& pp = model_.pair(mi, st.sphere_material[j]);
+      const PairParams& pp = params_i[material[j]];
       batch.e_star[k] = pp.e_star;
       batch.g_star[k] = pp.g_star;
       batch.damping[k] = pp.damping_factor;
@@ -951,7 +957,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.body_i[k] = bi;
       batch.body_j[k] = bj;
       batch.sphere_i[k] = i;
-      if (++batch.size == kContactBatch) flush();
+      if (++nk == kContactBatch) flush();
     }
     Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {
