@@ -15,7 +15,7 @@ foreach(sub IN LISTS HELICA_SUBSYSTEMS ITEMS cli)
       HELICA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       HELICA_BINARY_DIR="${PROJECT_BINARY_DIR}")
     # Passive OpenMP waiting: tests run in parallel on few cores, where spinning threads starve
-    # each other (production runs keep the default active policy).
+    # each other (the helica program sets the same default for itself, src/cli/main.cpp).
     gtest_discover_tests(test_${sub} DISCOVERY_TIMEOUT 60
       PROPERTIES LABELS ${sub} ENVIRONMENT "OMP_WAIT_POLICY=passive")
   endif()

@@ -1,12 +1,31 @@
 // Entry point of the `helica` program: one binary, one subcommand per job.
 // Each subsystem registers its subcommands; errors reach the user as one clear line.
 #include <CLI/CLI.hpp>
+#include <unistd.h>
+
 #include <cstdio>
+#include <cstdlib>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 
+namespace {
+
+// OpenMP threads that spin while they wait (libgomp's default) collapse a run to a fraction of
+// one core's speed as soon as another job shares the cores (measured: 2.5 M instead of 7.6 M
+// particle-steps/s on 2 threads); sleeping waits cost a few per cent on an idle machine. The
+// policy is read when the OpenMP runtime loads, before main(), so the program restarts itself
+// once with OMP_WAIT_POLICY=passive unless the user chose a policy.
+void prefer_passive_openmp_waits(char** argv) {
+  if (std::getenv("OMP_WAIT_POLICY") != nullptr) return;
+  if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  prefer_passive_openmp_waits(argv);
   CLI::App app{"Helica: screw-propelled and wheeled vehicles in granular media (DEM, RFT, scaling laws)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "helica 0.1.0");

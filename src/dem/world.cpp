@@ -348,17 +348,6 @@ void DemWorld::update_spheres() {
   }
 }
 
-double DemWorld::max_displacement2() const {
-  const int team = team_size();
-  const auto& st = state_;
-  const auto& ref = st.neighbours.position_at_build;
-  const long n = static_cast<long>(st.sphere_count());
-  double m = 0;
-#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : m)
-  for (long s = 0; s < n; ++s) m = std::max(m, (st.sphere_x[s] - ref[s]).squaredNorm());
-  return m;
-}
-
 void DemWorld::reorder_bodies() {
   // Bodies (and their spheres) are sorted by the cell of their centre, so that neighbours in
   // space are neighbours in memory; ids keep their identity for history and outputs.
@@ -989,7 +978,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   flush();
 }
 
-void DemWorld::finish_chunk(std::size_t chunk) {
+void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
   auto& st = state_;
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
@@ -1015,6 +1004,7 @@ void DemWorld::finish_chunk(std::size_t chunk) {
       const Vec3 wb = st.body_q[b].conjugate() * st.body_w[b];
       st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
     }
+    if (kick) second_kick(b);
   }
 }
 
@@ -1038,14 +1028,20 @@ void DemWorld::check_scan(const ForceScan& scan) const {
   }
 }
 
-void DemWorld::compute_forces() {
+void DemWorld::compute_forces(bool kick) {
   auto& st = state_;
   if (!model_.mesh_bodies.empty()) {
     mesh_kin_.resize(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < mesh_kin_.size(); ++b) mesh_kin_[b] = mesh_body_kinematics(b, st.time);
   }
+  const int team = team_size();
   if (model_.settings.kernel == ForceKernel::reference) {
     compute_forces_reference();
+    if (kick) {
+      const long nb = static_cast<long>(st.body_count());
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+      for (long b = 0; b < nb; ++b) second_kick(static_cast<std::uint32_t>(b));
+    }
     if (!model_.mesh_bodies.empty()) accumulate_body_loads();
     return;
   }
@@ -1062,10 +1058,9 @@ void DemWorld::compute_forces() {
       else force_chunk<false, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
     }
   };
-  const int team = team_size();
   if (team == 1) {
     for (std::size_t c = 0; c < chunks; ++c) run_chunk(c);
-    for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c);
+    for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c, kick);
   } else {
 #pragma omp parallel num_threads(team)
     {
@@ -1074,7 +1069,7 @@ void DemWorld::compute_forces() {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       for (std::size_t c = t; c < chunks; c += nt) run_chunk(c);
 #pragma omp barrier
-      for (std::size_t c = t; c < chunks; c += nt) finish_chunk(c);
+      for (std::size_t c = t; c < chunks; c += nt) finish_chunk(c, kick);
     }
   }
   ForceScan all;
@@ -1276,64 +1271,85 @@ void DemWorld::check_state() const {
   }
 }
 
-void DemWorld::step() {
-  const int team = team_size();
+void DemWorld::first_kick_and_drift(std::uint32_t b) {
   auto& st = state_;
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
+  st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
+  st.body_x[b] += dt * st.body_v[b];
+  if (all_spheres_) {
+    st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
+    return;
+  }
+  const Vec3& inertia = st.body_inertia[b];
+  // Implicit-midpoint-style rotation at constant angular momentum L (second order): the
+  // angular velocity at the mid-step orientation drives the whole-step rotation.
+  const Quat q0 = st.body_q[b];
+  const Mat3 r0 = q0.toRotationMatrix();
+  const Vec3 dL = half * st.body_torque[b];
+  const Vec3 L = apply_inertia(r0, inertia, st.body_w[b]) + dL;
+  const Vec3 w0 = st.body_w[b] + apply_inverse_inertia(r0, inertia, dL);
+  const Quat q_mid = (rotation_quat(w0 * half) * q0).normalized();
+  const Vec3 w_mid = apply_inverse_inertia(q_mid.toRotationMatrix(), inertia, L);
+  const Quat q1 = (rotation_quat(w_mid * dt) * q0).normalized();
+  st.body_q[b] = q1;
+  const Mat3 r1 = q1.toRotationMatrix();
+  st.body_w[b] = apply_inverse_inertia(r1, inertia, L);
+  const std::uint32_t first = st.body_first_sphere[b];
+  for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+    st.sphere_x[first + k] = st.body_x[b] + r1 * st.sphere_offset[first + k];
+  }
+}
+
+void DemWorld::second_kick(std::uint32_t b) {
+  auto& st = state_;
+  const double half = 0.5 * model_.settings.time_step;
+  st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
+  if (all_spheres_) {
+    st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
+    return;
+  }
+  // Linear in L: w += R I^-1 R^T (T dt/2).
+  st.body_w[b] += apply_inverse_inertia(st.body_q[b].toRotationMatrix(), st.body_inertia[b], half * st.body_torque[b]);
+}
+
+void DemWorld::step() {
+  const int team = team_size();
+  auto& st = state_;
   const long nb = static_cast<long>(st.body_count());
   if (!st.neighbours.valid) {
     update_spheres();
     rebuild_neighbours();
-    compute_forces();
+    compute_forces(false);
   }
-  // First half kick and drift.
+  // First half kick and drift, the spheres moved with their bodies, and the largest squared
+  // displacement since the last rebuild: one pass, one thread team.
   const bool spheres = all_spheres_;
-#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+  const Vec3* const ref = st.neighbours.position_at_build.data();
+  double moved2 = 0;
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
   for (long b = 0; b < nb; ++b) {
-    const double inv_m = 1.0 / st.body_mass[b];
-    st.body_v[b] += (half * inv_m) * st.body_force[b];
-    st.body_x[b] += dt * st.body_v[b];
+    first_kick_and_drift(static_cast<std::uint32_t>(b));
     if (spheres) {
-      st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
+      st.sphere_x[b] = st.body_x[b];
+      moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
       continue;
     }
-    const Vec3& inertia = st.body_inertia[b];
-    // Implicit-midpoint-style rotation at constant angular momentum L (second order): the
-    // angular velocity at the mid-step orientation drives the whole-step rotation.
-    const Quat q0 = st.body_q[b];
-    const Mat3 r0 = q0.toRotationMatrix();
-    const Vec3 dL = half * st.body_torque[b];
-    const Vec3 L = apply_inertia(r0, inertia, st.body_w[b]) + dL;
-    const Vec3 w0 = st.body_w[b] + apply_inverse_inertia(r0, inertia, dL);
-    const Quat q_mid = (rotation_quat(w0 * half) * q0).normalized();
-    const Vec3 w_mid = apply_inverse_inertia(q_mid.toRotationMatrix(), inertia, L);
-    const Quat q1 = (rotation_quat(w_mid * dt) * q0).normalized();
-    st.body_q[b] = q1;
-    st.body_w[b] = apply_inverse_inertia(q1.toRotationMatrix(), inertia, L);
+    const std::uint32_t first = st.body_first_sphere[b];
+    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+      moved2 = std::max(moved2, (st.sphere_x[first + k] - ref[first + k]).squaredNorm());
+    }
   }
-  st.time += dt;
+  st.time += model_.settings.time_step;
   ++st.step;
-  update_spheres();
   const double trigger = 0.5 * model_.settings.skin;
   if (model_.mesh_bodies.empty()) {
-    if (max_displacement2() > trigger * trigger) rebuild_neighbours();
-  } else if (std::sqrt(max_displacement2()) + mesh_travel_bound() > trigger) {
+    if (moved2 > trigger * trigger) rebuild_neighbours();
+  } else if (std::sqrt(moved2) + mesh_travel_bound() > trigger) {
     // Grain and mesh each moved < skin / 2, so no centre moved a skin in any body frame.
     rebuild_neighbours();
   }
-  compute_forces();
-  // Second half kick.
-#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
-  for (long b = 0; b < nb; ++b) {
-    st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
-    if (spheres) {
-      st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
-      continue;
-    }
-    // Linear in L: w += R I^-1 R^T (T dt/2).
-    st.body_w[b] += apply_inverse_inertia(st.body_q[b].toRotationMatrix(), st.body_inertia[b], half * st.body_torque[b]);
-  }
+  compute_forces(true);  // with the second half kick
   if (model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0) check_state();
 }
 

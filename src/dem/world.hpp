@@ -97,7 +97,9 @@ class DemWorld {
   void prepare_scratch();
   void reorder_bodies();
   void update_spheres();
-  void compute_forces();            // dispatches on DemSettings::kernel
+  // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
+  // second half kick of the step, fused into the same pass over the bodies.
+  void compute_forces(bool kick);
   void compute_forces_reference();  // per-pair result buffers, then a gather per sphere
   // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
   struct ForceScan {
@@ -114,7 +116,10 @@ class DemWorld {
   };
   template <bool Spheres, RollingModel Rolling>
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
-  void finish_chunk(std::size_t chunk);  // adds the spills of earlier chunks, gravity, drag
+  // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
+  void finish_chunk(std::size_t chunk, bool kick);
+  void first_kick_and_drift(std::uint32_t body);  // velocity Verlet, rotation, its spheres
+  void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
   // returns the force and torque on the grain about its body's centre of mass.
@@ -122,7 +127,6 @@ class DemWorld {
                          Vec3& force, Vec3& torque);
   void partition_chunks();  // chunk_body_ and spill sizes from the current neighbour list
   void check_state() const;
-  double max_displacement2() const;
   void build_mesh_candidates();  // per-entry triangle lists from position_at_build
   void accumulate_body_loads();
   double mesh_travel_bound() const;  // max distance a mesh point near a grain moved since the rebuild
