@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <random>
 #include <string>
 
 #include <fmt/format.h>
@@ -17,6 +18,7 @@
 #include "dem/runner.hpp"
 #include "dem/setup.hpp"
 #include "dem/sweep.hpp"
+#include "geometry/screw.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
 #include "cli/vehicle_cli.hpp"
@@ -238,6 +240,8 @@ struct BenchArgs {
   double skin = 2e-4, dt = 5e-6;
   std::string rolling = "constant_torque";
   std::string kernel = "fast";
+  std::string shape = "sphere";
+  double screw_rpm = 0;  // > 0: a spinning P6 screw mesh in the bed (issue 7's mesh cost)
 };
 
 // The reference bed of ../shared/bench: walls at x = 0, xhi, y = 0, yhi, z = 0 (top open),
@@ -253,8 +257,13 @@ int bench(const BenchArgs& a) {
     DemModel m;
     m.materials = {lib.material("bench_glass")};
     m.build_pair_table(lib);
-    m.shapes.push_back(sphere_shape(2e-3));
+    // The bisphere variant (issue 7's clump cost): every grain becomes a randomly oriented
+    // bisphere of aspect 1.1 and about its volume (width d / 1.05, length 1.048 d), so the
+    // packing keeps its density and contacts; the ends poke up to 0.024 d past the old
+    // sphere, so the bed starts slightly compressed (overlap bound raised to 0.5 R*).
+    m.shapes.push_back(a.shape == "bisphere" ? bisphere_shape(2e-3 / 1.05, 1.1) : sphere_shape(2e-3));
     m.settings.time_step = a.dt;
+    if (a.shape == "bisphere") m.settings.max_overlap_ratio = 0.5;
     m.settings.skin = a.skin;
     m.settings.threads = a.threads;
     m.settings.rolling = a.rolling == "none" ? RollingModel::none : RollingModel::constant_torque;
@@ -266,12 +275,47 @@ int bench(const BenchArgs& a) {
     box.max = Vec3(d.box_hi.x(), d.box_hi.y(), d.box_hi.z());
     box.open_top = true;
     add_container_walls(box, m);
+    // The mesh variant: a double-blade P6 screw (5 cm across, 7 cm long) along x through the
+    // box centre, 2.5 cm above the floor, spinning at screw_rpm; grains that overlap the
+    // blades or hub are left out, so the screw turns inside the settled bed from the start.
+    const Vec3 screw_centre(0.5 * d.box_hi.x(), 0.5 * d.box_hi.y(), 0.025);
+    ScrewParams screw;
+    screw.pitch = 0.06;
+    screw.outer_radius = 0.025;
+    screw.inner_radius = 0.005;
+    screw.length = std::min(0.07, d.box_hi.x() - 0.01);
+    screw.segments_per_turn = 144;
+    screw.radial_segments = 8;
+    if (a.screw_rpm > 0) {
+      PrescribedMotion motion;
+      motion.axis_world = Vec3::UnitX();
+      motion.axis_point = screw_centre;
+      motion.rpm = a.screw_rpm;
+      Pose pose;
+      pose.position = screw_centre;
+      pose.orientation = Quat::FromTwoVectors(Vec3::UnitZ(), Vec3::UnitX());
+      m.mesh_bodies.push_back(make_mesh_body("screw", make_screw_mesh(screw), 0, pose, motion));
+    }
     DemWorld w(std::move(m));
+    std::mt19937_64 rng(1);
+    std::normal_distribution<double> gauss;
+    std::vector<std::uint32_t> tris;
+    std::vector<MeshContact> touching;
     for (std::size_t i = 0; i < d.positions.size(); ++i) {
       if (std::abs(d.densities[i] - d.densities[0]) > 1e-9 * d.densities[0]) {
         throw Error(fmt::format("{}: bench expects one density for all grains", a.data));
       }
-      w.add_body(0, d.diameters[i] / 2e-3, 0, d.positions[i]);
+      if (a.screw_rpm > 0) {
+        const MeshBodySpec& body = w.model().mesh_bodies[0];
+        const Vec3 c = body.initial_pose.orientation.conjugate() * (d.positions[i] - body.initial_pose.position);
+        const double r = 0.5 * d.diameters[i];
+        body.collider->candidates(c, r, tris);
+        body.collider->query(c, r, tris, touching);
+        if (!touching.empty()) continue;
+      }
+      Quat q = Quat::Identity();
+      if (a.shape == "bisphere") q = Quat(gauss(rng), gauss(rng), gauss(rng), gauss(rng)).normalized();
+      w.add_body(0, d.diameters[i] / 2e-3, 0, d.positions[i], q);
     }
     return w;
   };
@@ -292,6 +336,11 @@ int bench(const BenchArgs& a) {
   std::printf("Ave neighs/atom = %.4f\n", st.neighbour_pairs / n);
   std::printf("Neighbor list builds = %ld\n", static_cast<long>(w.state().neighbours.builds - builds0));
   std::printf("kinetic_energy = %.6g J\n", st.kinetic_energy);
+  if (a.screw_rpm > 0) {
+    std::printf("mesh_triangles = %zu\nmesh_contacts = %ld\nscrew_axis_torque = %.6g N m\n",
+                w.model().mesh_bodies[0].collider->triangle_count(), static_cast<long>(st.mesh_contacts),
+                w.body_loads()[0].axis_torque);
+  }
   const long rss = peak_rss_bytes();
   std::printf("peak_rss_bytes = %ld\nbytes_per_particle = %.1f\n", rss, rss / n);
   std::printf("whole_process_seconds = %.3f\n",
@@ -363,6 +412,10 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
         ->check(CLI::IsMember({"constant_torque", "none"}));
     sub->add_option("--kernel", a->kernel, "force kernel: fast (default) or reference (the per-pair-buffer path)")
         ->check(CLI::IsMember({"fast", "reference"}));
+    sub->add_option("--screw-rpm", a->screw_rpm, "add a spinning P6 screw mesh (5 x 7 cm) in the bed at this speed")
+        ->check(CLI::PositiveNumber);
+    sub->add_option("--shape", a->shape, "grains: sphere (default) or bisphere (aspect 1.1, about each grain's volume)")
+        ->check(CLI::IsMember({"sphere", "bisphere"}));
     commands.add(sub, [a] { return bench(*a); });
   }
 }
