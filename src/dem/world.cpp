@@ -774,6 +774,32 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
   torque = t_sum;
 }
 
+void DemWorld::wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& scan, Vec3& force, Vec3& torque) {
+  auto& st = state_;
+  auto& nl = st.neighbours;
+  const Wall& wall = model_.walls[nl.wall_index[p]];
+  const Vec3 xi = st.sphere_x[i];
+  const double ri = st.sphere_radius[i];
+  Vec3 n_out;
+  const double gap = wall.distance(xi, n_out);
+  if (gap >= ri) {
+    nl.wall_history[p].tangential.setZero();
+    force.setZero();
+    torque.setZero();
+    return;
+  }
+  Vec3 c, li;
+  const ContactKinematics k =
+      boundary_kinematics(st, st.sphere_body[i], xi, ri, ri - gap, -n_out, model_.settings.time_step, c, li);
+  scan.note(k.overlap, k.r_eff, i);
+  const PairParams& pp = model_.pair(st.sphere_material[i], wall.material);
+  const ContactResult r = model_.settings.rolling == RollingModel::constant_torque
+                              ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.wall_history[p])
+                              : hertz_mindlin<RollingModel::none>(pp, k, nl.wall_history[p]);
+  force = r.force_on_i;
+  torque = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+}
+
 void DemWorld::partition_chunks() {
   // Contiguous body ranges of about equal work (pairs, walls, mesh entries), one per thread of
   // DemSettings::threads; fixed by the neighbour list alone, so results depend on the thread
@@ -951,19 +977,10 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {
       for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
-        const Wall& wall = model_.walls[nl.wall_index[p]];
-        Vec3 n_out;
-        const double gap = wall.distance(xi, n_out);
-        if (gap >= ri) {
-          nl.wall_history[p].tangential.setZero();
-          continue;
-        }
-        Vec3 c, li;
-        const ContactKinematics k = boundary_kinematics(st, bi, xi, ri, ri - gap, -n_out, dt, c, li);
-        scan.note(k.overlap, k.r_eff, i);
-        const ContactResult r = hertz_mindlin<Rolling>(model_.pair(mi, wall.material), k, nl.wall_history[p]);
-        fi += r.force_on_i;
-        ti += li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+        Vec3 f, t;
+        wall_entry_forces(p, i, scan, f, t);
+        fi += f;
+        ti += t;
       }
     }
     for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
@@ -1162,24 +1179,7 @@ void DemWorld::compute_forces_reference() {
           wall_torque_[p].setZero();
           continue;
         }
-        const Wall& wall = model_.walls[nl.wall_index[p]];
-        Vec3 n_out;
-        const double gap = wall.distance(xi, n_out);
-        if (gap >= ri) {
-          nl.wall_history[p].tangential.setZero();
-          wall_force_[p].setZero();
-          wall_torque_[p].setZero();
-          continue;
-        }
-        Vec3 c, li;
-        const ContactKinematics k = boundary_kinematics(st, bi, xi, ri, ri - gap, -n_out, dt, c, li);
-        scan.note(k.overlap, k.r_eff, i);
-        const PairParams& pp = model_.pair(mi, wall.material);
-        const ContactResult r = rolling == RollingModel::constant_torque
-                                    ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.wall_history[p])
-                                    : hertz_mindlin<RollingModel::none>(pp, k, nl.wall_history[p]);
-        wall_force_[p] = r.force_on_i;
-        wall_torque_[p] = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+        wall_entry_forces(p, static_cast<std::uint32_t>(i), scan, wall_force_[p], wall_torque_[p]);
       }
       for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
         mesh_entry_forces(p, static_cast<std::uint32_t>(i), contacts, scan, mesh_force_[p], mesh_torque_[p]);

@@ -125,6 +125,9 @@ class DemWorld {
   // returns the force and torque on the grain about its body's centre of mass.
   void mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts, ForceScan& scan,
                          Vec3& force, Vec3& torque);
+  // The wall entry p of sphere i: force and torque on the grain about its body's centre of mass
+  // (zero, with the history cleared, when the wall is out of reach).
+  void wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& scan, Vec3& force, Vec3& torque);
   void partition_chunks();  // chunk_body_ and spill sizes from the current neighbour list
   void check_state() const;
   void build_mesh_candidates();  // per-entry triangle lists from position_at_build
