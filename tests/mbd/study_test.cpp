@@ -343,7 +343,9 @@ scale_speed_with_gravity = true
     EXPECT_NEAR(std::stod(cells[7]), set, 0.1 * set);
     // On Earth the motor drives against the grains; in the 0.03 s lunar runs the wheel has
     // barely landed and the mean power is round-off-sized noise of either sign (~1e-5 W).
-    if (i < 2) EXPECT_GT(std::stod(cells[11]), 1e-4);
+    if (i < 2) {
+      EXPECT_GT(std::stod(cells[11]), 1e-4);
+    }
   }
   // One bed per gravity: built once at each, under that gravity, and reused by the next speed.
   const auto& runs = result["runs"];
