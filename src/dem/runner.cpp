@@ -1,5 +1,6 @@
 #include "dem/runner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -7,6 +8,7 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.hpp"
 #include "dem/body_summary.hpp"
@@ -88,6 +90,54 @@ std::size_t carve_mesh_bodies(DemWorld& world, const std::vector<MeshBodySpec>& 
   return removed;
 }
 
+nlohmann::json vec_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json size_json(const SizeDistribution& s) {
+  switch (s.kind) {
+    case SizeDistribution::Kind::fixed: return {{"kind", "fixed"}, {"size_m", s.mean}};
+    case SizeDistribution::Kind::normal:
+      return {{"kind", "normal"}, {"mean_m", s.mean}, {"sd_m", s.sd}, {"clip_sd", s.clip_sd}};
+    case SizeDistribution::Kind::list: return {{"kind", "list"}, {"sizes_m", s.sizes}, {"fractions", s.fractions}};
+  }
+  return {};
+}
+
+nlohmann::json shape_json(const ParticleShape& sh) {
+  nlohmann::json spheres = nlohmann::json::array();
+  for (const auto& c : sh.spheres) spheres.push_back({c.offset.x(), c.offset.y(), c.offset.z(), c.radius});
+  return {{"name", sh.name}, {"spheres_xyzr_m", spheres}};
+}
+
+// One value in a difference line, shortened.
+std::string brief(const nlohmann::json& j) {
+  std::string s = j.dump();
+  if (s.size() > 72) s = s.substr(0, 69) + "...";
+  return s;
+}
+
+void collect_differences(const nlohmann::json& a, const nlohmann::json& b, const std::string& path,
+                         std::vector<std::string>& out) {
+  const auto join = [&](const std::string& key) { return path.empty() ? key : path + "." + key; };
+  if (a.is_object() && b.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it) {
+      if (!b.contains(it.key())) {
+        out.push_back(fmt::format("{}: {} -> (absent)", join(it.key()), brief(it.value())));
+      } else {
+        collect_differences(it.value(), b[it.key()], join(it.key()), out);
+      }
+    }
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      if (!a.contains(it.key())) out.push_back(fmt::format("{}: (absent) -> {}", join(it.key()), brief(it.value())));
+    }
+    return;
+  }
+  if (a.is_array() && b.is_array() && a.size() == b.size() && !a.empty() && (a[0].is_object() || a[0].is_array())) {
+    for (std::size_t i = 0; i < a.size(); ++i) collect_differences(a[i], b[i], fmt::format("{}[{}]", path, i), out);
+    return;
+  }
+  if (a != b) out.push_back(fmt::format("{}: {} -> {}", path.empty() ? "(all)" : path, brief(a), brief(b)));
+}
+
 }  // namespace
 
 nlohmann::json bed_report_json(const BedReport& r) {
@@ -148,6 +198,114 @@ DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, n
   return world;
 }
 
+nlohmann::json bed_inputs_json(const DemSetup& setup) {
+  const DemModel& m = setup.model;
+  const auto material_name = [&](int i) -> std::string {
+    return i >= 0 && static_cast<std::size_t>(i) < m.materials.size() ? m.materials[static_cast<std::size_t>(i)].name
+                                                                      : fmt::format("#{}", i);
+  };
+  // Only what the grains and the container are made of: the bodies' materials do not touch the bed.
+  std::vector<int> used;
+  for (const auto& c : setup.medium.components) {
+    if (std::find(used.begin(), used.end(), c.material) == used.end()) used.push_back(c.material);
+  }
+  const std::size_t grain_materials = used.size();
+  if (std::find(used.begin(), used.end(), setup.container.material) == used.end()) {
+    used.push_back(setup.container.material);
+  }
+  nlohmann::json materials = nlohmann::json::object();
+  for (int i : used) {
+    if (i < 0 || static_cast<std::size_t>(i) >= m.materials.size()) continue;
+    const Material& mat = m.materials[static_cast<std::size_t>(i)];
+    materials[mat.name] = {{"density_kg_m3", mat.density},
+                           {"youngs_modulus_Pa", mat.youngs_modulus},
+                           {"poisson_ratio", mat.poisson_ratio}};
+  }
+  // Grain-grain and grain-container pairs, named "a-b" with a <= b.
+  nlohmann::json interactions = nlohmann::json::object();
+  for (std::size_t gi = 0; gi < grain_materials; ++gi) {
+    for (int j : used) {
+      std::string a = material_name(used[gi]), b = material_name(j);
+      if (b < a) std::swap(a, b);
+      const std::string key = a + "-" + b;
+      if (interactions.contains(key)) continue;
+      if (setup.library.has_interaction(a, b)) {
+        const Interaction& in = setup.library.interaction(a, b);
+        interactions[key] = {{"restitution", in.restitution},
+                             {"friction", in.friction},
+                             {"rolling_friction", in.rolling_friction}};
+      } else if (!m.pair_table.empty()) {  // a hand-made model without a library: the pair table
+        const PairParams& p = m.pair(used[gi], j);
+        interactions[key] = {{"e_star_Pa", p.e_star},
+                             {"g_star_Pa", p.g_star},
+                             {"damping_factor", p.damping_factor},
+                             {"friction", p.friction},
+                             {"rolling_friction", p.rolling_friction}};
+      }
+    }
+  }
+  nlohmann::json components = nlohmann::json::array();
+  for (const auto& c : setup.medium.components) {
+    components.push_back({{"shape", c.shape < m.shapes.size() ? shape_json(m.shapes[c.shape]) : nlohmann::json()},
+                          {"material", material_name(c.material)},
+                          {"nominal_size_m", c.nominal_size},
+                          {"size", size_json(c.size)},
+                          {"fraction", c.fraction}});
+  }
+  const ContainerSpec& cs = setup.container;
+  nlohmann::json container{{"material", material_name(cs.material)}};
+  if (cs.kind == ContainerSpec::Kind::box) {
+    container["type"] = "box";
+    container["min_m"] = vec_json(cs.min);
+    container["max_m"] = vec_json(cs.max);
+    container["open_top"] = cs.open_top;
+  } else {
+    container["type"] = "cylinder";
+    container["centre_m"] = vec_json(cs.centre);
+    container["axis"] = vec_json(cs.axis);
+    container["radius_m"] = cs.radius;
+    container["length_m"] = cs.length;
+  }
+  const BedSpec& b = setup.bed;
+  return {{"simulation",
+           {{"gravity_m_s2", vec_json(m.settings.gravity)},
+            {"time_step_s", m.settings.time_step},
+            {"rolling_model", m.settings.rolling == RollingModel::none ? "none" : "constant_torque"}}},
+          {"materials", materials},
+          {"interactions", interactions},
+          {"medium", {{"components", components}}},
+          {"container", container},
+          {"bed",
+           {{"fill_height_m", b.fill_height},
+            {"seed", b.seed},
+            {"settle_time_max_s", b.settle_time_max},
+            {"settle_speed_m_s", b.settle_speed},
+            {"lattice_spacing", b.lattice_spacing},
+            {"insertion_fraction", b.insertion_fraction},
+            {"settle_drag_rate_1_s", b.settle_drag_rate}}}};
+}
+
+std::string bed_inputs_hash(const nlohmann::json& bed_inputs) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (const unsigned char c : bed_inputs.dump()) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return fmt::format("{:016x}", h);
+}
+
+std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, const nlohmann::json& current,
+                                                std::size_t limit) {
+  std::vector<std::string> all;
+  collect_differences(stored, current, "", all);
+  if (all.size() > limit) {
+    const std::size_t more = all.size() - limit;
+    all.resize(limit);
+    all.push_back(fmt::format("... and {} more", more));
+  }
+  return all;
+}
+
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet) {
   if (!rebuild && fs::exists(setup.bed.file)) {
     nlohmann::json meta;
@@ -158,6 +316,24 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
         throw Error(fmt::format("{}\n(the bed file cannot be reused: run with --rebuild-bed, or delete it)", e.what()));
       }
     }();
+    const nlohmann::json current = bed_inputs_json(setup);
+    if (meta.contains("bed_inputs")) {
+      const std::vector<std::string> diff = bed_inputs_differences(meta["bed_inputs"], current);
+      if (!diff.empty()) {
+        throw Error(fmt::format(
+            "{}: this bed was built from other inputs than {} gives now (bed inputs {} -> {}):\n  {}\n"
+            "Reusing it would run on a bed that these inputs do not make: run with --rebuild-bed to build it "
+            "again, or delete the file",
+            setup.bed.file, setup.config_path, meta.value("bed_inputs_hash", "?"), bed_inputs_hash(current),
+            fmt::join(diff, "\n  ")));
+      }
+    } else {
+      std::fprintf(stderr,
+                   "helica: warning: %s was saved before bed files recorded their inputs, so it cannot be checked "
+                   "against %s; reusing it as it is. If the medium, materials, container, [bed], gravity or time "
+                   "step changed since, run with --rebuild-bed\n",
+                   setup.bed.file.c_str(), setup.config_path.c_str());
+    }
     world = std::move(loaded);
     BedReport rep = measure_bed(world, setup.container, setup.medium.mean_size, setup.bed.seed);
     rep.settled = meta.value("settled", false);
@@ -187,7 +363,9 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
                                     {"config", setup.config_path},
                                     {"config_hash", setup.config_hash},
                                     {"settled", rep.settled},
-                                    {"report", bed_report_json(rep)}}
+                                    {"report", bed_report_json(rep)},
+                                    {"bed_inputs", bed_inputs_json(setup)},
+                                    {"bed_inputs_hash", bed_inputs_hash(bed_inputs_json(setup))}}
                          .dump();
   save_checkpoint(setup.bed.file, cp);
   return rep;

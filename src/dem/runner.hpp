@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -22,8 +23,25 @@ struct RunOptions {
   double stop_after = -1;     // > 0: stop after this much simulated time; --restart continues
 };
 
+// The inputs that determine a settled bed, as canonical JSON of the resolved values: gravity,
+// time step and rolling model, the grain and container materials and their interactions, the
+// medium (shapes, size distributions, fractions), the container and [bed] (all but its file).
+// Not in it: mesh bodies, vehicle, motor speeds, threads, force kernel, skin, output, duration
+// (they do not change the bed, or change it by round-off only, as threads and kernel do).
+nlohmann::json bed_inputs_json(const DemSetup& setup);
+// Short hex digest of bed_inputs_json (FNV-1a 64 of its dump), for messages and metadata.
+std::string bed_inputs_hash(const nlohmann::json& bed_inputs);
+// The differences between two bed_inputs_json values, one "path: old -> new" line each (at most
+// `limit` lines, then "... and N more"); empty when equal.
+std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, const nlohmann::json& current,
+                                                std::size_t limit = 8);
+
 // Loads the bed checkpoint named by setup.bed.file into a fresh world, or builds, settles and
 // saves it when the file does not exist (or rebuild is asked). Returns the bed report.
+// A built bed stores bed_inputs_json(setup) and its hash in the checkpoint metadata; reusing a
+// bed whose stored inputs differ from setup's throws helica::Error naming the file and the
+// inputs that differ (use rebuild, or delete the file). A bed file from before this check (no
+// stored inputs) is reused with a warning on stderr, since its inputs cannot be verified.
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet);
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials

@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "core/types.hpp"
 #include "dem/checkpoint.hpp"
+#include "dem/runner.hpp"
 #include "mbd/study.hpp"
 #include "scaling/tables.hpp"
 
@@ -277,6 +278,18 @@ designs = ["twin.toml"]
   EXPECT_EQ(in.setup.bed.file, moon.bed_file);
   EXPECT_EQ(in.setup.output.directory, moon.folder);
   EXPECT_NE(in.setup.config_hash, s.designs[1].setup.config_hash);
+  // Runs that share a bed file (one design and gravity, other speeds and times) have the same
+  // bed inputs, so the later ones reuse the first one's bed; other gravities' beds differ.
+  std::vector<nlohmann::json> bed_inputs;
+  for (const StudyRun& r : plan.runs) {
+    bed_inputs.push_back(bed_inputs_json(study_run_inputs(s.designs[r.design], plan.gravities[r.gravity], r).setup));
+  }
+  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+    for (std::size_t j = 0; j < plan.runs.size(); ++j) {
+      if (plan.runs[i].design != plan.runs[j].design) continue;
+      EXPECT_EQ(plan.runs[i].bed_file == plan.runs[j].bed_file, bed_inputs[i] == bed_inputs[j]) << i << " " << j;
+    }
+  }
   // Command-line lists replace [study]'s, and an explicit settle_speed is kept at every gravity.
   StudyOptions o;
   o.rpm = {20};
@@ -357,6 +370,9 @@ scale_speed_with_gravity = true
     const nlohmann::json meta = nlohmann::json::parse(bed.metadata_json);
     EXPECT_NE(meta["config_hash"].get<std::string>().find(i == 0 ? "g=9.81" : "g=1.62"), std::string::npos);
     EXPECT_GT(bed.state.body_count(), 300u);
+    // The bed stores its inputs (checked when the next speed reuses it): this gravity's.
+    ASSERT_TRUE(meta.contains("bed_inputs"));
+    EXPECT_NEAR(meta["bed_inputs"]["simulation"]["gravity_m_s2"][2].get<double>(), i == 0 ? -9.81 : -1.62, 1e-12);
   }
   // Each run has its own folder with its series and summary.
   for (const auto& r : runs) EXPECT_TRUE(fs::exists(fs::path(r["folder"].get<std::string>()) / "summary.json"));
