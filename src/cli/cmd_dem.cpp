@@ -224,13 +224,22 @@ int sweep(const SweepArgs& a) {
   return 0;
 }
 
-long peak_rss_bytes() {
+// A field of /proc/self/status in bytes ("VmHWM": peak resident set, "VmRSS": current).
+long status_bytes(const std::string& field) {
   std::ifstream in("/proc/self/status");
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("VmHWM:", 0) == 0) return std::stol(line.substr(6)) * 1024;
+    if (line.rfind(field + ":", 0) == 0) return std::stol(line.substr(field.size() + 1)) * 1024;
   }
   return -1;
+}
+long peak_rss_bytes() { return status_bytes("VmHWM"); }
+// Restarts the peak count at the current resident set (Linux clear_refs "5"); false if refused.
+bool reset_peak_rss() {
+  std::ofstream out("/proc/self/clear_refs");
+  out << "5";
+  out.flush();
+  return static_cast<bool>(out);
 }
 
 struct BenchArgs {
@@ -320,6 +329,9 @@ int bench(const BenchArgs& a) {
     return w;
   };
   DemWorld w = build();
+  // Peak of the setup (file parsing, the grains' arrays growing) apart from the run's own.
+  const long setup_peak = peak_rss_bytes();
+  const bool run_peak_known = reset_peak_rss();
   w.run(a.warmup);
   const std::int64_t builds0 = w.state().neighbours.builds;
   std::printf("BENCH-TIMED-RUN-BEGIN\n");
@@ -341,8 +353,16 @@ int bench(const BenchArgs& a) {
                 w.model().mesh_bodies[0].collider->triangle_count(), static_cast<long>(st.mesh_contacts),
                 w.body_loads()[0].axis_torque);
   }
-  const long rss = peak_rss_bytes();
+  const long rss = std::max(setup_peak, peak_rss_bytes());
   std::printf("peak_rss_bytes = %ld\nbytes_per_particle = %.1f\n", rss, rss / n);
+  // The run alone (warm-up and timed steps, neighbour rebuilds included) and what stays
+  // resident at the end: the figures the engine's data structures decide.
+  if (run_peak_known) {
+    const long run_peak = peak_rss_bytes();
+    std::printf("run_peak_rss_bytes = %ld\nrun_bytes_per_particle = %.1f\n", run_peak, run_peak / n);
+  }
+  const long now = status_bytes("VmRSS");
+  std::printf("end_rss_bytes = %ld\nend_bytes_per_particle = %.1f\n", now, now / n);
   std::printf("whole_process_seconds = %.3f\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return 0;

@@ -2,6 +2,9 @@
 // Each subsystem registers its subcommands; errors reach the user as one clear line.
 #include <CLI/CLI.hpp>
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <cstdio>
 #include <cstdlib>
@@ -22,10 +25,21 @@ void prefer_passive_openmp_waits(char** argv) {
   execv("/proc/self/exe", argv);  // returns only on failure: then run as we are
 }
 
+// glibc's malloc raises its mmap threshold each time a large block is freed, after which the
+// neighbour lists that every rebuild re-allocates come from the heap and leave holes that are
+// never returned: a 200,000-grain bed then kept 725 B per grain resident where it used 456.
+// A fixed threshold keeps large arrays in their own mappings, given back when freed.
+void keep_large_arrays_mapped() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   prefer_passive_openmp_waits(argv);
+  keep_large_arrays_mapped();
   CLI::App app{"Helica: screw-propelled and wheeled vehicles in granular media (DEM, RFT, scaling laws)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "helica 0.1.0");

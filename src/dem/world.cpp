@@ -483,20 +483,21 @@ void DemWorld::rebuild_neighbours() {
   }
   const long ncell = nc.x() * nc.y() * nc.z();
   std::vector<std::uint32_t> cell_of(ns);
-  cell_start_.assign(static_cast<std::size_t>(ncell) + 1, 0);
+  // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory).
+  std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
   for (std::size_t s = 0; s < ns; ++s) {
     const Vec3 c = (st.sphere_x[s] - lo) / h;
     const long cx = std::min<long>(static_cast<long>(c.x()), nc.x() - 1);
     const long cy = std::min<long>(static_cast<long>(c.y()), nc.y() - 1);
     const long cz = std::min<long>(static_cast<long>(c.z()), nc.z() - 1);
     cell_of[s] = static_cast<std::uint32_t>((cz * nc.y() + cy) * nc.x() + cx);
-    ++cell_start_[cell_of[s] + 1];
+    ++cell_start[cell_of[s] + 1];
   }
-  for (long c = 0; c < ncell; ++c) cell_start_[c + 1] += cell_start_[c];
-  cell_spheres_.resize(ns);
+  for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
+  std::vector<std::uint32_t> cell_spheres(ns);
   {
-    std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-    for (std::size_t s = 0; s < ns; ++s) cell_spheres_[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
+    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
   }
 
   // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill.
@@ -516,8 +517,8 @@ void DemWorld::rebuild_neighbours() {
           const long x = cx + dx;
           if (x < 0 || x >= nc.x()) continue;
           const long c = (z * nc.y() + y) * nc.x() + x;
-          for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-            const std::uint32_t j = cell_spheres_[k];
+          for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
+            const std::uint32_t j = cell_spheres[k];
             if (j <= i || st.sphere_body[j] == bi) continue;
             const double cut = ri + st.sphere_radius[j] + skin;
             if ((st.sphere_x[j] - xi).squaredNorm() < cut * cut) visit(j);
@@ -536,6 +537,10 @@ void DemWorld::rebuild_neighbours() {
   }
   for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
   const std::size_t npairs = nl.pair_start[ns];
+  // Both are rewritten in full: a list that must grow is freed first, so the old and the new
+  // storage are never resident together (the rebuild's peak memory).
+  if (npairs > nl.pair_j.capacity()) std::vector<std::uint32_t>().swap(nl.pair_j);
+  if (npairs > nl.pair_history.capacity()) std::vector<ContactHistory>().swap(nl.pair_history);
   nl.pair_j.resize(npairs);
   nl.pair_history.assign(npairs, ContactHistory{});
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
@@ -636,6 +641,10 @@ void DemWorld::prepare_scratch() {
   for (std::size_t b = 0; b < st.body_count(); ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
   mesh_load_count_.assign(nm, 0);
   mesh_loads_.resize(nm * kMeshSlots);
+  grain_material_ = st.sphere_material.empty() ? -1 : st.sphere_material[0];
+  for (const std::int32_t m : st.sphere_material) {
+    if (m != grain_material_) grain_material_ = -1;
+  }
   if (model_.settings.kernel == ForceKernel::fast) {
     partition_chunks();
     return;
@@ -873,9 +882,8 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const double* const bm = st.body_mass.data();
   const double* const inv_inertia = body_inv_inertia_.data();
 
-  // Grain pairs are collected into a batch and evaluated together by the vectorised law
-  // (contact_batch.hpp), touching or not (a branch on contact would be mispredicted about a
-  // third of the time); walls and meshes, a few per grain, are evaluated one by one.
+  // Touching grain pairs are collected into a batch and evaluated together by the vectorised
+  // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
   ContactBatch& batch = *chunk_batch_[chunk];
   constexpr bool kRolling = Rolling == RollingModel::constant_torque;
   // Raw pointers, so the compiler need not reload them after every store into the batch.
@@ -888,6 +896,17 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const PairParams* const pair_table = model_.pair_table.data();
   const std::size_t n_materials = model_.materials.size();
   std::size_t nk = 0;  // contacts in the batch
+  // All grains of one material (the common case): the pair parameters are written into
+  // every slot once here instead of once per pair.
+  const bool uniform = grain_material_ >= 0;
+  if (uniform) {
+    const PairParams& pp = model_.pair(grain_material_, grain_material_);
+    std::fill_n(batch.e_star, kContactBatch, pp.e_star);
+    std::fill_n(batch.g_star, kContactBatch, pp.g_star);
+    std::fill_n(batch.damping, kContactBatch, pp.damping_factor);
+    std::fill_n(batch.friction, kContactBatch, pp.friction);
+    std::fill_n(batch.rolling, kContactBatch, pp.rolling_friction);
+  }
   auto flush = [&]() {
     batch.size = nk;
     hertz_mindlin_batch<!Spheres, kRolling>(batch, dt);
@@ -928,12 +947,15 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       const Vec3 d = xj - xi;
       const std::uint32_t bj = Spheres ? j : sphere_body[j];
       const std::size_t k = nk;
+      const double dist2 = d.squaredNorm();
+      const double rj = sr[j];
+      const bool touch = dist2 < (ri + rj) * (ri + rj);
       batch.dx[k] = d.x();
       batch.dy[k] = d.y();
       batch.dz[k] = d.z();
-      batch.dist2[k] = d.squaredNorm();
+      batch.dist2[k] = dist2;
       batch.ri[k] = ri;
-      batch.rj[k] = sr[j];
+      batch.rj[k] = rj;
       batch.mi[k] = mbi;
       batch.mj[k] = bm[bj];
       batch.inv_ii[k] = inv_ii;
@@ -962,17 +984,24 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.hx[k] = h.x();
       batch.hy[k] = h.y();
       batch.hz[k] = h.z();
-      const PairParams& pp = params_i[material[j]];
-      batch.e_star[k] = pp.e_star;
-      batch.g_star[k] = pp.g_star;
-      batch.damping[k] = pp.damping_factor;
-      batch.friction[k] = pp.friction;
-      batch.rolling[k] = pp.rolling_friction;
+      // A pair out of touch has no history; a touching one gets its new history at the flush.
+      history[p].tangential = Vec3::Zero();
+      if (!uniform) {
+        const PairParams& pp = params_i[material[j]];
+        batch.e_star[k] = pp.e_star;
+        batch.g_star[k] = pp.g_star;
+        batch.damping[k] = pp.damping_factor;
+        batch.friction[k] = pp.friction;
+        batch.rolling[k] = pp.rolling_friction;
+      }
       batch.pair[k] = p;
       batch.body_i[k] = bi;
       batch.body_j[k] = bj;
       batch.sphere_i[k] = i;
-      if (++nk == kContactBatch) flush();
+      // Only touching pairs stay in the batch (the slot is reused otherwise): a branch-free
+      // compaction, since a branch on contact would be mispredicted about a third of the time.
+      nk += touch ? 1 : 0;
+      if (nk == kContactBatch) flush();
     }
     Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {

@@ -152,12 +152,12 @@ class DemWorld {
   std::vector<std::vector<MeshContact>> chunk_contacts_;
   std::vector<std::unique_ptr<ContactBatch>> chunk_batch_;  // grain-grain contacts in flight
   std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
+  int grain_material_ = -1;  // the material of every sphere, or -1 when they differ
   // Reference kernel only.
   std::vector<Vec3> pair_force_, pair_torque_i_, pair_torque_j_;
   std::vector<std::uint32_t> rev_start_, rev_pair_;
   std::vector<Vec3> wall_force_, wall_torque_;
   std::vector<Vec3> sphere_force_, sphere_torque_;
-  std::vector<std::uint32_t> cell_start_, cell_spheres_;
   // Mesh bodies: kinematics at the current force evaluation, per entry cached candidate
   // triangles, summed force/torque on the grain, and per contact the load on the body.
   std::vector<BodyKinematics> mesh_kin_;
