@@ -16,6 +16,7 @@
 #include "dem/runner.hpp"
 #include "mbd/study.hpp"
 #include "scaling/tables.hpp"
+#include "tiny_craft_config.hpp"
 
 namespace helica {
 namespace {
@@ -136,49 +137,15 @@ TEST(StudyScaling, MissingPrerequisitesAreSaidNotThrown) {
 // A 5 cm x 4 cm box of 4 mm glass spheres filled to 2 cm (~700 grains), a plain 2 cm wheel
 // on a 0.3 kg craft resting on it, then `study` (the [study] table and anything after it).
 std::string craft_config(const std::string& study, const std::string& motor_rpm = "60") {
-  return R"([environment]
-gravity = "earth"
-[medium]
-material = "glass_beads"
-shape = "sphere"
-diameter = 0.004
-[container]
-type = "box"
-max = [0.05, 0.04, 0.2]
-material = "abs"
-[bed]
-fill_height = 0.02
-seed = 5
-settle_time_max = 0.4
-settle_drag_rate = 30.0
-[simulation]
-duration = 0.03
-threads = 1
-[output]
-series_interval = 0.001
-checkpoint_interval = 0.05
-progress_interval = 0
-[[bodies]]
-name = "wheel"
-[bodies.wheel]
-diameter = 0.02
-width = 0.015
-[bodies.pose]
-position = [0.025, 0.02, 0.031]
-[vehicle]
-mass = 0.3
-servo_time_constant = 0.005
-steady_window = 0.01
-average_last = 0.01
-[vehicle.chassis]
-size = [0.02, 0.02, 0.01]
-position = [0.025, 0.02, 0.031]
-[[vehicle.motors]]
-body = "wheel"
-rpm = )" + motor_rpm + R"(
-ramp_time = 0.002
-mass = 0.05
-)" + study;
+  test::TinyBed bed;
+  bed.settle_time_max = "0.4";
+  bed.duration = "0.03";
+  test::TinyWheelCraft craft;
+  craft.steady_window = "0.01";
+  craft.average_last = "0.01";
+  craft.rpm = motor_rpm;
+  craft.motor_extra = "ramp_time = 0.002\n";
+  return test::tiny_bed_toml(bed) + test::tiny_wheel_craft_toml(craft) + study;
 }
 
 std::string error_of(const std::string& dir, const std::string& text) {

@@ -18,6 +18,7 @@
 #include "io/csv.hpp"
 #include "mbd/vehicle_cosim.hpp"
 #include "mbd/vehicle_spec.hpp"
+#include "tiny_craft_config.hpp"
 
 namespace helica {
 namespace {
@@ -32,31 +33,11 @@ std::string scratch_dir(const std::string& name) {
 
 // A 5 cm x 4 cm box of 4 mm glass spheres filled to 2 cm (~700 grains), then `body_part`.
 std::string bed_config(const std::string& gravity, const std::string& body_part, const std::string& out) {
-  return R"([environment]
-gravity = ")" + gravity + R"("
-[medium]
-material = "glass_beads"
-shape = "sphere"
-diameter = 0.004
-[container]
-type = "box"
-max = [0.05, 0.04, 0.2]
-material = "abs"
-[bed]
-fill_height = 0.02
-seed = 5
-settle_time_max = 0.6
-settle_drag_rate = 30.0
-file = ")" + out + R"(/../bed_)" + gravity + R"(.ckpt"
-[simulation]
-duration = 0.15
-threads = 1
-[output]
-directory = ")" + out + R"("
-series_interval = 0.001
-checkpoint_interval = 0.05
-progress_interval = 0
-)" + body_part;
+  test::TinyBed bed;
+  bed.gravity = gravity;
+  bed.bed_file = out + "/../bed_" + gravity + ".ckpt";
+  bed.output_dir = out;
+  return test::tiny_bed_toml(bed) + body_part;
 }
 
 struct Loaded {
@@ -184,27 +165,7 @@ TEST(Vehicle, FramesCentresOfMassAndServoAgreeBetweenSides) {
 }
 
 // A plain wheel (2 cm, 1.5 cm wide, 50 g) on a 0.3 kg craft resting on the bed, at 60 rpm.
-const char* kWheelOnBed = R"(
-[[bodies]]
-name = "wheel"
-[bodies.wheel]
-diameter = 0.02
-width = 0.015
-[bodies.pose]
-position = [0.025, 0.02, 0.031]
-[vehicle]
-mass = 0.3
-servo_time_constant = 0.005
-steady_window = 0.02
-average_last = 0.04
-[vehicle.chassis]
-size = [0.02, 0.02, 0.01]
-position = [0.025, 0.02, 0.031]
-[[vehicle.motors]]
-body = "wheel"
-rpm = 60
-mass = 0.05
-)";
+const std::string kWheelOnBed = test::tiny_wheel_craft_toml({});
 
 std::vector<std::vector<double>> series(const std::string& dir, std::vector<std::string>* names = nullptr) {
   return read_time_series(dir + "/series.csv", names);
