@@ -336,6 +336,7 @@ int bench(const BenchArgs& a) {
   const std::int64_t builds0 = w.state().neighbours.builds;
   std::printf("BENCH-TIMED-RUN-BEGIN\n");
   std::fflush(stdout);
+  const double rebuild0 = w.rebuild_wall_seconds();
   const auto t1 = std::chrono::steady_clock::now();
   w.run(a.steps);
   const double loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -348,6 +349,7 @@ int bench(const BenchArgs& a) {
   std::printf("Ave neighs/atom = %.4f\n", st.neighbour_pairs / n);
   std::printf("Neighbor list builds = %ld\n", static_cast<long>(w.state().neighbours.builds - builds0));
   std::printf("kinetic_energy = %.6g J\n", st.kinetic_energy);
+  std::printf("rebuild_seconds = %.3f\n", w.rebuild_wall_seconds() - rebuild0);
   if (a.screw_rpm > 0) {
     std::printf("mesh_triangles = %zu\nmesh_contacts = %ld\nscrew_axis_torque = %.6g N m\n",
                 w.model().mesh_bodies[0].collider->triangle_count(), static_cast<long>(st.mesh_contacts),

@@ -1,6 +1,7 @@
 #include "dem/world.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <array>
 #include <cmath>
 #include <numeric>
@@ -62,10 +63,6 @@ ContactKinematics boundary_kinematics(const DemState& st, std::uint32_t b, const
   return k;
 }
 
-std::uint64_t pair_key(std::uint32_t a, std::uint32_t b) {
-  return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
-}
-
 // A world point in the body frame of a mesh body with kinematics k.
 Vec3 body_frame(const BodyKinematics& k, const Vec3& x) { return k.orientation.conjugate() * (x - k.position); }
 
@@ -75,11 +72,24 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
   return (c - b.bound_centre).squaredNorm() < r * r;
 }
 
+// v[n] becomes the old v[new_to_old[n]], in place by following the permutation's cycles: no
+// second copy of the array (the rebuild's peak memory) and no fresh pages to fault in.
 template <class T>
-void permute(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old) {
-  std::vector<T> out(v.size());
-  for (std::size_t i = 0; i < new_to_old.size(); ++i) out[i] = v[new_to_old[i]];
-  v.swap(out);
+void permute(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, std::vector<bool>& done) {
+  done.assign(v.size(), false);
+  for (std::size_t start = 0; start < v.size(); ++start) {
+    if (done[start]) continue;
+    T first = std::move(v[start]);
+    std::size_t k = start;
+    for (;;) {
+      done[k] = true;
+      const std::size_t from = new_to_old[k];
+      if (from == start) break;
+      v[k] = std::move(v[from]);
+      k = from;
+    }
+    v[k] = std::move(first);
+  }
 }
 
 }  // namespace
@@ -348,12 +358,12 @@ void DemWorld::update_spheres() {
   }
 }
 
-void DemWorld::reorder_bodies() {
+std::vector<std::uint32_t> DemWorld::reorder_bodies() {
   // Bodies (and their spheres) are sorted by the cell of their centre, so that neighbours in
   // space are neighbours in memory; ids keep their identity for history and outputs.
   auto& st = state_;
   const std::size_t nb = st.body_count();
-  if (nb < 2) return;
+  if (nb < 2) return {};
   Vec3 lo = st.body_x[0], hi = st.body_x[0];
   for (const auto& x : st.body_x) {
     lo = lo.cwiseMin(x);
@@ -373,58 +383,68 @@ void DemWorld::reorder_bodies() {
   std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
   bool identity = true;
   for (std::size_t i = 0; i < nb && identity; ++i) identity = order[i] == i;
-  if (identity) return;
+  if (identity) return {};
   // Sphere order follows the new body order.
   std::vector<std::uint32_t> sphere_order;
   sphere_order.reserve(st.sphere_count());
   for (std::uint32_t b : order) {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_order.push_back(st.body_first_sphere[b] + k);
   }
-  permute(st.body_x, order);
-  permute(st.body_v, order);
-  permute(st.body_w, order);
-  permute(st.body_q, order);
-  permute(st.body_force, order);
-  permute(st.body_torque, order);
-  permute(st.body_mass, order);
-  permute(st.body_inertia, order);
-  permute(st.body_sphere_count, order);
-  permute(st.body_shape, order);
-  permute(st.body_scale, order);
-  permute(st.body_id, order);
-  permute(st.sphere_x, sphere_order);
-  permute(st.sphere_offset, sphere_order);
-  permute(st.sphere_radius, sphere_order);
-  permute(st.sphere_material, sphere_order);
-  permute(st.sphere_id, sphere_order);
+  std::vector<bool> done;
+  permute(st.body_x, order, done);
+  permute(st.body_v, order, done);
+  permute(st.body_w, order, done);
+  permute(st.body_q, order, done);
+  permute(st.body_force, order, done);
+  permute(st.body_torque, order, done);
+  permute(st.body_mass, order, done);
+  permute(st.body_inertia, order, done);
+  permute(st.body_sphere_count, order, done);
+  permute(st.body_shape, order, done);
+  permute(st.body_scale, order, done);
+  permute(st.body_id, order, done);
+  permute(st.sphere_x, sphere_order, done);
+  permute(st.sphere_offset, sphere_order, done);
+  permute(st.sphere_radius, sphere_order, done);
+  permute(st.sphere_material, sphere_order, done);
+  permute(st.sphere_id, sphere_order, done);
   std::uint32_t s = 0;
   for (std::size_t b = 0; b < nb; ++b) {
     st.body_first_sphere[b] = s;
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) st.sphere_body[s + k] = static_cast<std::uint32_t>(b);
     s += st.body_sphere_count[b];
   }
+  return sphere_order;
 }
 
 void DemWorld::rebuild_neighbours() {
+  const auto started = std::chrono::steady_clock::now();
   const int team = team_size();
   auto& st = state_;
   auto& nl = st.neighbours;
   const double skin = model_.settings.skin;
 
-  // 1. Keep the history of live contacts, keyed by persistent ids, oriented from the
-  //    lower id to the higher one so that a flipped pair gets the sign right.
+  // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
+  //    after the reorder, below), walls by persistent sphere id.
+  struct SavedPair {
+    std::uint32_t i, j;  // i < j once mapped to the new order; hist oriented from i to j
+    Vec3 hist;
+  };
   struct Saved {
     std::uint64_t key;
     Vec3 hist;
   };
-  std::vector<Saved> saved, saved_walls;
+  std::vector<SavedPair> saved;
+  std::vector<Saved> saved_walls;
   if (nl.valid) {
+    std::size_t live = 0;
+    for (const ContactHistory& h : nl.pair_history) live += h.tangential.isZero(0.0) ? 0 : 1;
+    saved.reserve(live);
     for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
         const Vec3& h = nl.pair_history[p].tangential;
         if (h.isZero(0.0)) continue;
-        const std::uint32_t a = st.sphere_id[i], b = st.sphere_id[nl.pair_j[p]];
-        saved.push_back({pair_key(a, b), a < b ? h : Vec3(-h)});
+        saved.push_back({static_cast<std::uint32_t>(i), nl.pair_j[p], h});
       }
       for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
         const Vec3& h = nl.wall_history[p].tangential;
@@ -432,7 +452,6 @@ void DemWorld::rebuild_neighbours() {
         saved_walls.push_back({(std::uint64_t(st.sphere_id[i]) << 16) | nl.wall_index[p], h});
       }
     }
-    std::sort(saved.begin(), saved.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
   }
   // Mesh history, keyed by (sphere id, body index); kept only where some region is live.
@@ -456,8 +475,25 @@ void DemWorld::rebuild_neighbours() {
               [](const SavedMesh& a, const SavedMesh& b) { return a.key < b.key; });
   }
 
-  // 2. Spatial order.
-  reorder_bodies();
+  // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
+  //    in the order of its new (sorted) neighbour list and are found by one merge walk.
+  {
+    const std::vector<std::uint32_t> new_to_old = reorder_bodies();
+    if (!new_to_old.empty() && !saved.empty()) {
+      std::vector<std::uint32_t> old_to_new(new_to_old.size());
+      for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = static_cast<std::uint32_t>(n);
+      for (SavedPair& sp : saved) {
+        sp.i = old_to_new[sp.i];
+        sp.j = old_to_new[sp.j];
+        if (sp.i > sp.j) {
+          std::swap(sp.i, sp.j);
+          sp.hist = -sp.hist;
+        }
+      }
+      std::sort(saved.begin(), saved.end(),
+                [](const SavedPair& a, const SavedPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+    }
+  }
   update_spheres();
 
   // 3. Bin spheres into cells of size 2 r_max + skin (counting sort).
@@ -550,12 +586,12 @@ void DemWorld::rebuild_neighbours() {
     // Sorted j gives a memory-friendly access order and makes the list canonical.
     std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
     if (saved.empty()) continue;
-    for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1]; ++q) {
-      const std::uint32_t a = st.sphere_id[i], b = st.sphere_id[nl.pair_j[q]];
-      const std::uint64_t key = pair_key(a, b);
-      auto it = std::lower_bound(saved.begin(), saved.end(), key,
-                                 [](const Saved& s, std::uint64_t k) { return s.key < k; });
-      if (it != saved.end() && it->key == key) nl.pair_history[q].tangential = a < b ? it->hist : Vec3(-it->hist);
+    auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(i),
+                               [](const SavedPair& sp, std::uint32_t key) { return sp.i < key; });
+    for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
+      const std::uint32_t j = nl.pair_j[q];
+      while (it != saved.end() && it->i == i && it->j < j) ++it;  // a live contact now out of reach
+      if (it != saved.end() && it->i == i && it->j == j) nl.pair_history[q].tangential = (it++)->hist;
     }
   }
 
@@ -620,6 +656,7 @@ void DemWorld::rebuild_neighbours() {
   prepare_scratch();
   ++nl.builds;
   nl.valid = true;
+  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   // Grains leaving the active region stop where they are (their little remaining motion is
   // what the active distance must be large enough to make negligible).
   if (classify_active() > 0) {

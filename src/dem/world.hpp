@@ -74,6 +74,8 @@ class DemWorld {
   // One per DemModel::mesh_bodies, updated by every force evaluation (deterministic: summed
   // sequentially in sphere order); zero loads at the initial pose until the first step.
   const std::vector<MeshBodyLoads>& body_loads() const { return body_loads_; }
+  // Wall-clock seconds spent rebuilding neighbour lists so far (for benchmarks; not state).
+  double rebuild_wall_seconds() const { return rebuild_seconds_; }
   // Pose and velocities of mesh body b at simulation time t.
   BodyKinematics mesh_body_kinematics(std::size_t b, double t) const;
   // Co-simulation: sets the pose and velocities of coupled mesh body b (MeshBodySpec::coupled)
@@ -95,7 +97,9 @@ class DemWorld {
   // restart reproduces them); returns the number of frozen grains.
   std::size_t classify_active();
   void prepare_scratch();
-  void reorder_bodies();
+  // Sorts bodies (and their spheres) by cell; returns the spheres' new-to-old index map, or
+  // an empty one when the order did not change.
+  std::vector<std::uint32_t> reorder_bodies();
   void update_spheres();
   // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
   // second half kick of the step, fused into the same pass over the bodies.
@@ -167,6 +171,7 @@ class DemWorld {
   std::vector<std::uint32_t> mesh_load_count_;
   std::vector<ContactLoad> mesh_loads_;  // kMeshSlots per entry
   std::vector<MeshBodyLoads> body_loads_;
+  double rebuild_seconds_ = 0;
   mutable double max_overlap_seen_ = 0;
   mutable std::uint32_t max_overlap_sphere_ = 0;
 };
