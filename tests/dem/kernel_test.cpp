@@ -19,8 +19,9 @@ enum class Grains { spheres, clumps };
 
 // A 6 x 6 x 5 jittered lattice of grains pressed together (overlaps up to ~0.1 R*) in a
 // walled box, with random velocities and spins, so that nearly every pair is in contact.
-DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64_t seed) {
+DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64_t seed, double skin = -1) {
   DemModel m = test::simple_model(2e7, 0.3, 2500, 0.6, 0.4, 0.05, 2e-6);
+  if (skin > 0) m.settings.skin = skin;
   m.settings.kernel = kernel;
   m.settings.threads = threads;
   m.settings.min_grains_per_thread = 0;  // real threads even on these few grains
@@ -183,6 +184,40 @@ TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
     a.run(100);
     b.run(100);
     EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
+  }
+}
+
+// The tangential history of live contacts crosses every neighbour rebuild, including the
+// reordering of grains that comes with it (a pair whose grains swap places in memory gets its
+// history flipped): a skin so thin that the list is rebuilt before nearly every step gives the
+// same run as the usual skin, to round-off (only touching pairs carry loads in either).
+TEST(ContactHistory, CarriedThroughReorderingRebuilds) {
+  for (Grains grains : {Grains::spheres, Grains::clumps}) {
+    DemWorld natural = random_pack(grains, ForceKernel::fast, 1, 5);
+    DemWorld thin = random_pack(grains, ForceKernel::fast, 1, 5, 1e-9);
+    int reordered = 0;
+    for (int s = 0; s < 80; ++s) {
+      const std::vector<std::uint32_t> before = thin.state().body_id;
+      natural.step();
+      thin.step();
+      reordered += thin.state().body_id != before ? 1 : 0;
+    }
+    EXPECT_GE(reordered, 2);  // the grains really changed places in memory
+    EXPECT_GT(thin.state().neighbours.builds, 60);
+    EXPECT_LT(natural.state().neighbours.builds, 20);
+    const DemState& a = natural.state();
+    const DemState& b = thin.state();
+    std::vector<std::size_t> slot_a(a.next_body_id), slot_b(b.next_body_id);
+    for (std::size_t k = 0; k < a.body_count(); ++k) slot_a[a.body_id[k]] = k;
+    for (std::size_t k = 0; k < b.body_count(); ++k) slot_b[b.body_id[k]] = k;
+    double dx = 0, dw = 0, w_max = 0;
+    for (std::uint32_t id = 0; id < a.next_body_id; ++id) {
+      dx = std::max(dx, (a.body_x[slot_a[id]] - b.body_x[slot_b[id]]).cwiseAbs().maxCoeff());
+      dw = std::max(dw, (a.body_w[slot_a[id]] - b.body_w[slot_b[id]]).cwiseAbs().maxCoeff());
+      w_max = std::max(w_max, a.body_w[slot_a[id]].cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(dx, 1e-12);
+    EXPECT_LT(dw, 1e-9 * w_max);
   }
 }
 
