@@ -337,6 +337,7 @@ int bench(const BenchArgs& a) {
   std::printf("BENCH-TIMED-RUN-BEGIN\n");
   std::fflush(stdout);
   const double rebuild0 = w.rebuild_wall_seconds();
+  const std::int64_t mesh_rebuilds0 = w.mesh_only_rebuilds();
   const auto t1 = std::chrono::steady_clock::now();
   w.run(a.steps);
   const double loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -350,6 +351,7 @@ int bench(const BenchArgs& a) {
   std::printf("Neighbor list builds = %ld\n", static_cast<long>(w.state().neighbours.builds - builds0));
   std::printf("kinetic_energy = %.6g J\n", st.kinetic_energy);
   std::printf("rebuild_seconds = %.3f\n", w.rebuild_wall_seconds() - rebuild0);
+  std::printf("mesh_only_rebuilds = %ld\n", static_cast<long>(w.mesh_only_rebuilds() - mesh_rebuilds0));
   if (a.screw_rpm > 0) {
     std::printf("mesh_triangles = %zu\nmesh_contacts = %ld\nscrew_axis_torque = %.6g N m\n",
                 w.model().mesh_bodies[0].collider->triangle_count(), static_cast<long>(st.mesh_contacts),

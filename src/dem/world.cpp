@@ -454,26 +454,7 @@ void DemWorld::rebuild_neighbours() {
     }
     std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
   }
-  // Mesh history, keyed by (sphere id, body index); kept only where some region is live.
-  struct SavedMesh {
-    std::uint64_t key;
-    std::array<MeshContactSlot, kMeshSlots> slots;
-  };
-  std::vector<SavedMesh> saved_mesh;
-  if (nl.valid) {
-    for (std::size_t i = 0; i + 1 < nl.mesh_start.size(); ++i) {
-      for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
-        const MeshContactSlot* slot = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
-        if (slot[0].normal.isZero(0.0)) continue;  // slots fill from the front
-        SavedMesh sm;
-        sm.key = (std::uint64_t(st.sphere_id[i]) << 16) | nl.mesh_body[p];
-        std::copy(slot, slot + kMeshSlots, sm.slots.begin());
-        saved_mesh.push_back(sm);
-      }
-    }
-    std::sort(saved_mesh.begin(), saved_mesh.end(),
-              [](const SavedMesh& a, const SavedMesh& b) { return a.key < b.key; });
-  }
+  const std::vector<SavedMesh> saved_mesh = save_mesh_history();
 
   // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
   //    in the order of its new (sorted) neighbour list and are found by one merge walk.
@@ -536,7 +517,11 @@ void DemWorld::rebuild_neighbours() {
     for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
   }
 
-  // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill.
+  // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
+  //    cells hold ascending index ranges (spheres are stored in cell order, as reorder_bodies
+  //    leaves one-sphere grains), every sphere of a lower cell has a lower index, so only the
+  //    cell itself and the 13 cells after it can hold partners j > i: half the stencil.
+  const bool cells_ordered = std::is_sorted(cell_spheres.begin(), cell_spheres.end());
   auto for_candidates = [&](std::uint32_t i, auto&& visit) {
     const std::uint32_t ci = cell_of[i];
     const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
@@ -553,6 +538,7 @@ void DemWorld::rebuild_neighbours() {
           const long x = cx + dx;
           if (x < 0 || x >= nc.x()) continue;
           const long c = (z * nc.y() + y) * nc.x() + x;
+          if (cells_ordered && c < static_cast<long>(ci)) continue;
           for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
             const std::uint32_t j = cell_spheres[k];
             if (j <= i || st.sphere_body[j] == bi) continue;
@@ -579,19 +565,24 @@ void DemWorld::rebuild_neighbours() {
   if (npairs > nl.pair_history.capacity()) std::vector<ContactHistory>().swap(nl.pair_history);
   nl.pair_j.resize(npairs);
   nl.pair_history.assign(npairs, ContactHistory{});
-#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
-  for (long i = 0; i < nsl; ++i) {
-    std::uint32_t p = nl.pair_start[i];
-    for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
-    // Sorted j gives a memory-friendly access order and makes the list canonical.
-    std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
-    if (saved.empty()) continue;
-    auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(i),
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+    // Contiguous sphere ranges per thread, so that one cursor walks the saved pairs in step.
+    const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+    const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+    auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(first),
                                [](const SavedPair& sp, std::uint32_t key) { return sp.i < key; });
-    for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
-      const std::uint32_t j = nl.pair_j[q];
-      while (it != saved.end() && it->i == i && it->j < j) ++it;  // a live contact now out of reach
-      if (it != saved.end() && it->i == i && it->j == j) nl.pair_history[q].tangential = (it++)->hist;
+    for (long i = first; i < last; ++i) {
+      std::uint32_t p = nl.pair_start[i];
+      for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
+      // Sorted j gives a memory-friendly access order and makes the list canonical.
+      std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
+      while (it != saved.end() && it->i < i) ++it;  // live contacts of earlier spheres now out of reach
+      for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
+        const std::uint32_t j = nl.pair_j[q];
+        while (it != saved.end() && it->i == i && it->j < j) ++it;
+        if (it != saved.end() && it->i == i && it->j == j) nl.pair_history[q].tangential = (it++)->hist;
+      }
     }
   }
 
@@ -616,9 +607,70 @@ void DemWorld::rebuild_neighbours() {
     nl.wall_start[s + 1] = static_cast<std::uint32_t>(nl.wall_index.size());
   }
 
-  // 6. Mesh-body candidates: entries for (sphere, body) with triangles within r + skin now,
-  //    with those triangles cached (valid while the centre moves < skin in the body frame,
-  //    which the rebuild trigger guarantees, see mesh_travel_bound).
+  // 6. Mesh-body candidates from the positions now.
+  build_mesh_entries(saved_mesh, st.sphere_x);
+
+  nl.position_at_build = st.sphere_x;
+  prepare_scratch();
+  ++nl.builds;
+  nl.valid = true;
+  freeze_inactive();
+  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+}
+
+void DemWorld::freeze_inactive() {
+  // Grains leaving the active region stop where they are (their little remaining motion is
+  // what the active distance must be large enough to make negligible).
+  if (classify_active() == 0) return;
+  auto& st = state_;
+  for (std::size_t b = 0; b < st.body_count(); ++b) {
+    if (body_active_[b]) continue;
+    st.body_v[b].setZero();
+    st.body_w[b].setZero();
+  }
+}
+
+std::vector<DemWorld::SavedMesh> DemWorld::save_mesh_history() const {
+  // Keyed by (sphere id, body index); kept only where some region is live.
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  std::vector<SavedMesh> saved;
+  if (!nl.valid) return saved;
+  for (std::size_t i = 0; i + 1 < nl.mesh_start.size(); ++i) {
+    for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
+      const MeshContactSlot* slot = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
+      if (slot[0].normal.isZero(0.0)) continue;  // slots fill from the front
+      SavedMesh sm;
+      sm.key = (std::uint64_t(st.sphere_id[i]) << 16) | nl.mesh_body[p];
+      std::copy(slot, slot + kMeshSlots, sm.slots.begin());
+      saved.push_back(sm);
+    }
+  }
+  std::sort(saved.begin(), saved.end(), [](const SavedMesh& a, const SavedMesh& b) { return a.key < b.key; });
+  return saved;
+}
+
+void DemWorld::rebuild_mesh_entries() {
+  // The grain pair list stays; only the mesh entries are made again, from the same build
+  // positions (so that a restart, which rebuilds the triangle lists from them, agrees) and the
+  // body poses now. Valid while each grain stays within skin/2 of its build position (the
+  // grain trigger) and the mesh moves less than skin/2 near grains (the mesh trigger).
+  const auto started = std::chrono::steady_clock::now();
+  build_mesh_entries(save_mesh_history(), state_.neighbours.position_at_build);
+  prepare_scratch();
+  ++mesh_rebuilds_;
+  freeze_inactive();
+  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+}
+
+void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, const std::vector<Vec3>& x) {
+  // Entries for (sphere, body) with triangles within r + skin of x, with those triangles
+  // cached (valid while the centre moves < skin in the body frame, which the rebuild triggers
+  // guarantee, see step() and mesh_travel_bound).
+  auto& st = state_;
+  auto& nl = st.neighbours;
+  const std::size_t ns = st.sphere_count();
+  const double skin = model_.settings.skin;
   nl.mesh_start.assign(ns + 1, 0);
   nl.mesh_body.clear();
   nl.mesh_slots.clear();
@@ -633,7 +685,7 @@ void DemWorld::rebuild_neighbours() {
       const double reach = st.sphere_radius[s] + skin;
       for (std::size_t b = 0; b < kin.size(); ++b) {
         const MeshBodySpec& mb = model_.mesh_bodies[b];
-        const Vec3 c = body_frame(kin[b], st.sphere_x[s]);
+        const Vec3 c = body_frame(kin[b], x[s]);
         if (!within_bound(mb, c, reach)) continue;
         mb.collider->candidates(c, reach, tris);
         if (tris.empty()) continue;
@@ -649,21 +701,6 @@ void DemWorld::rebuild_neighbours() {
         }
       }
       nl.mesh_start[s + 1] = static_cast<std::uint32_t>(nl.mesh_body.size());
-    }
-  }
-
-  nl.position_at_build = st.sphere_x;
-  prepare_scratch();
-  ++nl.builds;
-  nl.valid = true;
-  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  // Grains leaving the active region stop where they are (their little remaining motion is
-  // what the active distance must be large enough to make negligible).
-  if (classify_active() > 0) {
-    for (std::size_t b = 0; b < st.body_count(); ++b) {
-      if (body_active_[b]) continue;
-      st.body_v[b].setZero();
-      st.body_w[b].setZero();
     }
   }
 }
@@ -1408,12 +1445,14 @@ void DemWorld::step() {
   }
   st.time += model_.settings.time_step;
   ++st.step;
+  // Every grain stays within skin/2 of its build position (pairs: relative motion < skin), and
+  // each mesh within skin/2 of its pose at the mesh entries' build, so no centre moves a skin
+  // in any body frame: a mesh that moved too far needs only its own entries made again.
   const double trigger = 0.5 * model_.settings.skin;
-  if (model_.mesh_bodies.empty()) {
-    if (moved2 > trigger * trigger) rebuild_neighbours();
-  } else if (std::sqrt(moved2) + mesh_travel_bound() > trigger) {
-    // Grain and mesh each moved < skin / 2, so no centre moved a skin in any body frame.
+  if (moved2 > trigger * trigger) {
     rebuild_neighbours();
+  } else if (!model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) {
+    rebuild_mesh_entries();
   }
   compute_forces(true);  // with the second half kick
   if (model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0) check_state();

@@ -3,6 +3,7 @@
 // walls and triangle-mesh bodies with prescribed motion and per-body loads).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -76,6 +77,8 @@ class DemWorld {
   const std::vector<MeshBodyLoads>& body_loads() const { return body_loads_; }
   // Wall-clock seconds spent rebuilding neighbour lists so far (for benchmarks; not state).
   double rebuild_wall_seconds() const { return rebuild_seconds_; }
+  // Rebuilds of the mesh entries alone (the mesh moved, the grains did not): not state.
+  std::int64_t mesh_only_rebuilds() const { return mesh_rebuilds_; }
   // Pose and velocities of mesh body b at simulation time t.
   BodyKinematics mesh_body_kinematics(std::size_t b, double t) const;
   // Co-simulation: sets the pose and velocities of coupled mesh body b (MeshBodySpec::coupled)
@@ -135,6 +138,17 @@ class DemWorld {
   void partition_chunks();  // chunk_body_ and spill sizes from the current neighbour list
   void check_state() const;
   void build_mesh_candidates();  // per-entry triangle lists from position_at_build
+  // Tangential history of a (sphere id, mesh body) entry, carried across rebuilds.
+  struct SavedMesh {
+    std::uint64_t key;  // sphere id << 16 | body index
+    std::array<MeshContactSlot, kMeshSlots> slots;
+  };
+  std::vector<SavedMesh> save_mesh_history() const;  // sorted by key
+  // Mesh entries (and their triangle lists) for spheres at positions x, body poses now.
+  void build_mesh_entries(const std::vector<SavedMesh>& saved, const std::vector<Vec3>& x);
+  // Mesh entries alone, when only the mesh bodies moved too far since the last build.
+  void rebuild_mesh_entries();
+  void freeze_inactive();  // classify_active(), then stop the grains it froze
   void accumulate_body_loads();
   double mesh_travel_bound() const;  // max distance a mesh point near a grain moved since the rebuild
 
@@ -172,6 +186,7 @@ class DemWorld {
   std::vector<ContactLoad> mesh_loads_;  // kMeshSlots per entry
   std::vector<MeshBodyLoads> body_loads_;
   double rebuild_seconds_ = 0;
+  std::int64_t mesh_rebuilds_ = 0;
   mutable double max_overlap_seen_ = 0;
   mutable std::uint32_t max_overlap_sphere_ = 0;
 };
