@@ -561,8 +561,17 @@ void DemWorld::rebuild_neighbours() {
   const std::size_t npairs = nl.pair_start[ns];
   // Both are rewritten in full: a list that must grow is freed first, so the old and the new
   // storage are never resident together (the rebuild's peak memory).
-  if (npairs > nl.pair_j.capacity()) std::vector<std::uint32_t>().swap(nl.pair_j);
-  if (npairs > nl.pair_history.capacity()) std::vector<ContactHistory>().swap(nl.pair_history);
+  // Growth leaves 10 % headroom, so that the small ups and downs of the pair count between
+  // rebuilds do not re-map (and fault in) the lists each time; untouched headroom pages are
+  // not resident.
+  if (npairs > nl.pair_j.capacity()) {
+    std::vector<std::uint32_t>().swap(nl.pair_j);
+    nl.pair_j.reserve(npairs + npairs / 10);
+  }
+  if (npairs > nl.pair_history.capacity()) {
+    std::vector<ContactHistory>().swap(nl.pair_history);
+    nl.pair_history.reserve(npairs + npairs / 10);
+  }
   nl.pair_j.resize(npairs);
   nl.pair_history.assign(npairs, ContactHistory{});
 #pragma omp parallel num_threads(team) if (team > 1)
