@@ -14,6 +14,7 @@
 #include "dem/body_summary.hpp"
 #include "dem/checkpoint.hpp"
 #include "io/csv.hpp"
+#include "io/hash.hpp"
 #include "io/summary.hpp"
 #include "io/vtk.hpp"
 
@@ -286,12 +287,8 @@ nlohmann::json bed_inputs_json(const DemSetup& setup) {
 }
 
 std::string bed_inputs_hash(const nlohmann::json& bed_inputs) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (const unsigned char c : bed_inputs.dump()) {
-    h ^= c;
-    h *= 0x100000001b3ULL;
-  }
-  return fmt::format("{:016x}", h);
+  const std::string text = bed_inputs.dump();
+  return fnv1a64_hex(text.data(), text.size());
 }
 
 std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, const nlohmann::json& current,
@@ -359,13 +356,14 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
   cp.state = world.state();
   cp.shapes = world.model().shapes;
   cp.material_names = material_names(world.model());
+  const nlohmann::json inputs = bed_inputs_json(setup);
   cp.metadata_json = nlohmann::json{{"kind", "bed"},
                                     {"config", setup.config_path},
                                     {"config_hash", setup.config_hash},
                                     {"settled", rep.settled},
                                     {"report", bed_report_json(rep)},
-                                    {"bed_inputs", bed_inputs_json(setup)},
-                                    {"bed_inputs_hash", bed_inputs_hash(bed_inputs_json(setup))}}
+                                    {"bed_inputs", inputs},
+                                    {"bed_inputs_hash", bed_inputs_hash(inputs)}}
                          .dump();
   save_checkpoint(setup.bed.file, cp);
   return rep;

@@ -1,8 +1,8 @@
 #include "dem/world.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 
@@ -560,10 +560,9 @@ void DemWorld::rebuild_neighbours() {
   for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
   const std::size_t npairs = nl.pair_start[ns];
   // Both are rewritten in full: a list that must grow is freed first, so the old and the new
-  // storage are never resident together (the rebuild's peak memory).
-  // Growth leaves 10 % headroom, so that the small ups and downs of the pair count between
-  // rebuilds do not re-map (and fault in) the lists each time; untouched headroom pages are
-  // not resident.
+  // storage are never resident together (the rebuild's peak memory), and regrown with 10 %
+  // headroom, so that the pair count's small ups and downs between rebuilds do not re-map
+  // (and fault in) the lists each time; untouched headroom pages are not resident.
   if (npairs > nl.pair_j.capacity()) {
     std::vector<std::uint32_t>().swap(nl.pair_j);
     nl.pair_j.reserve(npairs + npairs / 10);
