@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include "dem/checkpoint.hpp"
@@ -119,7 +120,7 @@ TEST(ForceKernel, FastMatchesReferenceForClumps) {
 }
 
 // Grains on a spinning triangulated plate, the outer ones frozen by the active region.
-DemWorld grains_on_plate(ForceKernel kernel, int threads) {
+DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<void(DemModel&)>& adjust = {}) {
   DemModel m = test::simple_model(1e7, 0.3, 2500, 0.5, 0.5, 0.05, 1e-5);
   m.settings.kernel = kernel;
   m.settings.threads = threads;
@@ -144,6 +145,7 @@ DemWorld grains_on_plate(ForceKernel kernel, int threads) {
   motion.rpm = 60;
   m.mesh_bodies.push_back(make_mesh_body("plate", plate, 1, Pose{}, motion));
   m.walls.push_back(test::floor_plane(-1e-4));
+  if (adjust) adjust(m);
   DemWorld w(std::move(m));
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -187,6 +189,23 @@ TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
   }
 }
 
+// Two runs of the same grains whose memory order may differ: positions agree to 1e-12 m and
+// spins to 1e-9 of the largest, grain by persistent id.
+void expect_same_grains_by_id(const DemState& a, const DemState& b) {
+  ASSERT_EQ(a.next_body_id, b.next_body_id);
+  std::vector<std::size_t> slot_a(a.next_body_id), slot_b(b.next_body_id);
+  for (std::size_t k = 0; k < a.body_count(); ++k) slot_a[a.body_id[k]] = k;
+  for (std::size_t k = 0; k < b.body_count(); ++k) slot_b[b.body_id[k]] = k;
+  double dx = 0, dw = 0, w_max = 0;
+  for (std::uint32_t id = 0; id < a.next_body_id; ++id) {
+    dx = std::max(dx, (a.body_x[slot_a[id]] - b.body_x[slot_b[id]]).cwiseAbs().maxCoeff());
+    dw = std::max(dw, (a.body_w[slot_a[id]] - b.body_w[slot_b[id]]).cwiseAbs().maxCoeff());
+    w_max = std::max(w_max, a.body_w[slot_a[id]].cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(dx, 1e-12);
+  EXPECT_LT(dw, 1e-9 * w_max);
+}
+
 // The tangential history of live contacts crosses every neighbour rebuild, including the
 // reordering of grains that comes with it (a pair whose grains swap places in memory gets its
 // history flipped): a skin so thin that the list is rebuilt before nearly every step gives the
@@ -207,18 +226,43 @@ TEST(ContactHistory, CarriedThroughReorderingRebuilds) {
     EXPECT_LT(natural.state().neighbours.builds, 20);
     const DemState& a = natural.state();
     const DemState& b = thin.state();
-    std::vector<std::size_t> slot_a(a.next_body_id), slot_b(b.next_body_id);
-    for (std::size_t k = 0; k < a.body_count(); ++k) slot_a[a.body_id[k]] = k;
-    for (std::size_t k = 0; k < b.body_count(); ++k) slot_b[b.body_id[k]] = k;
-    double dx = 0, dw = 0, w_max = 0;
-    for (std::uint32_t id = 0; id < a.next_body_id; ++id) {
-      dx = std::max(dx, (a.body_x[slot_a[id]] - b.body_x[slot_b[id]]).cwiseAbs().maxCoeff());
-      dw = std::max(dw, (a.body_w[slot_a[id]] - b.body_w[slot_b[id]]).cwiseAbs().maxCoeff());
-      w_max = std::max(w_max, a.body_w[slot_a[id]].cwiseAbs().maxCoeff());
-    }
-    EXPECT_LT(dx, 1e-12);
-    EXPECT_LT(dw, 1e-9 * w_max);
+    expect_same_grains_by_id(a, b);
   }
+}
+
+// Mesh entries rebuilt alone when only the mesh moved (the grains keep their pair list) give
+// the run of a skin so thin that everything is rebuilt, from a fresh query, before nearly
+// every step: the cached triangle lists miss no contact.
+TEST(MeshEntries, RebuiltAloneWhenOnlyTheMeshMoved) {
+  // Grains a thousand times denser than glass, without gravity, under a plate spinning at
+  // 600 rpm: the plate, not the grains' own motion, sets the rebuilds (grains slide over new
+  // facets within a few dozen steps), and the slow grain dynamics keep round-off from growing.
+  auto heavy = [](double skin) {
+    return [skin](DemModel& m) {
+      for (Material& mat : m.materials) mat.density *= 1000;
+      m.settings.gravity = Vec3::Zero();
+      m.mesh_bodies[0].motion.rpm = 600;
+      if (skin > 0) m.settings.skin = skin;
+    };
+  };
+  DemWorld usual = grains_on_plate(ForceKernel::fast, 1, heavy(-1));
+  DemWorld thin = grains_on_plate(ForceKernel::fast, 1, heavy(1e-9));
+  std::int64_t most_contacts = 0;
+  for (int s = 0; s < 400; ++s) {
+    usual.step();
+    thin.step();
+    most_contacts = std::max(most_contacts, usual.stats().mesh_contacts);
+  }
+  EXPECT_GE(usual.mesh_only_rebuilds(), 2);
+  EXPECT_LT(usual.state().neighbours.builds, usual.mesh_only_rebuilds() + 2);
+  EXPECT_GT(thin.state().neighbours.builds, 300);
+  EXPECT_GT(most_contacts, 10);
+  const DemState& a = usual.state();
+  const DemState& b = thin.state();
+  expect_same_grains_by_id(a, b);
+  const double ta = usual.body_loads()[0].axis_torque, tb = thin.body_loads()[0].axis_torque;
+  EXPECT_GT(std::abs(ta), 0.0);
+  EXPECT_NEAR(ta, tb, 1e-9 * std::abs(ta));
 }
 
 }  // namespace
