@@ -424,201 +424,216 @@ void DemWorld::rebuild_neighbours() {
   auto& nl = st.neighbours;
   const double skin = model_.settings.skin;
 
-  // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
-  //    after the reorder, below), walls by persistent sphere id.
-  struct SavedPair {
-    std::uint32_t i, j;  // i < j once mapped to the new order; hist oriented from i to j
-    Vec3 hist;
-  };
-  struct Saved {
-    std::uint64_t key;
-    Vec3 hist;
-  };
-  std::vector<SavedPair> saved;
-  std::vector<Saved> saved_walls;
-  if (nl.valid) {
-    std::size_t live = 0;
-    for (const ContactHistory& h : nl.pair_history) live += h.tangential.isZero(0.0) ? 0 : 1;
-    saved.reserve(live);
-    for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
-      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-        const Vec3& h = nl.pair_history[p].tangential;
-        if (h.isZero(0.0)) continue;
-        saved.push_back({static_cast<std::uint32_t>(i), nl.pair_j[p], h});
-      }
-      for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
-        const Vec3& h = nl.wall_history[p].tangential;
-        if (h.isZero(0.0)) continue;
-        saved_walls.push_back({(std::uint64_t(st.sphere_id[i]) << 16) | nl.wall_index[p], h});
-      }
-    }
-    std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
-  }
-  const std::vector<SavedMesh> saved_mesh = save_mesh_history();
+  // 0. What the rebuild makes again or the next force pass overwrites is released first, so
+  //    that its pages are not resident while the saved histories and cell lists are (the
+  //    rebuild is the run's memory peak): loads (zeroed by every force pass; a rebuild comes
+  //    between the drift, their last reader, and the next force pass), build positions and
+  //    the derived per-body scratch.
+  const std::size_t nb_before = st.body_count();
+  std::vector<Vec3>().swap(st.body_force);
+  std::vector<Vec3>().swap(st.body_torque);
+  std::vector<Vec3>().swap(nl.position_at_build);
+  std::vector<double>().swap(body_inv_inertia_);
 
-  // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
-  //    in the order of its new (sorted) neighbour list and are found by one merge walk.
-  {
-    const std::vector<std::uint32_t> new_to_old = reorder_bodies();
-    if (!new_to_old.empty() && !saved.empty()) {
-      std::vector<std::uint32_t> old_to_new(new_to_old.size());
-      for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = static_cast<std::uint32_t>(n);
-      for (SavedPair& sp : saved) {
-        sp.i = old_to_new[sp.i];
-        sp.j = old_to_new[sp.j];
-        if (sp.i > sp.j) {
-          std::swap(sp.i, sp.j);
-          sp.hist = -sp.hist;
+  {  // the saved histories and the cell lists end with this block, before the arrays above come back
+    // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
+    //    after the reorder, below), walls by persistent sphere id.
+    struct SavedPair {
+      std::uint32_t i, j;  // i < j once mapped to the new order; hist oriented from i to j
+      Vec3 hist;
+    };
+    struct Saved {
+      std::uint64_t key;
+      Vec3 hist;
+    };
+    std::vector<SavedPair> saved;
+    std::vector<Saved> saved_walls;
+    if (nl.valid) {
+      std::size_t live = 0;
+      for (const ContactHistory& h : nl.pair_history) live += h.tangential.isZero(0.0) ? 0 : 1;
+      saved.reserve(live);
+      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
+        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+          const Vec3& h = nl.pair_history[p].tangential;
+          if (h.isZero(0.0)) continue;
+          saved.push_back({static_cast<std::uint32_t>(i), nl.pair_j[p], h});
+        }
+        for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
+          const Vec3& h = nl.wall_history[p].tangential;
+          if (h.isZero(0.0)) continue;
+          saved_walls.push_back({(std::uint64_t(st.sphere_id[i]) << 16) | nl.wall_index[p], h});
         }
       }
-      std::sort(saved.begin(), saved.end(),
-                [](const SavedPair& a, const SavedPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+      std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     }
-  }
-  update_spheres();
+    const std::vector<SavedMesh> saved_mesh = save_mesh_history();
 
-  // 3. Bin spheres into cells of size 2 r_max + skin (counting sort).
-  const std::size_t ns = st.sphere_count();
-  Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-  for (const auto& x : st.sphere_x) {
-    lo = lo.cwiseMin(x);
-    hi = hi.cwiseMax(x);
-  }
-  if (ns == 0) lo = hi = Vec3::Zero();
-  double h = 2.0 * max_radius_ + skin;
-  // A few stray grains far away must not blow up the grid: grow cells to cap their number.
-  auto dims = [&](double hh) {
-    return Eigen::Vector3<long>(static_cast<long>((hi.x() - lo.x()) / hh) + 1,
-                                static_cast<long>((hi.y() - lo.y()) / hh) + 1,
-                                static_cast<long>((hi.z() - lo.z()) / hh) + 1);
-  };
-  Eigen::Vector3<long> nc = dims(h);
-  const double cap = 4.0 * static_cast<double>(ns) + 1000.0;
-  while (static_cast<double>(nc.x()) * nc.y() * nc.z() > cap) {
-    h *= 1.26;
-    nc = dims(h);
-  }
-  const long ncell = nc.x() * nc.y() * nc.z();
-  std::vector<std::uint32_t> cell_of(ns);
-  // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory).
-  std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
-  for (std::size_t s = 0; s < ns; ++s) {
-    const Vec3 c = (st.sphere_x[s] - lo) / h;
-    const long cx = std::min<long>(static_cast<long>(c.x()), nc.x() - 1);
-    const long cy = std::min<long>(static_cast<long>(c.y()), nc.y() - 1);
-    const long cz = std::min<long>(static_cast<long>(c.z()), nc.z() - 1);
-    cell_of[s] = static_cast<std::uint32_t>((cz * nc.y() + cy) * nc.x() + cx);
-    ++cell_start[cell_of[s] + 1];
-  }
-  for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
-  std::vector<std::uint32_t> cell_spheres(ns);
-  {
-    std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
-  }
+    // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
+    //    in the order of its new (sorted) neighbour list and are found by one merge walk.
+    {
+      const std::vector<std::uint32_t> new_to_old = reorder_bodies();
+      if (!new_to_old.empty() && !saved.empty()) {
+        std::vector<std::uint32_t> old_to_new(new_to_old.size());
+        for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = static_cast<std::uint32_t>(n);
+        for (SavedPair& sp : saved) {
+          sp.i = old_to_new[sp.i];
+          sp.j = old_to_new[sp.j];
+          if (sp.i > sp.j) {
+            std::swap(sp.i, sp.j);
+            sp.hist = -sp.hist;
+          }
+        }
+        std::sort(saved.begin(), saved.end(),
+                  [](const SavedPair& a, const SavedPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+      }
+    }
+    update_spheres();
 
-  // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
-  //    cells hold ascending index ranges (spheres are stored in cell order, as reorder_bodies
-  //    leaves one-sphere grains), every sphere of a lower cell has a lower index, so only the
-  //    cell itself and the 13 cells after it can hold partners j > i: half the stencil.
-  const bool cells_ordered = std::is_sorted(cell_spheres.begin(), cell_spheres.end());
-  auto for_candidates = [&](std::uint32_t i, auto&& visit) {
-    const std::uint32_t ci = cell_of[i];
-    const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
-    const Vec3 xi = st.sphere_x[i];
-    const double ri = st.sphere_radius[i];
-    const std::uint32_t bi = st.sphere_body[i];
-    for (long dz = -1; dz <= 1; ++dz) {
-      const long z = cz + dz;
-      if (z < 0 || z >= nc.z()) continue;
-      for (long dy = -1; dy <= 1; ++dy) {
-        const long y = cy + dy;
-        if (y < 0 || y >= nc.y()) continue;
-        for (long dx = -1; dx <= 1; ++dx) {
-          const long x = cx + dx;
-          if (x < 0 || x >= nc.x()) continue;
-          const long c = (z * nc.y() + y) * nc.x() + x;
-          if (cells_ordered && c < static_cast<long>(ci)) continue;
-          for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
-            const std::uint32_t j = cell_spheres[k];
-            if (j <= i || st.sphere_body[j] == bi) continue;
-            const double cut = ri + st.sphere_radius[j] + skin;
-            if ((st.sphere_x[j] - xi).squaredNorm() < cut * cut) visit(j);
+    // 3. Bin spheres into cells of size 2 r_max + skin (counting sort).
+    const std::size_t ns = st.sphere_count();
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    for (const auto& x : st.sphere_x) {
+      lo = lo.cwiseMin(x);
+      hi = hi.cwiseMax(x);
+    }
+    if (ns == 0) lo = hi = Vec3::Zero();
+    double h = 2.0 * max_radius_ + skin;
+    // A few stray grains far away must not blow up the grid: grow cells to cap their number.
+    auto dims = [&](double hh) {
+      return Eigen::Vector3<long>(static_cast<long>((hi.x() - lo.x()) / hh) + 1,
+                                  static_cast<long>((hi.y() - lo.y()) / hh) + 1,
+                                  static_cast<long>((hi.z() - lo.z()) / hh) + 1);
+    };
+    Eigen::Vector3<long> nc = dims(h);
+    const double cap = 4.0 * static_cast<double>(ns) + 1000.0;
+    while (static_cast<double>(nc.x()) * nc.y() * nc.z() > cap) {
+      h *= 1.26;
+      nc = dims(h);
+    }
+    const long ncell = nc.x() * nc.y() * nc.z();
+    std::vector<std::uint32_t> cell_of(ns);
+    // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory).
+    std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
+    for (std::size_t s = 0; s < ns; ++s) {
+      const Vec3 c = (st.sphere_x[s] - lo) / h;
+      const long cx = std::min<long>(static_cast<long>(c.x()), nc.x() - 1);
+      const long cy = std::min<long>(static_cast<long>(c.y()), nc.y() - 1);
+      const long cz = std::min<long>(static_cast<long>(c.z()), nc.z() - 1);
+      cell_of[s] = static_cast<std::uint32_t>((cz * nc.y() + cy) * nc.x() + cx);
+      ++cell_start[cell_of[s] + 1];
+    }
+    for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
+    std::vector<std::uint32_t> cell_spheres(ns);
+    {
+      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
+    }
+
+    // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
+    //    cells hold ascending index ranges (spheres are stored in cell order, as reorder_bodies
+    //    leaves one-sphere grains), every sphere of a lower cell has a lower index, so only the
+    //    cell itself and the 13 cells after it can hold partners j > i: half the stencil.
+    const bool cells_ordered = std::is_sorted(cell_spheres.begin(), cell_spheres.end());
+    auto for_candidates = [&](std::uint32_t i, auto&& visit) {
+      const std::uint32_t ci = cell_of[i];
+      const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
+      const Vec3 xi = st.sphere_x[i];
+      const double ri = st.sphere_radius[i];
+      const std::uint32_t bi = st.sphere_body[i];
+      for (long dz = -1; dz <= 1; ++dz) {
+        const long z = cz + dz;
+        if (z < 0 || z >= nc.z()) continue;
+        for (long dy = -1; dy <= 1; ++dy) {
+          const long y = cy + dy;
+          if (y < 0 || y >= nc.y()) continue;
+          for (long dx = -1; dx <= 1; ++dx) {
+            const long x = cx + dx;
+            if (x < 0 || x >= nc.x()) continue;
+            const long c = (z * nc.y() + y) * nc.x() + x;
+            if (cells_ordered && c < static_cast<long>(ci)) continue;
+            for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
+              const std::uint32_t j = cell_spheres[k];
+              if (j <= i || st.sphere_body[j] == bi) continue;
+              const double cut = ri + st.sphere_radius[j] + skin;
+              if ((st.sphere_x[j] - xi).squaredNorm() < cut * cut) visit(j);
+            }
           }
         }
       }
+    };
+    nl.pair_start.assign(ns + 1, 0);
+    const long nsl = static_cast<long>(ns);
+  #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+    for (long i = 0; i < nsl; ++i) {
+      std::uint32_t count = 0;
+      for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t) { ++count; });
+      nl.pair_start[i + 1] = count;
     }
-  };
-  nl.pair_start.assign(ns + 1, 0);
-  const long nsl = static_cast<long>(ns);
-#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
-  for (long i = 0; i < nsl; ++i) {
-    std::uint32_t count = 0;
-    for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t) { ++count; });
-    nl.pair_start[i + 1] = count;
-  }
-  for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
-  const std::size_t npairs = nl.pair_start[ns];
-  // Both are rewritten in full: a list that must grow is freed first, so the old and the new
-  // storage are never resident together (the rebuild's peak memory), and regrown with 10 %
-  // headroom, so that the pair count's small ups and downs between rebuilds do not re-map
-  // (and fault in) the lists each time; untouched headroom pages are not resident.
-  if (npairs > nl.pair_j.capacity()) {
-    std::vector<std::uint32_t>().swap(nl.pair_j);
-    nl.pair_j.reserve(npairs + npairs / 10);
-  }
-  if (npairs > nl.pair_history.capacity()) {
-    std::vector<ContactHistory>().swap(nl.pair_history);
-    nl.pair_history.reserve(npairs + npairs / 10);
-  }
-  nl.pair_j.resize(npairs);
-  nl.pair_history.assign(npairs, ContactHistory{});
-#pragma omp parallel num_threads(team) if (team > 1)
-  {
-    // Contiguous sphere ranges per thread, so that one cursor walks the saved pairs in step.
-    const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-    const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
-    auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(first),
-                               [](const SavedPair& sp, std::uint32_t key) { return sp.i < key; });
-    for (long i = first; i < last; ++i) {
-      std::uint32_t p = nl.pair_start[i];
-      for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
-      // Sorted j gives a memory-friendly access order and makes the list canonical.
-      std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
-      while (it != saved.end() && it->i < i) ++it;  // live contacts of earlier spheres now out of reach
-      for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
-        const std::uint32_t j = nl.pair_j[q];
-        while (it != saved.end() && it->i == i && it->j < j) ++it;
-        if (it != saved.end() && it->i == i && it->j == j) nl.pair_history[q].tangential = (it++)->hist;
+    for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
+    const std::size_t npairs = nl.pair_start[ns];
+    // Both are rewritten in full: a list that must grow is freed first, so the old and the new
+    // storage are never resident together (the rebuild's peak memory), and regrown with 10 %
+    // headroom, so that the pair count's small ups and downs between rebuilds do not re-map
+    // (and fault in) the lists each time; untouched headroom pages are not resident.
+    if (npairs > nl.pair_j.capacity()) {
+      std::vector<std::uint32_t>().swap(nl.pair_j);
+      nl.pair_j.reserve(npairs + npairs / 10);
+    }
+    if (npairs > nl.pair_history.capacity()) {
+      std::vector<ContactHistory>().swap(nl.pair_history);
+      nl.pair_history.reserve(npairs + npairs / 10);
+    }
+    nl.pair_j.resize(npairs);
+    nl.pair_history.assign(npairs, ContactHistory{});
+  #pragma omp parallel num_threads(team) if (team > 1)
+    {
+      // Contiguous sphere ranges per thread, so that one cursor walks the saved pairs in step.
+      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+      auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(first),
+                                 [](const SavedPair& sp, std::uint32_t key) { return sp.i < key; });
+      for (long i = first; i < last; ++i) {
+        std::uint32_t p = nl.pair_start[i];
+        for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
+        // Sorted j gives a memory-friendly access order and makes the list canonical.
+        std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
+        while (it != saved.end() && it->i < i) ++it;  // live contacts of earlier spheres now out of reach
+        for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
+          const std::uint32_t j = nl.pair_j[q];
+          while (it != saved.end() && it->i == i && it->j < j) ++it;
+          if (it != saved.end() && it->i == i && it->j == j) nl.pair_history[q].tangential = (it++)->hist;
+        }
       }
     }
-  }
 
-  // 5. Wall candidates.
-  nl.wall_start.assign(ns + 1, 0);
-  nl.wall_index.clear();
-  nl.wall_history.clear();
-  for (std::size_t s = 0; s < ns; ++s) {
-    for (std::size_t w = 0; w < model_.walls.size(); ++w) {
-      Vec3 n;
-      const double d = model_.walls[w].distance(st.sphere_x[s], n);
-      if (d < st.sphere_radius[s] + skin) {
-        nl.wall_index.push_back(static_cast<std::uint16_t>(w));
-        ContactHistory hist;
-        const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | w;
-        auto it = std::lower_bound(saved_walls.begin(), saved_walls.end(), key,
-                                   [](const Saved& a, std::uint64_t k) { return a.key < k; });
-        if (it != saved_walls.end() && it->key == key) hist.tangential = it->hist;
-        nl.wall_history.push_back(hist);
+    // 5. Wall candidates.
+    nl.wall_start.assign(ns + 1, 0);
+    nl.wall_index.clear();
+    nl.wall_history.clear();
+    for (std::size_t s = 0; s < ns; ++s) {
+      for (std::size_t w = 0; w < model_.walls.size(); ++w) {
+        Vec3 n;
+        const double d = model_.walls[w].distance(st.sphere_x[s], n);
+        if (d < st.sphere_radius[s] + skin) {
+          nl.wall_index.push_back(static_cast<std::uint16_t>(w));
+          ContactHistory hist;
+          const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | w;
+          auto it = std::lower_bound(saved_walls.begin(), saved_walls.end(), key,
+                                     [](const Saved& a, std::uint64_t k) { return a.key < k; });
+          if (it != saved_walls.end() && it->key == key) hist.tangential = it->hist;
+          nl.wall_history.push_back(hist);
+        }
       }
+      nl.wall_start[s + 1] = static_cast<std::uint32_t>(nl.wall_index.size());
     }
-    nl.wall_start[s + 1] = static_cast<std::uint32_t>(nl.wall_index.size());
-  }
 
-  // 6. Mesh-body candidates from the positions now.
-  build_mesh_entries(saved_mesh, st.sphere_x);
+    // 6. Mesh-body candidates from the positions now.
+    build_mesh_entries(saved_mesh, st.sphere_x);
+  }
 
   nl.position_at_build = st.sphere_x;
+  st.body_force.assign(nb_before, Vec3::Zero());
+  st.body_torque.assign(nb_before, Vec3::Zero());
   prepare_scratch();
   ++nl.builds;
   nl.valid = true;
