@@ -10,10 +10,12 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "dem/body_summary.hpp"
+#include "dem/checkpoint.hpp"
 #include "dem/lammps_data.hpp"
 #include "dem/runner.hpp"
 #include "dem/setup.hpp"
@@ -251,6 +253,10 @@ struct BenchArgs {
   std::string kernel = "fast";
   std::string shape = "sphere";
   double screw_rpm = 0;  // > 0: a spinning P6 screw mesh in the bed (issue 7's mesh cost)
+  // A bed relaxed once and reused (the bisphere bed needs ~10^4 steps to come to rest):
+  double relax_drag = 0;    // 1/s, velocity drag during the warm-up only
+  std::string save_state;   // checkpoint written after the warm-up
+  std::string start_state;  // grains taken from this checkpoint instead of the data file's
 };
 
 // The reference bed of ../shared/bench: walls at x = 0, xhi, y = 0, yhi, z = 0 (top open),
@@ -267,12 +273,12 @@ int bench(const BenchArgs& a) {
     m.materials = {lib.material("bench_glass")};
     m.build_pair_table(lib);
     // The bisphere variant (issue 7's clump cost): every grain becomes a randomly oriented
-    // bisphere of aspect 1.1 and about its volume (width d / 1.05, length 1.048 d), so the
-    // packing keeps its density and contacts; the ends poke up to 0.024 d past the old
-    // sphere, so the bed starts slightly compressed (overlap bound raised to 0.5 R*).
-    m.shapes.push_back(a.shape == "bisphere" ? bisphere_shape(2e-3 / 1.05, 1.1) : sphere_shape(2e-3));
+    // bisphere of aspect 1.1 inscribed in it (length d, width d / 1.1), so that the bed starts
+    // without overlaps, about 14 % looser by volume, and comes to rest after short falls. (A
+    // bisphere of the sphere's volume pokes 0.024 d out of it at each end: that bed starts
+    // compressed and was still far from rest after 4000 steps.)
+    m.shapes.push_back(a.shape == "bisphere" ? bisphere_shape(2e-3 / 1.1, 1.1) : sphere_shape(2e-3));
     m.settings.time_step = a.dt;
-    if (a.shape == "bisphere") m.settings.max_overlap_ratio = 0.5;
     m.settings.skin = a.skin;
     m.settings.threads = a.threads;
     m.settings.rolling = a.rolling == "none" ? RollingModel::none : RollingModel::constant_torque;
@@ -326,13 +332,44 @@ int bench(const BenchArgs& a) {
       if (a.shape == "bisphere") q = Quat(gauss(rng), gauss(rng), gauss(rng), gauss(rng)).normalized();
       w.add_body(0, d.diameters[i] / 2e-3, 0, d.positions[i], q);
     }
+    if (!a.start_state.empty()) {
+      CheckpointData c = load_checkpoint(a.start_state);
+      if (c.shapes.size() != w.model().shapes.size() || c.shapes[0].name != w.model().shapes[0].name ||
+          c.shapes[0].spheres.size() != w.model().shapes[0].spheres.size()) {
+        throw Error(fmt::format("{}: --start-state holds {} grains, not the --shape {} this bench runs",
+                                a.start_state, c.shapes.empty() ? std::string("no") : c.shapes[0].name, a.shape));
+      }
+      if (a.screw_rpm > 0) throw Error("--start-state: not with --screw-rpm (the screw's grains are carved at start)");
+      // The neighbour list (with the contact histories) is kept, so it must have been made
+      // with this skin; the time step must match for the state to be the relaxed one.
+      const nlohmann::json meta = nlohmann::json::parse(c.metadata_json, nullptr, false);
+      if (meta.is_discarded() || !meta.contains("skin") || meta["skin"] != a.skin || meta["dt"] != a.dt) {
+        throw Error(fmt::format("{}: --start-state was saved with another --skin or --dt (or not by helica bench)",
+                                a.start_state));
+      }
+      c.state.time = 0;
+      c.state.step = 0;
+      w.set_state(std::move(c.state));
+    }
     return w;
   };
   DemWorld w = build();
   // Peak of the setup (file parsing, the grains' arrays growing) apart from the run's own.
   const long setup_peak = peak_rss_bytes();
   const bool run_peak_known = reset_peak_rss();
+  w.set_drag_rate(a.relax_drag);
   w.run(a.warmup);
+  w.set_drag_rate(0);
+  if (!a.save_state.empty()) {
+    CheckpointData c;
+    c.state = w.state();
+    c.shapes = w.model().shapes;
+    c.material_names = {"bench_glass"};
+    c.metadata_json = nlohmann::json{{"bench_data", a.data}, {"shape", a.shape},       {"warmup", a.warmup},
+                                     {"relax_drag", a.relax_drag}, {"skin", a.skin}, {"dt", a.dt}}
+                          .dump();
+    save_checkpoint(a.save_state, c);
+  }
   const std::int64_t builds0 = w.state().neighbours.builds;
   std::printf("BENCH-TIMED-RUN-BEGIN\n");
   std::fflush(stdout);
@@ -438,8 +475,15 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
         ->check(CLI::IsMember({"fast", "reference"}));
     sub->add_option("--screw-rpm", a->screw_rpm, "add a spinning P6 screw mesh (5 x 7 cm) in the bed at this speed")
         ->check(CLI::PositiveNumber);
-    sub->add_option("--shape", a->shape, "grains: sphere (default) or bisphere (aspect 1.1, about each grain's volume)")
+    sub->add_option("--shape", a->shape, "grains: sphere (default) or bisphere (aspect 1.1, inscribed in each grain)")
         ->check(CLI::IsMember({"sphere", "bisphere"}));
+    sub->add_option("--relax-drag", a->relax_drag, "velocity drag during the warm-up only, 1/s (to bring a bed to rest)")
+        ->check(CLI::NonNegativeNumber);
+    sub->add_option("--save-state", a->save_state, "write the state after the warm-up to this checkpoint");
+    sub->add_option("--start-state", a->start_state,
+                    "start from the grains of this checkpoint (from --save-state, same --shape) instead of the "
+                    "data file's")
+        ->check(CLI::ExistingFile);
     commands.add(sub, [a] { return bench(*a); });
   }
 }
