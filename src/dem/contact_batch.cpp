@@ -41,9 +41,10 @@ template <bool Clumps, bool Rolling>
     const double vrx = b.vx[k] + (wiy * liz - wiz * liy) - (wjy * ljz - wjz * ljy);
     const double vry = b.vy[k] + (wiz * lix - wix * liz) - (wjz * ljx - wjx * ljz);
     const double vrz = b.vz[k] + (wix * liy - wiy * lix) - (wjx * ljy - wjy * ljx);
-    const double r_eff = ri * rj / rsum;
+    // r_j = m_j = 0: a wall (a plane through the contact point that does not move).
+    const double r_eff = rj > 0.0 ? ri * rj / rsum : ri;
     const double mi = b.mi[k], mj = b.mj[k];
-    const double m_eff = mi * mj / (mi + mj);
+    const double m_eff = mj > 0.0 ? mi * mj / (mi + mj) : mi;
     const double e_star = b.e_star[k];
     const double contact_radius = std::sqrt(r_eff * overlap);
     const double s_n = 2.0 * e_star * contact_radius;

@@ -14,6 +14,8 @@ inline constexpr std::size_t kContactBatch = 64;
 // the caller need not branch on contact.
 // Lever arms follow from the normal: l_i = o_i + (R_i - delta/2) n and l_j = o_j - (R_j - delta/2) n,
 // with o the sphere centre minus its body's centre of mass (zero for one-sphere grains).
+// A static wall is a contact with r_j = m_j = 0 (and w_j, o_j, 1/I_j zero): R* = R_i, m* = m_i,
+// d from the centre to the wall with |d| the centre's distance to it.
 struct ContactBatch {
   std::size_t size = 0;
   // Inputs.

@@ -10,35 +10,15 @@
 #include <omp.h>
 
 #include "core/error.hpp"
+#include "dem/clump_rotation.hpp"
 
 namespace helica {
 
 namespace {
 
-// exp map of a rotation vector (angle * axis) as a unit quaternion. Per-step angles are tiny
-// (|w| dt ~ 1e-3), where the Taylor series is exact to round-off and avoids sin/cos.
-Quat rotation_quat(const Vec3& rot) {
-  const double angle2 = rot.squaredNorm();
-  double c, s;  // cos(angle/2), sin(angle/2)/angle
-  if (angle2 < 1e-4) {
-    const double h2 = 0.25 * angle2;
-    c = 1.0 - h2 / 2.0 + h2 * h2 / 24.0 - h2 * h2 * h2 / 720.0;
-    s = 0.5 * (1.0 - h2 / 6.0 + h2 * h2 / 120.0 - h2 * h2 * h2 / 5040.0);
-  } else {
-    const double angle = std::sqrt(angle2);
-    c = std::cos(0.5 * angle);
-    s = std::sin(0.5 * angle) / angle;
-  }
-  return Quat(c, rot.x() * s, rot.y() * s, rot.z() * s);
-}
-
-// R I^-1 R^T v and R I R^T v for a body with principal moments `inertia` and rotation r.
+// R I^-1 R^T v for a body with principal moments `inertia` and rotation r.
 Vec3 apply_inverse_inertia(const Mat3& r, const Vec3& inertia, const Vec3& v) {
   return r * (r.transpose() * v).cwiseQuotient(inertia);
-}
-
-Vec3 apply_inertia(const Mat3& r, const Vec3& inertia, const Vec3& v) {
-  return r * (r.transpose() * v).cwiseProduct(inertia);
 }
 
 // Kinematics of grain sphere (centre xi, radius ri, body b) against a static boundary surface
@@ -936,6 +916,7 @@ void DemWorld::partition_chunks() {
   chunk_scan_.resize(chunks);
   chunk_contacts_.resize(chunks);
   while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
+  while (chunk_wall_batch_.size() < chunks) chunk_wall_batch_.push_back(std::make_unique<ContactBatch>());
   for (std::size_t c = 0; c < chunks; ++c) {
     const std::uint32_t end = chunk_body_[c + 1];
     std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end
@@ -1025,6 +1006,37 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     }
     nk = 0;
   };
+  // Walls go through the same law: a wall is a sphere of zero radius at the contact point
+  // with infinite mass and no spin (r_j = m_j = 0 select R* = R_i, m* = m_i in the kernel).
+  ContactBatch& walls = *chunk_wall_batch_[chunk];
+  ContactHistory* const wall_history = nl.wall_history.data();
+  const std::uint32_t* const wall_start = nl.wall_start.data();
+  const std::uint16_t* const wall_index = nl.wall_index.data();
+  const Wall* const wall_list = model_.walls.data();
+  std::size_t nw = 0;  // contacts in the wall batch
+  std::fill_n(walls.rj, kContactBatch, 0.0);
+  std::fill_n(walls.mj, kContactBatch, 0.0);
+  std::fill_n(walls.inv_ij, kContactBatch, 0.0);
+  std::fill_n(walls.wjx, kContactBatch, 0.0);
+  std::fill_n(walls.wjy, kContactBatch, 0.0);
+  std::fill_n(walls.wjz, kContactBatch, 0.0);
+  if constexpr (!Spheres) {
+    std::fill_n(walls.ojx, kContactBatch, 0.0);
+    std::fill_n(walls.ojy, kContactBatch, 0.0);
+    std::fill_n(walls.ojz, kContactBatch, 0.0);
+  }
+  auto flush_walls = [&]() {
+    walls.size = nw;
+    hertz_mindlin_batch<!Spheres, kRolling>(walls, dt);
+    for (std::size_t k = 0; k < nw; ++k) {
+      wall_history[walls.pair[k]].tangential = Vec3(walls.hx[k], walls.hy[k], walls.hz[k]);
+      const std::uint32_t bi = walls.body_i[k];
+      force[bi] += Vec3(walls.fx[k], walls.fy[k], walls.fz[k]);
+      torque[bi] += Vec3(walls.tix[k], walls.tiy[k], walls.tiz[k]);
+      scan.note_ratio(walls.overlap_ratio[k], walls.sphere_i[k]);
+    }
+    nw = 0;
+  };
 
   for (std::uint32_t i = s_begin; i < s_end; ++i) {
     const Vec3 xi = sx[i];
@@ -1047,6 +1059,14 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       const double dist2 = d.squaredNorm();
       const double rj = sr[j];
       const bool touch = dist2 < (ri + rj) * (ri + rj);
+      if constexpr (!Spheres) {
+        // Clump spheres: most neighbour pairs do not touch (the partner grain's other sphere
+        // does), so a branch is cheaper than filling every slot.
+        if (!touch) {
+          history[p].tangential = Vec3::Zero();
+          continue;
+        }
+      }
       batch.dx[k] = d.x();
       batch.dy[k] = d.y();
       batch.dz[k] = d.z();
@@ -1102,11 +1122,54 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     }
     Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {
-      for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
-        Vec3 f, t;
-        wall_entry_forces(p, i, scan, f, t);
-        fi += f;
-        ti += t;
+      for (std::uint32_t p = wall_start[i]; p < wall_start[i + 1]; ++p) {
+        const Wall& wall = wall_list[wall_index[p]];
+        Vec3 n_out;
+        const double gap = wall.distance(xi, n_out);
+        if (!(gap > 0.0)) {
+          // Centre on or past the wall: the normal and overlap come from the signed distance.
+          Vec3 f, t;
+          wall_entry_forces(p, i, scan, f, t);
+          fi += f;
+          ti += t;
+          continue;
+        }
+        const std::size_t k = nw;
+        // d points from the centre to the contact plane; dist2 = gap^2 exactly, so |d| = gap.
+        walls.dx[k] = -n_out.x() * gap;
+        walls.dy[k] = -n_out.y() * gap;
+        walls.dz[k] = -n_out.z() * gap;
+        walls.dist2[k] = gap * gap;
+        walls.ri[k] = ri;
+        walls.mi[k] = mbi;
+        walls.inv_ii[k] = inv_ii;
+        walls.vx[k] = vi.x();
+        walls.vy[k] = vi.y();
+        walls.vz[k] = vi.z();
+        walls.wix[k] = wi.x();
+        walls.wiy[k] = wi.y();
+        walls.wiz[k] = wi.z();
+        if constexpr (!Spheres) {
+          walls.oix[k] = oi.x();
+          walls.oiy[k] = oi.y();
+          walls.oiz[k] = oi.z();
+        }
+        const Vec3 h = wall_history[p].tangential;
+        walls.hx[k] = h.x();
+        walls.hy[k] = h.y();
+        walls.hz[k] = h.z();
+        wall_history[p].tangential = Vec3::Zero();
+        const PairParams& pp = params_i[wall.material];
+        walls.e_star[k] = pp.e_star;
+        walls.g_star[k] = pp.g_star;
+        walls.damping[k] = pp.damping_factor;
+        walls.friction[k] = pp.friction;
+        walls.rolling[k] = pp.rolling_friction;
+        walls.pair[k] = p;
+        walls.body_i[k] = bi;
+        walls.sphere_i[k] = i;
+        nw += gap < ri ? 1 : 0;
+        if (nw == kContactBatch) flush_walls();
       }
     }
     for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
@@ -1119,6 +1182,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     torque[bi] += ti;
   }
   flush();
+  flush_walls();
 }
 
 void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
@@ -1403,28 +1467,53 @@ void DemWorld::first_kick_and_drift(std::uint32_t b) {
   const double half = 0.5 * dt;
   st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
   st.body_x[b] += dt * st.body_v[b];
-  if (all_spheres_) {
-    st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
-    return;
+  st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
+}
+
+double DemWorld::drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) {
+  auto& st = state_;
+  const double dt = model_.settings.time_step;
+  const double half = 0.5 * dt;
+  const Vec3* const ref = st.neighbours.position_at_build.data();
+  block.size = b1 - b0;
+  for (std::uint32_t b = b0; b < b1; ++b) {
+    st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
+    st.body_x[b] += dt * st.body_v[b];
+    const std::size_t k = b - b0;
+    const Quat& q = st.body_q[b];
+    block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
+    const Vec3& w = st.body_w[b];
+    block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
+    const Vec3& t = st.body_torque[b];
+    block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
+    const Vec3& i = st.body_inertia[b];
+    block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
   }
-  const Vec3& inertia = st.body_inertia[b];
-  // Implicit-midpoint-style rotation at constant angular momentum L (second order): the
-  // angular velocity at the mid-step orientation drives the whole-step rotation.
-  const Quat q0 = st.body_q[b];
-  const Mat3 r0 = q0.toRotationMatrix();
-  const Vec3 dL = half * st.body_torque[b];
-  const Vec3 L = apply_inertia(r0, inertia, st.body_w[b]) + dL;
-  const Vec3 w0 = st.body_w[b] + apply_inverse_inertia(r0, inertia, dL);
-  const Quat q_mid = (rotation_quat(w0 * half) * q0).normalized();
-  const Vec3 w_mid = apply_inverse_inertia(q_mid.toRotationMatrix(), inertia, L);
-  const Quat q1 = (rotation_quat(w_mid * dt) * q0).normalized();
-  st.body_q[b] = q1;
-  const Mat3 r1 = q1.toRotationMatrix();
-  st.body_w[b] = apply_inverse_inertia(r1, inertia, L);
-  const std::uint32_t first = st.body_first_sphere[b];
-  for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
-    st.sphere_x[first + k] = st.body_x[b] + r1 * st.sphere_offset[first + k];
+  rotate_clumps(block, dt);
+  double moved2 = 0;
+  for (std::uint32_t b = b0; b < b1; ++b) {
+    const std::size_t k = b - b0;
+    double r[9];
+    if (block.large[k]) {
+      Mat3 r1;
+      rotate_clump(st.body_q[b], st.body_w[b], st.body_torque[b], st.body_inertia[b], dt, r1);
+      for (int e = 0; e < 9; ++e) r[e] = r1(e / 3, e % 3);
+    } else {
+      st.body_q[b] = Quat(block.qw[k], block.qx[k], block.qy[k], block.qz[k]);
+      st.body_w[b] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
+      for (int e = 0; e < 9; ++e) r[e] = block.r[e][k];
+    }
+    const Vec3 x = st.body_x[b];
+    const std::uint32_t first = st.body_first_sphere[b];
+    for (std::uint32_t s = first; s < first + st.body_sphere_count[b]; ++s) {
+      const Vec3& o = st.sphere_offset[s];
+      st.sphere_x[s] = Vec3(x.x() + (r[0] * o.x() + r[1] * o.y() + r[2] * o.z()),
+                            x.y() + (r[3] * o.x() + r[4] * o.y() + r[5] * o.z()),
+                            x.z() + (r[6] * o.x() + r[7] * o.y() + r[8] * o.z()));
+      moved2 = std::max(moved2, (st.sphere_x[s] - ref[s]).squaredNorm());
+    }
   }
+  return moved2;
 }
 
 void DemWorld::second_kick(std::uint32_t b) {
@@ -1450,20 +1539,27 @@ void DemWorld::step() {
   }
   // First half kick and drift, the spheres moved with their bodies, and the largest squared
   // displacement since the last rebuild: one pass, one thread team.
-  const bool spheres = all_spheres_;
   const Vec3* const ref = st.neighbours.position_at_build.data();
   double moved2 = 0;
+  if (all_spheres_) {
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
-  for (long b = 0; b < nb; ++b) {
-    first_kick_and_drift(static_cast<std::uint32_t>(b));
-    if (spheres) {
+    for (long b = 0; b < nb; ++b) {
+      first_kick_and_drift(static_cast<std::uint32_t>(b));
       st.sphere_x[b] = st.body_x[b];
       moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
-      continue;
     }
-    const std::uint32_t first = st.body_first_sphere[b];
-    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
-      moved2 = std::max(moved2, (st.sphere_x[first + k] - ref[first + k]).squaredNorm());
+  } else {
+    // Clumps in blocks, whose rotations are evaluated together (vectorised).
+    const long blocks = (nb + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
+#pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
+    {
+      ClumpBlock block;
+#pragma omp for schedule(static)
+      for (long k = 0; k < blocks; ++k) {
+        const auto b0 = static_cast<std::uint32_t>(k * static_cast<long>(kClumpBlock));
+        const auto b1 = static_cast<std::uint32_t>(std::min(nb, (k + 1) * static_cast<long>(kClumpBlock)));
+        moved2 = std::max(moved2, drift_clumps(b0, b1, block));
+      }
     }
   }
   st.time += model_.settings.time_step;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "dem/clump_rotation.hpp"
 #include "dem/contact_batch.hpp"
 #include "dem/model.hpp"
 #include "dem/state.hpp"
@@ -125,7 +126,10 @@ class DemWorld {
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
   void finish_chunk(std::size_t chunk, bool kick);
-  void first_kick_and_drift(std::uint32_t body);  // velocity Verlet, rotation, its spheres
+  void first_kick_and_drift(std::uint32_t body);  // velocity Verlet of a one-sphere grain
+  // The same for clumps [b0, b1) (at most kClumpBlock), their rotations and spheres; returns
+  // the largest squared displacement of their spheres since the last rebuild.
+  double drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block);
   void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
@@ -169,6 +173,7 @@ class DemWorld {
   std::vector<ForceScan> chunk_scan_;
   std::vector<std::vector<MeshContact>> chunk_contacts_;
   std::vector<std::unique_ptr<ContactBatch>> chunk_batch_;  // grain-grain contacts in flight
+  std::vector<std::unique_ptr<ContactBatch>> chunk_wall_batch_;  // grain-wall contacts in flight
   std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
   int grain_material_ = -1;  // the material of every sphere, or -1 when they differ
   // Reference kernel only.

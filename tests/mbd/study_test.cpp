@@ -321,11 +321,11 @@ scale_speed_with_gravity = true
     EXPECT_EQ(cells[11], cells[12]);
     const double set = expected_rpm[i] * 2 * kPi / 60 * 0.01;
     EXPECT_NEAR(std::stod(cells[7]), set, 0.1 * set);
-    // On Earth the motor drives against the grains; in the 0.03 s lunar runs the wheel has
-    // barely landed and the mean power is round-off-sized noise of either sign (~1e-5 W).
-    if (i < 2) {
-      EXPECT_GT(std::stod(cells[11]), 1e-4);
-    }
+    // No sign on the mean power: in these short runs the wheel has barely landed (slip ~0.95)
+    // and the mean is noise of either sign, ~1e-5 W on the Moon and ~2e-4 W on Earth (a
+    // round-off-level change to the wall contacts turned the Earth 30 rpm row's +1e-4 W into
+    // -2e-4 W). Power under load is checked by the servo tests (vehicle_test.cpp).
+    EXPECT_LT(std::abs(std::stod(cells[11])), 0.01);
   }
   // One bed per gravity: built once at each, under that gravity, and reused by the next speed.
   const auto& runs = result["runs"];

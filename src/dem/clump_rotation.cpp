@@ -1,0 +1,137 @@
+#include "dem/clump_rotation.hpp"
+
+#include <cmath>
+
+namespace helica {
+
+namespace {
+
+// The step on plain doubles, shared by the block (Exact = false: series only, `large` set
+// beyond its range) and the single body (Exact = true: sin and cos there), so both give the
+// same bits wherever the series is used.
+struct Q {
+  double w, x, y, z;
+};
+struct M {  // a rotation matrix, row-major (plain fields, so the vectoriser keeps them in registers)
+  double m0, m1, m2, m3, m4, m5, m6, m7, m8;
+};
+
+[[gnu::always_inline]] inline M to_matrix(const Q& q) {
+  const double tx = 2.0 * q.x, ty = 2.0 * q.y, tz = 2.0 * q.z;
+  const double twx = tx * q.w, twy = ty * q.w, twz = tz * q.w;
+  const double txx = tx * q.x, txy = ty * q.x, txz = tz * q.x;
+  const double tyy = ty * q.y, tyz = tz * q.y, tzz = tz * q.z;
+  return M{1.0 - (tyy + tzz), txy - twz, txz + twy,  //
+           txy + twz, 1.0 - (txx + tzz), tyz - twx,  //
+           txz - twy, tyz + twx, 1.0 - (txx + tyy)};
+}
+
+// out = R diag(i) R^T v, or R diag(1/i) R^T v when Inverse (R I R^T and R I^-1 R^T).
+template <bool Inverse>
+[[gnu::always_inline]] inline void inertia_map(const M& m, double ix, double iy, double iz, double vx,
+                                               double vy, double vz, double& ox, double& oy, double& oz) {
+  double a = m.m0 * vx + m.m3 * vy + m.m6 * vz;
+  double b = m.m1 * vx + m.m4 * vy + m.m7 * vz;
+  double c = m.m2 * vx + m.m5 * vy + m.m8 * vz;
+  if constexpr (Inverse) {
+    a /= ix, b /= iy, c /= iz;
+  } else {
+    a *= ix, b *= iy, c *= iz;
+  }
+  ox = m.m0 * a + m.m1 * b + m.m2 * c;
+  oy = m.m3 * a + m.m4 * b + m.m5 * c;
+  oz = m.m6 * a + m.m7 * b + m.m8 * c;
+}
+
+// exp map of the rotation vector (x, y, z) times q, normalised. Returns false (Exact = false)
+// where the angle is beyond the series' range.
+template <bool Exact>
+[[gnu::always_inline]] inline bool rotate(double x, double y, double z, const Q& q, Q& out) {
+  const double angle2 = x * x + y * y + z * z;
+  const bool series = angle2 < 1e-4;
+  double c, s;  // cos(angle/2), sin(angle/2)/angle
+  const double h2 = 0.25 * angle2;
+  c = 1.0 - h2 / 2.0 + h2 * h2 / 24.0 - h2 * h2 * h2 / 720.0;
+  s = 0.5 * (1.0 - h2 / 6.0 + h2 * h2 / 120.0 - h2 * h2 * h2 / 5040.0);
+  if constexpr (Exact) {
+    if (!series) {
+      const double angle = std::sqrt(angle2);
+      c = std::cos(0.5 * angle);
+      s = std::sin(0.5 * angle) / angle;
+    }
+  }
+  const double pw = c, px = x * s, py = y * s, pz = z * s;
+  const double rw = pw * q.w - px * q.x - py * q.y - pz * q.z;
+  const double rx = pw * q.x + px * q.w + py * q.z - pz * q.y;
+  const double ry = pw * q.y + py * q.w + pz * q.x - px * q.z;
+  const double rz = pw * q.z + pz * q.w + px * q.y - py * q.x;
+  const double n = std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+  out = Q{rw / n, rx / n, ry / n, rz / n};
+  return Exact || series;
+}
+
+// Implicit-midpoint-style rotation at constant angular momentum L: the angular velocity at
+// the mid-step orientation drives the whole-step rotation.
+template <bool Exact>
+[[gnu::always_inline]] inline bool step_one(Q& q, double& wx, double& wy, double& wz, double tx, double ty,
+                                            double tz, double ix, double iy, double iz, double dt, M& r1) {
+  const double half = 0.5 * dt;
+  const M r0 = to_matrix(q);
+  const double dlx = half * tx, dly = half * ty, dlz = half * tz;
+  double lx, ly, lz;
+  inertia_map<false>(r0, ix, iy, iz, wx, wy, wz, lx, ly, lz);
+  lx += dlx, ly += dly, lz += dlz;
+  double ux, uy, uz;
+  inertia_map<true>(r0, ix, iy, iz, dlx, dly, dlz, ux, uy, uz);
+  const double w0x = wx + ux, w0y = wy + uy, w0z = wz + uz;
+  Q q_mid;
+  const bool ok_mid = rotate<Exact>(w0x * half, w0y * half, w0z * half, q, q_mid);
+  const M rm = to_matrix(q_mid);
+  double wmx, wmy, wmz;
+  inertia_map<true>(rm, ix, iy, iz, lx, ly, lz, wmx, wmy, wmz);
+  Q q1;
+  const bool ok_end = rotate<Exact>(wmx * dt, wmy * dt, wmz * dt, q, q1);
+  r1 = to_matrix(q1);
+  inertia_map<true>(r1, ix, iy, iz, lx, ly, lz, wx, wy, wz);
+  q = q1;
+  return ok_mid & ok_end;  // no short circuit: a branch would stop the vectorisation
+}
+
+// One clone per instruction set, as for the contact batch (contact_batch.cpp).
+#if defined(HELICA_NATIVE_BUILD) || !defined(__x86_64__)
+#define HELICA_CLUMP_CLONES
+#else
+#define HELICA_CLUMP_CLONES __attribute__((target_clones("default", "avx2", "arch=x86-64-v4")))
+#endif
+
+HELICA_CLUMP_CLONES void rotate_block(ClumpBlock& b, double dt) {
+  const std::size_t n = b.size;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    Q q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]};
+    double wx = b.wx[k], wy = b.wy[k], wz = b.wz[k];
+    M r1;
+    const bool ok = step_one<false>(q, wx, wy, wz, b.tx[k], b.ty[k], b.tz[k], b.ix[k], b.iy[k], b.iz[k], dt, r1);
+    b.qw[k] = q.w, b.qx[k] = q.x, b.qy[k] = q.y, b.qz[k] = q.z;
+    b.wx[k] = wx, b.wy[k] = wy, b.wz[k] = wz;
+    b.r[0][k] = r1.m0, b.r[1][k] = r1.m1, b.r[2][k] = r1.m2;
+    b.r[3][k] = r1.m3, b.r[4][k] = r1.m4, b.r[5][k] = r1.m5;
+    b.r[6][k] = r1.m6, b.r[7][k] = r1.m7, b.r[8][k] = r1.m8;
+    b.large[k] = ok ? 0 : 1;
+  }
+}
+
+}  // namespace
+
+void rotate_clumps(ClumpBlock& block, double dt) { rotate_block(block, dt); }
+
+void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1) {
+  Q p{q.w(), q.x(), q.y(), q.z()};
+  M r;
+  step_one<true>(p, w.x(), w.y(), w.z(), torque.x(), torque.y(), torque.z(), inertia.x(), inertia.y(), inertia.z(),
+                 dt, r);
+  q = Quat(p.w, p.x, p.y, p.z);
+  r1 << r.m0, r.m1, r.m2, r.m3, r.m4, r.m5, r.m6, r.m7, r.m8;
+}
+
+}  // namespace helica

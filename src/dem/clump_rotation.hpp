@@ -1,0 +1,37 @@
+// The rotation half of a clump's first kick and drift (implicit midpoint at constant angular
+// momentum, second order) for a block of bodies as structure of arrays, so that it vectorises.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "core/types.hpp"
+
+namespace helica {
+
+inline constexpr std::size_t kClumpBlock = 32;
+
+// Inputs per body: orientation q (body -> world, principal axes), angular velocity w (world)
+// and torque t at the step's start, principal moments i. Outputs: q and w after the step
+// (w before the second half kick) and the rotation matrix r of the new q, row-major.
+struct ClumpBlock {
+  std::size_t size = 0;
+  alignas(64) double qw[kClumpBlock], qx[kClumpBlock], qy[kClumpBlock], qz[kClumpBlock];
+  alignas(64) double wx[kClumpBlock], wy[kClumpBlock], wz[kClumpBlock];
+  alignas(64) double tx[kClumpBlock], ty[kClumpBlock], tz[kClumpBlock];
+  alignas(64) double ix[kClumpBlock], iy[kClumpBlock], iz[kClumpBlock];
+  alignas(64) double r[9][kClumpBlock];
+  // Set where a rotation in the step exceeds the series' range (|angle| >= 0.01 rad): that
+  // body's outputs are not valid and it must go through rotate_clump() instead.
+  alignas(64) std::uint8_t large[kClumpBlock];
+};
+
+// Advances every body of the block by dt. Same formulas as rotate_clump() but the rotation's
+// exp map by its Taylor series only (exact to round-off below 0.01 rad, flagged above).
+void rotate_clumps(ClumpBlock& block, double dt);
+
+// One body, any angle (sin and cos beyond the series' range): q and w in, q and w out; r1 is
+// the new orientation's rotation matrix.
+void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1);
+
+}  // namespace helica
