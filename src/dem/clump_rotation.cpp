@@ -121,9 +121,24 @@ HELICA_CLUMP_CLONES void rotate_block(ClumpBlock& b, double dt) {
   }
 }
 
+HELICA_CLUMP_CLONES void kick_block(ClumpBlock& b, double half_dt) {
+  const std::size_t n = b.size;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    const M r = to_matrix(Q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]});
+    double ux, uy, uz;
+    inertia_map<true>(r, b.ix[k], b.iy[k], b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k], half_dt * b.tz[k], ux, uy,
+                      uz);
+    b.wx[k] += ux;
+    b.wy[k] += uy;
+    b.wz[k] += uz;
+  }
+}
+
 }  // namespace
 
 void rotate_clumps(ClumpBlock& block, double dt) { rotate_block(block, dt); }
+void kick_clumps(ClumpBlock& block, double half_dt) { kick_block(block, half_dt); }
 
 void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1) {
   Q p{q.w(), q.x(), q.y(), q.z()};

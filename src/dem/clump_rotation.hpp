@@ -30,6 +30,10 @@ struct ClumpBlock {
 // exp map by its Taylor series only (exact to round-off below 0.01 rad, flagged above).
 void rotate_clumps(ClumpBlock& block, double dt);
 
+// The second half kick of the angular velocity, w += R I^-1 R^T (t dt / 2), for every body of
+// the block (reads q, w, t, i; writes w).
+void kick_clumps(ClumpBlock& block, double half_dt);
+
 // One body, any angle (sin and cos beyond the series' range): q and w in, q and w out; r1 is
 // the new orientation's rotation matrix.
 void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1);

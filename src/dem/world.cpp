@@ -1189,6 +1189,7 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
   auto& st = state_;
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
+  const double half = 0.5 * model_.settings.time_step;
   const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
   for (std::size_t u = 0; u < chunk; ++u) {
     // Earlier chunks' loads on this chunk's bodies, in chunk order.
@@ -1211,7 +1212,36 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
       const Vec3 wb = st.body_q[b].conjugate() * st.body_w[b];
       st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
     }
-    if (kick) second_kick(b);
+    if (kick) {
+      if (all_spheres_) {
+        second_kick(b);
+      } else {
+        st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];  // the spins in blocks below
+      }
+    }
+  }
+  if (!kick || all_spheres_) return;
+  // Clumps' angular velocities in vectorised blocks (a frozen grain's zero torque adds zero).
+  ClumpBlock block;
+  for (std::uint32_t b0 = b_begin; b0 < b_end; b0 += static_cast<std::uint32_t>(kClumpBlock)) {
+    const std::uint32_t b1 = std::min<std::uint32_t>(b_end, b0 + static_cast<std::uint32_t>(kClumpBlock));
+    block.size = b1 - b0;
+    for (std::uint32_t b = b0; b < b1; ++b) {
+      const std::size_t k = b - b0;
+      const Quat& q = st.body_q[b];
+      block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
+      const Vec3& w = st.body_w[b];
+      block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
+      const Vec3& t = st.body_torque[b];
+      block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
+      const Vec3& i = st.body_inertia[b];
+      block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
+    }
+    kick_clumps(block, half);
+    for (std::uint32_t b = b0; b < b1; ++b) {
+      const std::size_t k = b - b0;
+      st.body_w[b] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
+    }
   }
 }
 
