@@ -199,6 +199,10 @@ nlohmann::json fits_json(const scaling::FitSet& f) {
   return j;
 }
 
+// Runs at one or few speeds are compared run to run when the companion ran within this much
+// of the law's speed (a study runs it at that speed; a listed speed may be rounded).
+constexpr double kMatchedSpeedTolerance = 0.02;
+
 std::size_t distinct_speeds(const std::vector<StudyPoint>& points) {
   std::set<double> s;
   for (const auto& p : points) s.insert(p.rpm);
@@ -517,11 +521,13 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
           {"runs", other.size()},
           {"rows", nlohmann::json::array()}};
       const std::size_t earth_speeds = distinct_speeds(earth), other_speeds = distinct_speeds(other);
-      if (earth_speeds < 2 || other_speeds < 2) {
-        e["note"] = fmt::format(
-            "not compared: the law is applied through linear fits of power and velocity against speed, which need "
-            "finished runs at two or more speeds at each gravity; there are {} at Earth gravity and {} at {}",
-            earth_speeds, other_speeds, g.label);
+      // Two or more speeds at each gravity: linear fits against speed, evaluated at the law's
+      // speeds. Fewer: each run against the run at the speed the law prescribes (matched).
+      const bool fits = earth_speeds >= 2 && other_speeds >= 2;
+      e["method"] = fits ? "linear fits" : "matched runs";
+      if (!fits && (earth_speeds == 0 || other_speeds == 0)) {
+        e["note"] = fmt::format("not compared: no finished runs to compare; there are {} speeds at Earth gravity and {} "
+                                "at {}", earth_speeds, other_speeds, g.label);
         out["entries"].push_back(e);
         continue;
       }
@@ -532,12 +538,14 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
       base.omega = scaling::rpm_to_rad_s(own_rpm);
       const bool steady = all_steady(earth, other);
       try {
+        const scaling::Scalars sc{1.0, 1.0, q};
         const scaling::Comparison c =
-            scaling::compare(base, scaling::Scalars{1.0, 1.0, q}, scaling_runs(earth), scaling_runs(other));
+            fits ? scaling::compare(base, sc, scaling_runs(earth), scaling_runs(other))
+                 : scaling::compare_matched(base, sc, scaling_runs(earth), scaling_runs(other), kMatchedSpeedTolerance);
         for (std::size_t i = 0; i < c.rows.size(); ++i) {
           const scaling::ComparisonRow& r = c.rows[i];
-          // Rows follow the base design's speeds, which are earth_rpm (kept exact, not via rad/s).
-          e["rows"].push_back({{"earth_rpm", own_rpm[i]},
+          // Fits: rows follow the base design's speeds, earth_rpm (kept exact, not via rad/s).
+          e["rows"].push_back({{"earth_rpm", fits ? own_rpm[i] : scaling::rad_s_to_rpm(r.p.base_omega)},
                                {"rpm", scaling::rad_s_to_rpm(r.p.target_omega)},
                                {"earth_power_W", r.p.base_power},
                                {"predicted_power_W", r.p.predicted_power},
@@ -552,8 +560,10 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
         }
         e["mean_abs_power_error"] = c.mean_abs_power_error;
         e["mean_abs_velocity_error"] = c.mean_abs_velocity_error;
-        e["earth_fit"] = fits_json(c.prediction.base_fit);
-        e["fit"] = fits_json(c.companion_fit);
+        if (fits) {
+          e["earth_fit"] = fits_json(c.prediction.base_fit);
+          e["fit"] = fits_json(c.companion_fit);
+        }
         if (!steady) e["warning"] = "some of the runs compared did not reach steady state: for information only";
       } catch (const Error& err) {
         e["note"] = fmt::format("not compared: {}", err.what());
@@ -609,11 +619,11 @@ nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, co
       e["law_factors"] = {{"speed", law.speed}, {"power", law.power}, {"velocity", law.velocity}};
       const std::vector<StudyPoint> pb = points_of(points, pair.base, g.magnitude);
       const std::vector<StudyPoint> pc = points_of(points, pair.companion, g.magnitude);
-      if (distinct_speeds(pb) < 2 || distinct_speeds(pc) < 2) {
-        e["note"] = fmt::format(
-            "not compared: the law is applied through linear fits of power and velocity against speed, which need "
-            "finished runs at two or more speeds of each design; at {} there are {} of {} and {} of {}", g.label,
-            distinct_speeds(pb), pair.base, distinct_speeds(pc), pair.companion);
+      const bool fits = distinct_speeds(pb) >= 2 && distinct_speeds(pc) >= 2;
+      e["method"] = fits ? "linear fits" : "matched runs";
+      if (pb.empty() || pc.empty()) {
+        e["note"] = fmt::format("not compared: no finished runs to compare; at {} there are {} of {} and {} of {}",
+                                g.label, pb.size(), pair.base, pc.size(), pair.companion);
         out["entries"].push_back(e);
         continue;
       }
@@ -625,7 +635,9 @@ nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, co
       const int motors = static_cast<int>(std::min(b->motors.size(), c->motors.size()));
       try {
         for (int m = -1; m < motors; ++m) {
-          const scaling::Comparison cmp = scaling::compare(base, sc, scaling_runs(pb, m), scaling_runs(pc, m));
+          const scaling::Comparison cmp =
+              fits ? scaling::compare(base, sc, scaling_runs(pb, m), scaling_runs(pc, m))
+                   : scaling::compare_matched(base, sc, scaling_runs(pb, m), scaling_runs(pc, m), kMatchedSpeedTolerance);
           for (const scaling::ComparisonRow& r : cmp.rows) {
             const bool total = m < 0;
             const std::size_t mi = static_cast<std::size_t>(std::max(m, 0));

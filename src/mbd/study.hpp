@@ -146,8 +146,10 @@ struct StudyPoint {
 // Per design: the law of its kind with size and mass unchanged and the gravity scalar
 // g / g_earth (HGSL c, GSL q), applied to the linear fits of its Earth runs against speed at
 // `earth_rpm`, beside the fits of its runs at each other gravity at the law's speeds
-// (scaling::compare). Where the prerequisites are missing (no Earth runs, fewer than two
-// speeds at a gravity) the entry says so in "note" instead of failing.
+// (scaling::compare). With fewer than two speeds at a gravity, each Earth run against the run
+// at the speed the law prescribes (within 2 %; scaling::compare_matched; "method": "matched
+// runs"). Where the prerequisites are missing (no Earth runs, no matching run) the entry says so
+// in "note" instead of failing.
 // Returns {"entries": [one per design and non-Earth gravity, with "rows" or a "note"],
 // "notes": [why nothing is compared, when no gravity or no Earth gravity allows it]}.
 // `design_rpm`, when given, holds each design's own Earth speeds (in `designs` order) in place
@@ -171,8 +173,9 @@ struct StudyPairDesign {
 // fits of the base's runs at its speeds, beside the companion's fits at the law's speeds
 // (scaling::compare), for the total power and velocity and for each motor's power (motor i
 // against motor i). Rows give the simulated ratio companion / base, the law's ratio and the
-// error (ratio - law ratio) / law ratio. Pairs that cannot be compared (kinds differ, fewer than
-// two speeds) get a "note". Returns {"entries": [...]}.
+// error (ratio - law ratio) / law ratio. With fewer than two speeds of either design, run against
+// run at the law's speed (within 2 %, "method": "matched runs"). Pairs that cannot be compared
+// (kinds differ, no runs, no matching run) get a "note". Returns {"entries": [...]}.
 nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
                                        const std::vector<StudyPairDesign>& designs,
                                        const std::vector<StudySpec::Pair>& pairs);

@@ -132,6 +132,90 @@ Comparison compare(const Design& base, const Scalars& sc, const std::vector<Run>
   return out;
 }
 
+namespace {
+
+struct SpeedMean {
+  double omega = 0.0, power = 0.0, velocity = 0.0;
+  int velocities = 0;
+};
+
+// Runs grouped by speed (exact), with the mean power and the mean of the finite velocities.
+std::vector<SpeedMean> speed_means(const std::vector<Run>& runs) {
+  std::vector<SpeedMean> out;
+  std::vector<int> counts;
+  for (const Run& r : runs) {
+    auto it = std::find_if(out.begin(), out.end(), [&](const SpeedMean& m) { return m.omega == r.omega; });
+    if (it == out.end()) {
+      out.push_back({r.omega, 0.0, 0.0, 0});
+      counts.push_back(0);
+      it = out.end() - 1;
+    }
+    it->power += r.power;
+    ++counts[static_cast<std::size_t>(it - out.begin())];
+    if (std::isfinite(r.velocity)) {
+      it->velocity += r.velocity;
+      ++it->velocities;
+    }
+  }
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    out[i].power /= counts[i];
+    out[i].velocity = out[i].velocities > 0 ? out[i].velocity / out[i].velocities : std::nan("");
+  }
+  std::sort(out.begin(), out.end(), [](const SpeedMean& a, const SpeedMean& b) { return a.omega < b.omega; });
+  return out;
+}
+
+}  // namespace
+
+Comparison compare_matched(const Design& base, const Scalars& sc, const std::vector<Run>& base_runs,
+                           const std::vector<Run>& companion_runs, double speed_tolerance) {
+  validate(sc, base.kind);
+  Comparison out;
+  out.prediction.scalars = sc;
+  out.prediction.power_ratio = factor(sc, exponents::power);
+  out.prediction.velocity_ratio = factor(sc, exponents::velocity);
+  const double k = factor(sc, exponents::speed);
+  const std::vector<SpeedMean> companions = speed_means(companion_runs);
+  double sp = 0, sv = 0;
+  int nv = 0;
+  for (const SpeedMean& b : speed_means(base_runs)) {
+    const double target = b.omega * k;
+    const SpeedMean* match = nullptr;
+    for (const SpeedMean& c : companions) {
+      const double off = std::abs(c.omega - target);
+      if (off <= speed_tolerance * std::abs(target) && (!match || off < std::abs(match->omega - target))) match = &c;
+    }
+    if (!match) continue;
+    ComparisonRow row;
+    row.p.base_omega = b.omega;
+    row.p.target_omega = target;
+    row.p.base_power = b.power;
+    row.p.predicted_power = b.power * out.prediction.power_ratio;
+    row.actual_power = match->power;
+    row.power_ratio = row.actual_power / b.power;
+    row.power_error = (row.actual_power - row.p.predicted_power) / row.p.predicted_power;
+    sp += std::abs(row.power_error);
+    if (std::isfinite(b.velocity) && std::isfinite(match->velocity)) {
+      row.p.base_velocity = b.velocity;
+      row.p.predicted_velocity = b.velocity * out.prediction.velocity_ratio;
+      row.actual_velocity = match->velocity;
+      row.velocity_ratio = row.actual_velocity / b.velocity;
+      row.velocity_error = (row.actual_velocity - row.p.predicted_velocity) / row.p.predicted_velocity;
+      sv += std::abs(row.velocity_error);
+      ++nv;
+    }
+    out.prediction.rows.push_back(row.p);
+    out.rows.push_back(row);
+  }
+  if (out.rows.empty()) {
+    throw Error(fmt::format("no companion run within {:g} % of the speed the law prescribes for any run of '{}'",
+                            100 * speed_tolerance, base.name));
+  }
+  out.mean_abs_power_error = sp / static_cast<double>(out.rows.size());
+  if (nv > 0) out.mean_abs_velocity_error = sv / nv;
+  return out;
+}
+
 TimeWindow companion_window(const Design& base, const Design& comp, const TimeWindow& w) {
   if (!(w.t1 > w.t0) || !(w.t0 >= 0.0)) {
     throw Error(fmt::format("time window: need 0 <= t0 < t1, got [{}, {}] s", w.t0, w.t1));

@@ -70,6 +70,13 @@ struct Comparison {
 Comparison compare(const Design& base, const Scalars& scalars, const std::vector<Run>& base_runs,
                    const std::vector<Run>& companion_runs);
 
+// Without fits, for runs at one or few speeds: each base speed's runs (means, when several)
+// against the companion's runs at the speed the law prescribes, found within a relative
+// `speed_tolerance`. Base speeds without such a companion run give no row; throws helica::Error
+// when none has one. companion_fit stays empty; no row is extrapolated.
+Comparison compare_matched(const Design& base, const Scalars& scalars, const std::vector<Run>& base_runs,
+                           const std::vector<Run>& companion_runs, double speed_tolerance);
+
 // Time window [t0, t1] of the companion that covers the same dimensionless time t sqrt(g/L) as
 // the base window: t' = t sqrt(L'/g') / sqrt(L/g).
 struct TimeWindow {

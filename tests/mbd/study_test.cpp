@@ -107,14 +107,40 @@ TEST(StudyScaling, MoreLunarPowerShowsAsTheRelativeError) {
   EXPECT_NEAR(e["mean_abs_power_error"].get<double>(), 0.1, 1e-12);
 }
 
+TEST(StudyScaling, OneSpeedIsComparedRunAgainstRun) {
+  // One speed: no line through the runs, so the Earth run is set against the lunar run at the
+  // law's speed; 10 % more lunar power and 20 % less velocity show as those errors.
+  nlohmann::json c = study_scaling_comparison(law_points({30}, 1.1, 0.8), {30}, kEarthMoon,
+                                              {{"craft", scaling::VehicleKind::screw}});
+  ASSERT_EQ(c["entries"].size(), 1u);
+  const auto& e = c["entries"][0];
+  ASSERT_FALSE(e.contains("note")) << e.dump(1);
+  EXPECT_EQ(e["method"], "matched runs");
+  ASSERT_EQ(e["rows"].size(), 1u);
+  const auto& r = e["rows"][0];
+  EXPECT_NEAR(r["earth_rpm"].get<double>(), 30.0, 1e-9);
+  EXPECT_NEAR(r["rpm"].get<double>(), 30.0 * std::sqrt(kQ), 1e-9);
+  EXPECT_NEAR(r["earth_power_W"].get<double>(), 0.02 + 0.01 * 30 * 2 * kPi / 60, 1e-12);
+  EXPECT_NEAR(r["power_error"].get<double>(), 0.1, 1e-12);
+  EXPECT_NEAR(r["velocity_error"].get<double>(), -0.2, 1e-12);
+  EXPECT_FALSE(e.contains("fit"));
+  // Two speeds: fits, as before.
+  EXPECT_EQ(study_scaling_comparison(law_points({30, 75}, 1.0, 1.0), {30, 75}, kEarthMoon,
+                                     {{"craft", scaling::VehicleKind::screw}})["entries"][0]["method"],
+            "linear fits");
+}
+
 TEST(StudyScaling, MissingPrerequisitesAreSaidNotThrown) {
-  // One speed: no line through the runs, so no prediction (and no exception).
-  nlohmann::json c = study_scaling_comparison(law_points({30}, 1.0, 1.0), {30}, kEarthMoon,
-                                              {{"craft", scaling::VehicleKind::wheel}});
+  // One speed each, but the lunar run 5 % off the law's speed: nothing to set it against.
+  std::vector<StudyPoint> off = law_points({30}, 1.0, 1.0);
+  off[1].rpm *= 1.05;
+  nlohmann::json c = study_scaling_comparison(off, {30}, kEarthMoon, {{"craft", scaling::VehicleKind::wheel}});
   ASSERT_EQ(c["entries"].size(), 1u);
   EXPECT_TRUE(c["entries"][0]["rows"].empty());
-  EXPECT_NE(c["entries"][0]["note"].get<std::string>().find("two or more speeds"), std::string::npos);
-  // The lunar runs failed: the same note, counting zero.
+  EXPECT_NE(c["entries"][0]["note"].get<std::string>().find("within 2 % of the speed the law prescribes"),
+            std::string::npos)
+      << c["entries"][0].dump(1);
+  // The lunar runs failed: said, counting zero.
   std::vector<StudyPoint> earth_only;
   for (const auto& p : law_points({30, 75}, 1.0, 1.0)) {
     if (p.gravity_label == "earth") earth_only.push_back(p);
@@ -489,13 +515,29 @@ TEST(StudyPairs, ErrorsAreTotalAndPerMotorAndMissingRunsGiveNotes) {
   EXPECT_NEAR(rows[0]["power_error"].get<double>(), 1.1 * (0.4 + 0.6 * 1.2) - 1, 1e-9);
   EXPECT_NEAR(rows[5]["power_error"].get<double>(), 0.1, 1e-9);         // trailing
   EXPECT_NEAR(rows[10]["power_error"].get<double>(), 1.1 * 1.2 - 1, 1e-9);  // leading
-  // One companion speed only: a note, no rows, no exception.
+  // One companion speed only (13 rpm, the law's speed for the base's 15): that run against the
+  // base's 15 rpm run, total and per motor, with the same errors as the fits gave.
   std::vector<StudyPoint> few;
-  for (const auto& p : pairs::points(1.0, 1.0)) {
+  for (const auto& p : pairs::points(1.1, 1.2)) {
     if (p.design == "gsl1" || p.rpm < 20) few.push_back(p);
   }
   nlohmann::json n = study_design_comparison(few, pairs::kEarth, {pairs::kBase, pairs::kCompanion}, pair);
-  EXPECT_NE(n["entries"][0]["note"].get<std::string>().find("two or more speeds"), std::string::npos);
+  ASSERT_FALSE(n["entries"][0].contains("note")) << n["entries"][0].dump(1);
+  EXPECT_EQ(n["entries"][0]["method"], "matched runs");
+  const auto& one = n["entries"][0]["rows"];
+  ASSERT_EQ(one.size(), 3u);
+  EXPECT_NEAR(one[0]["base_rpm"].get<double>(), 15.0, 1e-9);
+  EXPECT_NEAR(one[0]["power_error"].get<double>(), 1.1 * (0.4 + 0.6 * 1.2) - 1, 1e-9);
+  EXPECT_NEAR(one[1]["power_error"].get<double>(), 0.1, 1e-9);
+  EXPECT_NEAR(one[2]["power_error"].get<double>(), 1.1 * 1.2 - 1, 1e-9);
+  EXPECT_NEAR(one[0]["velocity_error"].get<double>(), 0.0, 1e-9);
+  // No companion run at all: a note, no rows, no exception.
+  std::vector<StudyPoint> base_only;
+  for (const auto& p : pairs::points(1.0, 1.0)) {
+    if (p.design == "gsl1") base_only.push_back(p);
+  }
+  n = study_design_comparison(base_only, pairs::kEarth, {pairs::kBase, pairs::kCompanion}, pair);
+  EXPECT_NE(n["entries"][0]["note"].get<std::string>().find("no finished runs"), std::string::npos);
   // A screw craft against a wheeled one is not a pair.
   StudyPairDesign screw = pairs::kCompanion;
   screw.kind = scaling::VehicleKind::screw;

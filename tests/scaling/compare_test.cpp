@@ -81,6 +81,35 @@ TEST(Compare, TenPercentMorePowerIsATenPercentError) {
   EXPECT_NEAR(c.mean_abs_power_error, 0.10, 1e-12);
 }
 
+TEST(Compare, MatchedRunsWithoutFits) {
+  // GSL1 -> GSL2 (r = 4/3, s = 2.59/1.46): two base runs at 45 rpm (P 2 and 4 W, mean 3 W;
+  // V 0.10 and 0.12, mean 0.11 m/s) and one companion run at 39.0 rpm (the law's 38.97, 0.08 %
+  // off) drawing 6.6 W at 0.13 m/s; a base run at 60 rpm has no companion and no row.
+  const Scalars sc{4.0 / 3.0, 2.59 / 1.46, 1.0};
+  const Design base = make_wheel("GSL1", 0.075, 0.14, 1.46, {}, 9.81, 0.0125);
+  const std::vector<scaling::Run> b = {{"GSL1", rpm_to_rad_s(45), 2.0, 0.10, "", "a"},
+                              {"GSL1", rpm_to_rad_s(45), 4.0, 0.12, "", "b"},
+                              {"GSL1", rpm_to_rad_s(60), 5.0, 0.15, "", "c"}};
+  const std::vector<scaling::Run> c = {{"GSL2", rpm_to_rad_s(39.0), 6.6, 0.13, "", "d"}};
+  const Comparison m = compare_matched(base, sc, b, c, 0.02);
+  ASSERT_EQ(m.rows.size(), 1u);
+  const ComparisonRow& r = m.rows[0];
+  const double law_p = 2.59 / 1.46 * std::sqrt(4.0 / 3.0), law_v = std::sqrt(4.0 / 3.0);
+  EXPECT_NEAR(r.p.base_omega, rpm_to_rad_s(45), 1e-12);
+  EXPECT_NEAR(r.p.target_omega, rpm_to_rad_s(45) / std::sqrt(4.0 / 3.0), 1e-12);
+  EXPECT_NEAR(r.p.base_power, 3.0, 1e-12);
+  EXPECT_NEAR(r.p.predicted_power, 3.0 * law_p, 1e-12);
+  EXPECT_NEAR(r.power_ratio, 2.2, 1e-12);
+  EXPECT_NEAR(r.power_error, 2.2 / law_p - 1, 1e-12);
+  EXPECT_NEAR(r.velocity_ratio, 0.13 / 0.11, 1e-12);
+  EXPECT_NEAR(r.velocity_error, 0.13 / 0.11 / law_v - 1, 1e-12);
+  EXPECT_FALSE(r.p.base_extrapolated || r.companion_extrapolated);
+  EXPECT_NEAR(m.mean_abs_power_error, std::abs(2.2 / law_p - 1), 1e-12);
+  // 39.0 rpm is 0.08 % off the law's speed: refused at a tighter tolerance, with the reason.
+  EXPECT_NE(error_of([&] { compare_matched(base, sc, b, c, 1e-4); }).find("within 0.01 % of the speed the law"),
+            std::string::npos);
+}
+
 TEST(Compare, PredictionAtTheNominalSpeeds) {
   const LawRuns l;
   const Prediction p = predict(l.base, l.sc, l.base_runs);
