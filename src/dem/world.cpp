@@ -1225,18 +1225,7 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
   ClumpBlock block;
   for (std::uint32_t b0 = b_begin; b0 < b_end; b0 += static_cast<std::uint32_t>(kClumpBlock)) {
     const std::uint32_t b1 = std::min<std::uint32_t>(b_end, b0 + static_cast<std::uint32_t>(kClumpBlock));
-    block.size = b1 - b0;
-    for (std::uint32_t b = b0; b < b1; ++b) {
-      const std::size_t k = b - b0;
-      const Quat& q = st.body_q[b];
-      block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
-      const Vec3& w = st.body_w[b];
-      block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
-      const Vec3& t = st.body_torque[b];
-      block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
-      const Vec3& i = st.body_inertia[b];
-      block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
-    }
+    load_clump_block(b0, b1, block);
     kick_clumps(block, half);
     for (std::uint32_t b = b0; b < b1; ++b) {
       const std::size_t k = b - b0;
@@ -1500,25 +1489,32 @@ void DemWorld::first_kick_and_drift(std::uint32_t b) {
   st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
 }
 
+void DemWorld::load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) const {
+  const auto& st = state_;
+  block.size = b1 - b0;
+  for (std::uint32_t b = b0; b < b1; ++b) {
+      const std::size_t k = b - b0;
+      const Quat& q = st.body_q[b];
+      block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
+      const Vec3& w = st.body_w[b];
+      block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
+      const Vec3& t = st.body_torque[b];
+      block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
+      const Vec3& i = st.body_inertia[b];
+      block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
+  }
+}
+
 double DemWorld::drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) {
   auto& st = state_;
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
   const Vec3* const ref = st.neighbours.position_at_build.data();
-  block.size = b1 - b0;
   for (std::uint32_t b = b0; b < b1; ++b) {
     st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
     st.body_x[b] += dt * st.body_v[b];
-    const std::size_t k = b - b0;
-    const Quat& q = st.body_q[b];
-    block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
-    const Vec3& w = st.body_w[b];
-    block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
-    const Vec3& t = st.body_torque[b];
-    block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
-    const Vec3& i = st.body_inertia[b];
-    block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
   }
+  load_clump_block(b0, b1, block);
   rotate_clumps(block, dt);
   double moved2 = 0;
   for (std::uint32_t b = b0; b < b1; ++b) {

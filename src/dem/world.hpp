@@ -130,6 +130,8 @@ class DemWorld {
   // The same for clumps [b0, b1) (at most kClumpBlock), their rotations and spheres; returns
   // the largest squared displacement of their spheres since the last rebuild.
   double drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block);
+  // Orientation, spin, torque and principal moments of bodies [b0, b1) into the block.
+  void load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
