@@ -14,4 +14,8 @@ namespace helica {
 // "m_s"); the mean and standard deviation keys carry it.
 nlohmann::json steady_to_json(const SteadyResult& result, const std::string& unit);
 
+// The criterion's settings as summaries state them: {"window_s", "tolerance", "average_last_s"},
+// plus {"noise_sigmas", "max_tolerance"} when the tolerance is noise-scaled.
+nlohmann::json steady_options_json(const SteadyOptions& options);
+
 }  // namespace helica

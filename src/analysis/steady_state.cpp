@@ -60,8 +60,16 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
   if (!(o.average_last_s > 0.0) || !std::isfinite(o.average_last_s))
     throw Error(fmt::format("steady-state detection: average_last_s = {} must be positive",
                             o.average_last_s));
+  const bool noise_scaled = o.noise_sigmas > 0.0;
+  if (!(o.noise_sigmas >= 0.0) || !std::isfinite(o.noise_sigmas))
+    throw Error(fmt::format("steady-state detection: noise_sigmas = {} must be >= 0", o.noise_sigmas));
+  if (noise_scaled && (!(o.max_tolerance >= o.tolerance) || !std::isfinite(o.max_tolerance)))
+    throw Error(fmt::format("steady-state detection: max_tolerance = {} must be at least the tolerance {}",
+                            o.max_tolerance, o.tolerance));
 
   SteadyResult r;
+  r.applied_tolerance = o.tolerance;
+  r.window_noise = std::numeric_limits<double>::quiet_NaN();
   const std::size_t n = t.size();
   if (n == 0) {
     r.mean = r.stddev = std::numeric_limits<double>::quiet_NaN();
@@ -119,8 +127,27 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
     return ref + static_cast<double>((prefix[b] - prefix[a]) / static_cast<long double>(b - a));
   };
 
+  // Standard error of the mean of y over (lo, hi] by batch means; NaN if a batch is empty.
+  constexpr int kBatches = 5;
+  auto batch_error = [&](double lo, double hi) {
+    double m[kBatches];
+    std::size_t from = first_after(t, lo + eps);
+    for (int j = 0; j < kBatches; ++j) {
+      const std::size_t to = first_after(t, lo + (hi - lo) * (j + 1) / kBatches + eps);
+      if (to <= from) return std::numeric_limits<double>::quiet_NaN();
+      m[j] = window_mean(from, to);
+      from = to;
+    }
+    double mean = 0.0;
+    for (double v : m) mean += v / kBatches;
+    double ss = 0.0;
+    for (double v : m) ss += (v - mean) * (v - mean);
+    return std::sqrt(ss / (kBatches - 1) / kBatches);
+  };
+
   bool holding = false;
-  double start = 0.0, last_change = 0.0, last_time = 0.0;
+  double start = 0.0, last_change = 0.0, last_time = 0.0, last_tolerance = o.tolerance;
+  double last_noise = std::numeric_limits<double>::quiet_NaN();
   std::size_t a = 0, b = 0;  // current window [a, k], previous window [b, a)
   for (std::size_t k = 0; k < n; ++k) {
     const double T = t[k];
@@ -138,18 +165,40 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
     const double m_prev = window_mean(b, a);
     const double scale = std::max(std::abs(m_prev), rms);
     const double change = scale > 0.0 ? std::abs(m - m_prev) / scale : 0.0;
-    const bool ok = change <= o.tolerance;
+    double tolerance = o.tolerance;
+    double noise = std::numeric_limits<double>::quiet_NaN();
+    if (noise_scaled && scale > 0.0) {
+      const double s_cur = batch_error(T - w, T), s_prev = batch_error(T - 2.0 * w, T - w);
+      noise = std::sqrt(s_cur * s_cur + s_prev * s_prev) / scale;
+      if (std::isfinite(noise)) tolerance = std::min(o.max_tolerance, std::max(o.tolerance, o.noise_sigmas * noise));
+    }
+    const bool ok = change <= tolerance;
     if (ok && !holding) start = T;
     holding = ok;
     last_change = change;
     last_time = T;
+    last_tolerance = tolerance;
+    last_noise = noise;
   }
+  r.applied_tolerance = last_tolerance;
+  r.window_noise = last_noise;
+  // How the tolerance was set, for the notes.
+  auto tolerance_words = [&]() {
+    if (!noise_scaled) return fmt::format("{:.3g}%", 100.0 * o.tolerance);
+    if (!std::isfinite(last_noise))
+      return fmt::format("{:.3g}% (noise-scaled, but a batch of the window is empty: fixed tolerance)",
+                         100.0 * o.tolerance);
+    return fmt::format("{:.3g}% = max({:.3g}%, {:g} x the window means' noise {:.3g}%), capped at {:.3g}%; "
+                       "noise-scaled, not the fixed criterion",
+                       100.0 * last_tolerance, 100.0 * o.tolerance, o.noise_sigmas, 100.0 * last_noise,
+                       100.0 * o.max_tolerance);
+  };
 
   if (!holding) {
     r.note = fmt::format("not steady: at the end of the record (t = {:g} s) the {:g} s window "
                          "mean changed by {:.3g}% of max(|previous mean|, record rms), more than "
-                         "the tolerance of {:.3g}%",
-                         last_time, w, 100.0 * last_change, 100.0 * o.tolerance);
+                         "the tolerance of {}",
+                         last_time, w, 100.0 * last_change, tolerance_words());
     // Tell a signal still drifting apart from one whose noise swamps the test.
     const std::size_t a_end = first_after(t, t.back() - w + eps);
     const std::size_t b_end = first_after(t, t.back() - 2.0 * w + eps);
@@ -157,7 +206,7 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
     const double se = std::sqrt(cur.stddev * cur.stddev / static_cast<double>(cur.n) +
                                 prev.stddev * prev.stddev / static_cast<double>(prev.n));
     const double scale = std::max(std::abs(prev.mean), rms);
-    if (scale > 0.0 && 2.0 * se / scale > o.tolerance)
+    if (!noise_scaled && scale > 0.0 && 2.0 * se / scale > o.tolerance)
       r.note += fmt::format(" (sample noise alone moves a window mean by about {:.3g}%, treating "
                             "samples as independent: lengthen the window or loosen the "
                             "tolerance)",
@@ -167,8 +216,7 @@ SteadyResult detect_steady(const std::vector<double>& t, const std::vector<doubl
   }
 
   r.steady = true;
-  r.note = fmt::format("steady from t = {:g} s (window {:g} s, tolerance {:.3g}%)", start, w,
-                       100.0 * o.tolerance);
+  r.note = fmt::format("steady from t = {:g} s (window {:g} s, tolerance {})", start, w, tolerance_words());
   average_tail(start, "the steady window");
   // average_tail sets t_start to the averaged span; the steady window itself starts earlier.
   r.t_start = start;

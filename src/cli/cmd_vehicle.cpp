@@ -35,7 +35,9 @@ void print_vehicle_results(const nlohmann::json& v) {
   }
   fmt::print("  vehicle ({}): velocity {:.4g} m/s, lateral {:.3g} m/s, sinkage {:.4g} m, pitch {:.3g} deg, "
              "total power {:.4g} W\n",
-             v["steady"].get<bool>() ? "steady" : "NOT steady", v["velocity_m_s"].get<double>(),
+             v["steady"].get<bool>() ? (v.contains("steady_at_fixed_tolerance") ? "steady, noise-scaled tolerance" : "steady")
+                                     : "NOT steady",
+             v["velocity_m_s"].get<double>(),
              v["lateral_velocity_m_s"].get<double>(), v["sinkage_m"].get<double>(), v["pitch_deg"].get<double>(),
              v["total_power_W"].get<double>());
   if (v.contains("slip")) {

@@ -125,9 +125,7 @@ nlohmann::json body_load_summary_json(const BodyLoadSummary& s) {
 void add_body_load_summary(nlohmann::json& summary, const std::string& series_path,
                            const std::vector<MeshBodySpec>& bodies, const SteadyOptions& options) {
   if (bodies.empty()) return;
-  summary["results"]["steady_analysis"] = {{"window_s", options.window_s},
-                                           {"tolerance", options.tolerance},
-                                           {"average_last_s", options.average_last_s}};
+  summary["results"]["steady_analysis"] = steady_options_json(options);
   try {
     nlohmann::json all = nlohmann::json::object();
     for (const BodyLoadSummary& s : summarise_body_loads_file(series_path, bodies, options)) {

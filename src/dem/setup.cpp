@@ -106,6 +106,17 @@ void shift_bodies(DemSetup& setup, const std::vector<double>& dz) {
   }
 }
 
+void read_noise_scaling(const ConfigTable& t, SteadyOptions& o) {
+  o.noise_sigmas = t.get_in_range("steady_noise_sigmas", 0.0, 0.0, 10.0, false, false);
+  o.max_tolerance = t.get_in_range("steady_max_tolerance", std::max(0.05, o.tolerance), 0.0, 1.0, true, false);
+  if (o.noise_sigmas > 0 && o.max_tolerance < o.tolerance) {
+    t.fail("steady_max_tolerance", fmt::format("{:g} is below steady_tolerance = {:g}", o.max_tolerance, o.tolerance));
+  }
+  if (o.noise_sigmas == 0 && t.has("steady_max_tolerance")) {
+    t.fail("steady_max_tolerance", "applies only with steady_noise_sigmas > 0 (the noise-scaled tolerance)");
+  }
+}
+
 namespace {
 
 std::string resolve(const std::string& dir, const std::string& p) {
@@ -193,13 +204,15 @@ GrainComponent read_component(const ConfigTable& t, DemModel& model, const Mater
 }
 
 // [analysis]: steady_window (s), steady_tolerance (relative), average_last (s), the
-// steady-state test of SPEC section 8 applied to the body loads at the end of a run.
+// steady-state test of SPEC section 8 applied to the body loads at the end of a run, and the
+// optional noise-scaled tolerance (steady_noise_sigmas, steady_max_tolerance).
 SteadyOptions read_analysis(const ConfigTable& root) {
   SteadyOptions o;
   if (auto at = root.table("analysis")) {
     o.window_s = at->get_in_range("steady_window", o.window_s, 0.0, 1e6, true, false);
     o.tolerance = at->get_in_range("steady_tolerance", o.tolerance, 0.0, 1.0, true, false);
     o.average_last_s = at->get_in_range("average_last", o.average_last_s, 0.0, 1e6, true, false);
+    read_noise_scaling(*at, o);
     at->finish();
   }
   return o;

@@ -12,6 +12,8 @@
 
 namespace helica {
 
+class ConfigTable;
+
 class ConfigDocument;
 
 struct GrainComponent {
@@ -113,5 +115,9 @@ void shift_bodies(DemSetup& setup, const std::vector<double>& dz);
 
 // Fills the bed's walls for the container (planes, cylinder) into the model.
 void add_container_walls(const ContainerSpec& c, DemModel& model);
+
+// The noise-scaled steady tolerance of a table that sets a steady criterion ([analysis],
+// [vehicle]): steady_noise_sigmas (0 = off) and steady_max_tolerance (>= steady_tolerance).
+void read_noise_scaling(const ConfigTable& table, SteadyOptions& options);
 
 }  // namespace helica

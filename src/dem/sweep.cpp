@@ -1,5 +1,7 @@
 #include "dem/sweep.hpp"
 
+#include "analysis/steady_json.hpp"
+
 #include <fmt/format.h>
 
 #include <cmath>
@@ -101,10 +103,7 @@ nlohmann::json run_sweep(const DemSetup& setup, const SweepOptions& options) {
                        {"bed_file", setup.bed.file},
                        {"output", root.string()},
                        {"rpm", speeds},
-                       {"steady_analysis",
-                        {{"window_s", setup.steady.window_s},
-                         {"tolerance", setup.steady.tolerance},
-                         {"average_last_s", setup.steady.average_last_s}}},
+                       {"steady_analysis", steady_options_json(setup.steady)},
                        {"columns", sweep_columns()},
                        {"table", (root / "sweep.csv").string()},
                        {"runs", nlohmann::json::array()}};

@@ -92,6 +92,9 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
     const mjtNum* ip = m->body_ipos + 3 * body_.back();
     com_body_.emplace_back(ip[0], ip[1], ip[2]);
     part_mesh_.push_back(mb.mesh);
+    double r = 0;
+    for (const Vec3& v : mb.mesh->vertices) r = std::max(r, v.norm());
+    bound_radius_.push_back(r);
   }
   for (const MotorSpec& mo : spec_.motors) {
     dof_.push_back(system_.hinge_dof(mo.joint));
@@ -124,6 +127,45 @@ double VehicleCoSimulator::multibody_time() const { return system_.time(); }
 void VehicleCoSimulator::hand_poses(DemWorld& world) {
   for (std::size_t i = 0; i < body_.size(); ++i) {
     world.set_mesh_body_kinematics(part_mesh_body_[i], system_.body_kinematics(body_[i]));
+  }
+}
+
+void VehicleCoSimulator::check_container(const DemWorld& world) const {
+  if (!spec_.container_guard) return;
+  for (std::size_t i = 0; i < body_.size(); ++i) {
+    const BodyKinematics k = system_.body_kinematics(body_[i]);
+    const Mat3 rot = k.orientation.toRotationMatrix();
+    const double reach = bound_radius_[i];
+    for (const Wall& w : world.model().walls) {
+      // Depth of the part's farthest point past the wall (> 0: crossed).
+      double depth = 0;
+      if (w.kind == Wall::Kind::plane) {
+        const double centre = (k.position - w.point).dot(w.normal);
+        if (centre > reach) continue;
+        const Vec3 n_body = rot.transpose() * w.normal;
+        double lowest = 1e300;
+        for (const Vec3& v : part_mesh_[i]->vertices) lowest = std::min(lowest, v.dot(n_body));
+        depth = -(centre + lowest);
+      } else {
+        const Vec3 d0 = k.position - w.point;
+        if ((d0 - d0.dot(w.axis) * w.axis).norm() + reach < w.radius) continue;
+        double farthest = 0;
+        for (const Vec3& v : part_mesh_[i]->vertices) {
+          const Vec3 d = d0 + rot * v;
+          farthest = std::max(farthest, (d - d.dot(w.axis) * w.axis).norm());
+        }
+        depth = farthest - w.radius;
+      }
+      if (depth > 0) {
+        const MeshBodySpec& mb = world.model().mesh_bodies[part_mesh_body_[i]];
+        throw SimulationError(fmt::format(
+            "vehicle body '{}' reached {:.3g} mm past the container wall '{}' at t = {:.6g} s (driving time "
+            "{:.6g} s): walls hold grains, not vehicle bodies, so the run is no longer physical. Give the "
+            "craft more bed (a deeper [bed] fill_height, a longer [container]) or a shorter [simulation] "
+            "duration ([vehicle] container_guard = false if the craft is meant to leave the bed)",
+            mb.name, 1e3 * depth, w.name, world.state().time, world.state().time - start_time_));
+      }
+    }
   }
 }
 
@@ -173,12 +215,14 @@ void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
   start_lateral_ = r * Vec3::UnitZ().cross(spec_.forward).normalized();
   accumulated_ = 0;
   hand_poses(world);
+  check_container(world);
 }
 
 void VehicleCoSimulator::before_step(DemWorld& world) {
   if (accumulated_ != 0) return;
   system_.step1();
   hand_poses(world);
+  check_container(world);
 }
 
 void VehicleCoSimulator::after_step(const DemWorld& world) {

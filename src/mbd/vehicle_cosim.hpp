@@ -45,6 +45,10 @@ class VehicleCoSimulator final : public CoSimulator {
 
  private:
   void hand_poses(DemWorld& world);
+  // Walls hold grains only: a vehicle part that reaches past one (a craft that digs through a
+  // shallow bed's floor, or drives into an end wall) makes the run unphysical, so the run stops
+  // with a SimulationError naming the part, the wall and the time.
+  void check_container(const DemWorld& world) const;
   void servo_and_integrate();
 
   CraftSpec spec_;
@@ -58,6 +62,7 @@ class VehicleCoSimulator final : public CoSimulator {
   std::vector<int> dof_;          // hinge dof per motor
   std::vector<Vec3> com_body_;    // COM of each part in its frame (MuJoCo's)
   std::vector<double> envelope_radius_;  // largest vertex distance from the spin axis, m
+  std::vector<double> bound_radius_;     // largest vertex distance from the body origin, m
   std::vector<double> kp_, ki_;   // servo gains, N m s and N m
   std::vector<MotorSummaryInfo> summary_info_;
   // Mutable coupling state (checkpointed).

@@ -84,10 +84,12 @@ CraftSpec read_vehicle(const ConfigTable& vt, DemSetup& setup, const std::string
   v.max_motor_torque = vt.get_in_range("max_motor_torque", 0.0, 0.0, 1e6, false, false);
   v.chassis_body = vt.get_string("chassis_body", "chassis");
   v.fixed = vt.get_bool("fixed", false);
+  v.container_guard = vt.get_bool("container_guard", true);
   if (v.fixed && vt.has("mjcf")) vt.fail("fixed", "applies to the generated vehicle only (fix the chassis in the MJCF)");
   v.steady.window_s = vt.get_positive("steady_window", 1.0);
   v.steady.tolerance = vt.get_positive("steady_tolerance", 0.01);
   v.steady.average_last_s = vt.get_positive("average_last", 2.0);
+  read_noise_scaling(vt, v.steady);
   v.forward = vt.get_vec3("forward", Vec3::UnitX());
   if (!(v.forward.norm() > 0)) vt.fail("forward", "must be a non-zero direction");
   v.forward.normalize();

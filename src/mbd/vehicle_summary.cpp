@@ -115,10 +115,24 @@ nlohmann::json vehicle_summary(const std::string& path, const std::vector<MotorS
     j["velocity_ratio"] = no_slip > 0 ? velocity / no_slip : 0.0;
     j["slip"] = no_slip > 0 ? 1.0 - velocity / no_slip : 0.0;
   }
-  j["note"] = is_steady ? fmt::format("averages over the last {:.3g} s of the steady window", t_end - t0)
-                        : fmt::format("NOT steady (speed and power still change by more than {:.3g} % per {:.3g} s "
+  j["criterion"] = steady_options_json(steady);
+  const bool noise_scaled = steady.noise_sigmas > 0;
+  std::string tolerance_words = fmt::format("{:.3g} %", 100 * steady.tolerance);
+  if (noise_scaled) {
+    // Say what the fixed criterion alone would have concluded, so the two are never confused.
+    SteadyOptions fixed = steady;
+    fixed.noise_sigmas = 0;
+    const bool fixed_steady = detect_steady(t, v_fwd, fixed).steady && detect_steady(t, power, fixed).steady;
+    j["steady_at_fixed_tolerance"] = fixed_steady;
+    tolerance_words = fmt::format("the noise-scaled tolerance (speed {:.3g} %, power {:.3g} %; fixed {:.3g} %: {})",
+                                  100 * sv.applied_tolerance, 100 * sp.applied_tolerance, 100 * steady.tolerance,
+                                  fixed_steady ? "steady" : "not steady");
+  }
+  j["note"] = is_steady ? fmt::format("steady under {}; averages over the last {:.3g} s of the steady window",
+                                      tolerance_words, t_end - t0)
+                        : fmt::format("NOT steady (speed or power still change by more than {} per {:.3g} s "
                                       "window); averages over the record's last {:.3g} s for information only",
-                                      100 * steady.tolerance, steady.window_s, t_end - t0);
+                                      tolerance_words, steady.window_s, t_end - t0);
   (void)pitch_sd;
   (void)roll_sd;
   return j;

@@ -1,6 +1,7 @@
 #include "analysis/steady_state.hpp"
 #include "analysis/steady_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <random>
@@ -222,6 +223,89 @@ TEST(LinearFit, NeedsTwoSamplesInTheInterval) {
   EXPECT_THROW(linear_fit_slope({0, 1}, {0, 1, 2}, 0.0, 1.0), Error);
 }
 
+// Mean 1 (+ slope t) plus AR(1) noise of standard deviation sigma and correlation time tau,
+// sampled every dt. The variance of an n-sample mean of such noise is
+//   sigma^2 / n * (1 + phi) / (1 - phi),  phi = exp(-dt / tau),
+// so over a window w = n dt the window means' difference has standard error
+//   s = sigma sqrt(2 (1 + phi) / ((1 - phi) n)).
+Series drift_free_record() {
+  return sample(4.0, 0.01, [](double) { return 1.0; });
+}
+
+Series correlated_noise(double t_end, double slope, double sigma, double tau, unsigned seed) {
+  const double dt = 0.002;
+  const double phi = std::exp(-dt / tau);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> z(0.0, 1.0);
+  double e = sigma * z(rng);
+  return sample(t_end, dt, [&](double t) {
+    e = phi * e + std::sqrt(1.0 - phi * phi) * sigma * z(rng);
+    return 1.0 + slope * t + e;
+  });
+}
+
+double expected_window_noise(double sigma, double tau, double w) {
+  const double dt = 0.002, phi = std::exp(-dt / tau), n = w / dt;
+  return sigma * std::sqrt(2.0 * (1.0 + phi) / ((1.0 - phi) * n));
+}
+
+// Correlated noise (correlation time w/50) of 1.4 % per window-mean difference: the fixed 1 %
+// test passes only by chance, the 2-sigma noise-scaled one on ~95 % of records, and the
+// batch-means noise matches the closed form (its median over 20 records within 20 %).
+TEST(SteadyState, NoiseScaledToleranceMeetsTheNoiseItMeasures) {
+  SteadyOptions fixed{1.0, 0.01, 1.0};
+  SteadyOptions scaled = fixed;
+  scaled.noise_sigmas = 2.0;
+  const double expected = expected_window_noise(0.05, 0.02, 1.0);
+  ASSERT_NEAR(expected, 0.0141, 0.0002);
+  int steady_fixed = 0, steady_scaled = 0;
+  std::vector<double> noise;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const Series s = correlated_noise(5.0, 0.0, 0.05, 0.02, seed);
+    const SteadyResult f = detect_steady(s.t, s.y, fixed);
+    const SteadyResult r = detect_steady(s.t, s.y, scaled);
+    steady_fixed += f.steady;
+    steady_scaled += r.steady;
+    EXPECT_EQ(f.applied_tolerance, 0.01);
+    EXPECT_TRUE(std::isnan(f.window_noise));
+    ASSERT_TRUE(std::isfinite(r.window_noise));
+    EXPECT_NEAR(r.applied_tolerance, std::max(0.01, 2.0 * r.window_noise), 1e-15);
+    EXPECT_NE(r.note.find("noise-scaled"), std::string::npos) << r.note;
+    noise.push_back(r.window_noise);
+  }
+  std::sort(noise.begin(), noise.end());
+  const double median = 0.5 * (noise[9] + noise[10]);
+  EXPECT_NEAR(median, expected, 0.2 * expected);
+  EXPECT_GE(steady_scaled, 17);
+  EXPECT_LE(steady_fixed, 15);
+  EXPECT_GT(steady_scaled, steady_fixed);
+}
+
+// A drift of 10 %/s moves each window mean by ~7 %: no noise allowance may call it steady,
+// and very noisy records get at most max_tolerance.
+TEST(SteadyState, NoiseScaledToleranceIsCappedAndKeepsRejectingDrift) {
+  SteadyOptions scaled{1.0, 0.01, 1.0};
+  scaled.noise_sigmas = 2.0;
+  scaled.max_tolerance = 0.05;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const Series drift = correlated_noise(5.0, 0.1, 0.03, 0.05, seed);
+    const SteadyResult d = detect_steady(drift.t, drift.y, scaled);
+    EXPECT_FALSE(d.steady) << d.note;
+    EXPECT_LT(d.applied_tolerance, 0.05);
+    const Series loud = correlated_noise(5.0, 0.0, 0.5, 0.05, seed);
+    const SteadyResult l = detect_steady(loud.t, loud.y, scaled);
+    EXPECT_GT(2.0 * l.window_noise, 0.05);
+    EXPECT_EQ(l.applied_tolerance, 0.05);
+    EXPECT_NE(l.note.find("capped at 5%"), std::string::npos) << l.note;
+  }
+  SteadyOptions bad = scaled;
+  bad.max_tolerance = 0.005;  // below the fixed tolerance
+  EXPECT_THROW(detect_steady(drift_free_record().t, drift_free_record().y, bad), Error);
+  bad = scaled;
+  bad.noise_sigmas = -1.0;
+  EXPECT_THROW(detect_steady(drift_free_record().t, drift_free_record().y, bad), Error);
+}
+
 TEST(SteadyJson, CarriesEveryFieldWithUnitSuffixedKeys) {
   SteadyResult r;
   r.steady = true;
@@ -232,10 +316,14 @@ TEST(SteadyJson, CarriesEveryFieldWithUnitSuffixedKeys) {
   r.samples = 2000;
   r.average_from = 5.0;
   r.note = "steady from t = 3.5 s";
+  r.applied_tolerance = 0.02;
+  r.window_noise = 0.01;
   const nlohmann::json j = steady_to_json(r, "N");
-  EXPECT_EQ(j.dump(), "{\"average_from_s\":5.0,\"mean_N\":1.25,\"note\":\"steady from t = 3.5 s\","
-                      "\"samples\":2000,\"stddev_N\":0.125,\"steady\":true,\"t_end_s\":7.0,"
-                      "\"t_start_s\":3.5}");
+  EXPECT_EQ(j.dump(), "{\"applied_tolerance\":0.02,\"average_from_s\":5.0,\"mean_N\":1.25,"
+                      "\"note\":\"steady from t = 3.5 s\",\"samples\":2000,\"stddev_N\":0.125,\"steady\":true,"
+                      "\"t_end_s\":7.0,\"t_start_s\":3.5,\"window_noise\":0.01}");
+  r.window_noise = NAN;  // not measured: left out
+  EXPECT_FALSE(steady_to_json(r, "N").contains("window_noise"));
   EXPECT_THROW(steady_to_json(r, ""), Error);
 }
 

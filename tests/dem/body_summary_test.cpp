@@ -172,6 +172,13 @@ TEST(BodySummary, AnalysisAndSweepTablesAreReadAndChecked) {
   const std::string typo = error_of(stand_config("", "[analysis]\nsteady_windw = 0.2\n"));
   EXPECT_NE(typo.find("steady_windw"), std::string::npos) << typo;
   EXPECT_NE(typo.find("steady_window"), std::string::npos) << typo;  // the suggestion
+  EXPECT_EQ(s.steady.noise_sigmas, 0.0);
+  const DemSetup scaled = read_dem_setup(ConfigDocument::from_string(
+      stand_config("", "[analysis]\nsteady_noise_sigmas = 2.5\nsteady_max_tolerance = 0.08\n"), "stand.toml"));
+  EXPECT_EQ(scaled.steady.noise_sigmas, 2.5);
+  EXPECT_EQ(scaled.steady.max_tolerance, 0.08);
+  const std::string cap = error_of(stand_config("", "[analysis]\nsteady_max_tolerance = 0.08\n"));
+  EXPECT_NE(cap.find("steady_noise_sigmas > 0"), std::string::npos) << cap;
   const std::string negative = error_of(stand_config("", "[analysis]\naverage_last = -1\n"));
   EXPECT_NE(negative.find("average_last"), std::string::npos) << negative;
   const std::string body = error_of(stand_config("", "[sweep]\nrpm = [30]\nbody = \"wheel\"\n"));

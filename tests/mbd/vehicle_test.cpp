@@ -78,6 +78,7 @@ position = [0.03, 0.01, 0.05]
 axis = [0.866, 0.5, 0]
 [vehicle]
 mass = 0.3
+container_guard = false       # the screws overhang the tiny bed's walls; no grains here
 [vehicle.chassis]
 size = [0.05, 0.04, 0.01]
 position = [0.025, 0.02, 0.06]
@@ -355,7 +356,9 @@ TEST(Vehicle, WheelsRollingOnARigidPlaneMoveAtOmegaR) {
     std::ofstream f(dir + "/rover.xml");
     f << xml;
   }
-  std::string vehicle = bodies + "[vehicle]\nmjcf = \"" + dir + "/rover.xml\"\nservo_time_constant = 0.01\n";
+  // The wheels roll on MuJoCo's plane, beside the DEM box: the container does not concern them.
+  std::string vehicle = bodies + "[vehicle]\nmjcf = \"" + dir + "/rover.xml\"\nservo_time_constant = 0.01\n" +
+                        "container_guard = false\n";
   for (int i = 0; i < 4; ++i) vehicle += "[[vehicle.motors]]\nbody = \"w" + std::to_string(i) + "\"\nrpm = 60\n";
   Loaded l = load(bed_config("earth", vehicle, dir));
   DemWorld world(l.setup.model);
@@ -381,6 +384,70 @@ TEST(Vehicle, WheelsRollingOnARigidPlaneMoveAtOmegaR) {
   const double omega = w_sum / samples, v = v_sum / samples;
   EXPECT_NEAR(omega, 2 * kPi, 0.01 * 2 * kPi);
   EXPECT_NEAR(v, omega * r, 0.01 * omega * r);
+}
+
+// A one-screw craft inside the tiny box, no grains: it falls freely until the screw's lowest
+// vertex passes the floor, and the run stops there, naming the part, the wall and the time.
+TEST(Vehicle, APartReachingPastTheContainerFloorStopsTheRun) {
+  const std::string craft = R"(
+[[bodies]]
+name = "screw"
+[bodies.screw]
+pitch = 0.02
+outer_radius = 0.008
+length = 0.03
+segments_per_turn = 24
+[bodies.pose]
+position = [0.025, 0.02, 0.012]
+axis = [1, 0, 0]
+[vehicle]
+mass = 0.2
+[vehicle.chassis]
+size = [0.03, 0.02, 0.01]
+position = [0.025, 0.02, 0.03]
+[[vehicle.motors]]
+body = "screw"
+rpm = 30
+)";
+  for (const bool guard : {true, false}) {
+    std::string text = craft;
+    if (!guard) text.replace(text.find("mass = 0.2"), 10, "mass = 0.2\ncontainer_guard = false");
+    Loaded l = load(bed_config("earth", text, scratch_dir("guard")));
+    DemWorld world(l.setup.model);
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    cosim.start(world, 0.0);
+    double lowest = 1e300;
+    for (const Vec3& v : l.setup.model.mesh_bodies[0].mesh->vertices) {
+      lowest = std::min(lowest, l.setup.model.mesh_bodies[0].initial_pose.to_world(v).z());
+    }
+    ASSERT_GT(lowest, 0.003);
+    // Semi-implicit Euler from rest: the craft has fallen g h^2 k (k + 1) / 2 after k steps,
+    // and the guard looks at the pose handed over before each step.
+    const double g = 9.81, h = l.setup.model.settings.time_step;
+    const int expected = static_cast<int>(std::ceil((-1 + std::sqrt(1 + 8 * lowest / (g * h * h))) / 2));
+    int stopped_at = -1;
+    std::string message;
+    for (int k = 0; k < expected + 50; ++k) {
+      try {
+        cosim.before_step(world);
+      } catch (const SimulationError& e) {
+        stopped_at = k;
+        message = e.what();
+        break;
+      }
+      world.step();
+      cosim.after_step(world);
+    }
+    if (!guard) {
+      EXPECT_EQ(stopped_at, -1) << message;
+      continue;
+    }
+    ASSERT_GE(stopped_at, 0) << "the screw passed the floor unnoticed";
+    EXPECT_NEAR(stopped_at, expected, 2) << message;
+    EXPECT_NE(message.find("'screw'"), std::string::npos) << message;
+    EXPECT_NE(message.find("box_z_min"), std::string::npos) << message;
+    EXPECT_NE(message.find("fill_height"), std::string::npos) << message;
+  }
 }
 
 TEST(Vehicle, RepeatedRunsInOneProcessAreIdentical) {
@@ -492,6 +559,23 @@ TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
   std::string moving = kWheelOnBed;
   moving.replace(moving.find("[vehicle]"), 9, "[bodies.motion]\nrpm = 10\n[vehicle]");
   EXPECT_NE(error_of(moving).find("prescribed [bodies.motion]"), std::string::npos);
+  // The noise-scaled steady tolerance: the cap alone means nothing, and it may not undercut
+  // the fixed tolerance.
+  auto with_vehicle_keys = [&](const std::string& keys) {
+    std::string c = kTwinScrews;
+    c.replace(c.find("[vehicle]\n"), 10, "[vehicle]\n" + keys);
+    return c;
+  };
+  const std::string cap_alone = error_of(with_vehicle_keys("steady_max_tolerance = 0.1\n"));
+  EXPECT_NE(cap_alone.find("steady_max_tolerance"), std::string::npos) << cap_alone;
+  EXPECT_NE(cap_alone.find("steady_noise_sigmas"), std::string::npos) << cap_alone;
+  const std::string low_cap =
+      error_of(with_vehicle_keys("steady_noise_sigmas = 2\nsteady_max_tolerance = 0.005\n"));
+  EXPECT_NE(low_cap.find("below steady_tolerance"), std::string::npos) << low_cap;
+  const Loaded scaled = load(bed_config("earth", with_vehicle_keys("steady_noise_sigmas = 2\n"), dir));
+  EXPECT_EQ(scaled.vehicle.steady.noise_sigmas, 2.0);
+  EXPECT_EQ(scaled.vehicle.steady.max_tolerance, 0.05);
+  EXPECT_EQ(load(bed_config("earth", t, dir)).vehicle.steady.noise_sigmas, 0.0);  // off by default
 }
 
 }  // namespace
