@@ -447,6 +447,8 @@ void DemWorld::rebuild_neighbours() {
       std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     }
     const std::vector<SavedMesh> saved_mesh = save_mesh_history();
+    // The pair histories are saved and are rewritten in full below: not kept through the search.
+    std::vector<ContactHistory>().swap(nl.pair_history);
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
@@ -463,8 +465,33 @@ void DemWorld::rebuild_neighbours() {
             sp.hist = -sp.hist;
           }
         }
-        std::sort(saved.begin(), saved.end(),
-                  [](const SavedPair& a, const SavedPair& b) { return a.i != b.i ? a.i < b.i : a.j < b.j; });
+        // Bucketed in place by i (a counting sort that swaps each pair into its bucket), then
+        // each bucket, a few pairs, by j: linear where a comparison sort of all of them took
+        // most of the history save.
+        const std::size_t nsp = new_to_old.size();
+        std::vector<std::uint32_t> head(nsp + 1, 0);
+        for (const SavedPair& sp : saved) ++head[sp.i + 1];
+        for (std::size_t n = 0; n < nsp; ++n) head[n + 1] += head[n];
+        std::vector<std::uint32_t> next(head.begin(), head.end() - 1);
+        for (std::size_t n = 0; n < nsp; ++n) {
+          while (next[n] < head[n + 1]) {
+            SavedPair& sp = saved[next[n]];
+            if (sp.i == n) {
+              ++next[n];
+            } else {
+              std::swap(sp, saved[next[sp.i]++]);
+            }
+          }
+        }
+        std::vector<std::uint32_t>().swap(next);
+        for (std::size_t n = 0; n < nsp; ++n) {
+          for (std::uint32_t a = head[n] + 1; a < head[n + 1]; ++a) {
+            const SavedPair key = saved[a];
+            std::uint32_t b = a;
+            for (; b > head[n] && saved[b - 1].j > key.j; --b) saved[b] = saved[b - 1];
+            saved[b] = key;
+          }
+        }
       }
     }
     update_spheres();
@@ -541,42 +568,63 @@ void DemWorld::rebuild_neighbours() {
         }
       }
     };
+    // One search per sphere: each thread appends the sorted candidates of its contiguous range
+    // to its own list (thread 0's is the old pair list's storage), the counts give the offsets,
+    // and the other threads' lists are copied in after thread 0's. (Counting first and filling
+    // second searched everything twice.)
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
-  #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
-    for (long i = 0; i < nsl; ++i) {
-      std::uint32_t count = 0;
-      for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t) { ++count; });
-      nl.pair_start[i + 1] = count;
+    std::vector<std::uint32_t> list0;
+    list0.swap(nl.pair_j);
+    list0.clear();
+    std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
+    lists[0].swap(list0);
+    long ranges = 1;
+  #pragma omp parallel num_threads(team) if (team > 1)
+    {
+      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+  #pragma omp single
+      ranges = nt;
+      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+      std::vector<std::uint32_t>& out = lists[static_cast<std::size_t>(t)];
+      for (long i = first; i < last; ++i) {
+        const std::size_t begin = out.size();
+        for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) {
+          // Grown by an eighth, not doubled: thread 0's list becomes the pair list.
+          if (out.size() == out.capacity()) out.reserve(out.size() + out.size() / 8 + 1024);
+          out.push_back(j);
+        });
+        // Sorted j gives a memory-friendly access order and makes the list canonical.
+        std::sort(out.begin() + static_cast<long>(begin), out.end());
+        nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
+      }
     }
     for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
     const std::size_t npairs = nl.pair_start[ns];
-    // Both are rewritten in full: a list that must grow is freed first, so the old and the new
-    // storage are never resident together (the rebuild's peak memory), and regrown with 10 %
-    // headroom, so that the pair count's small ups and downs between rebuilds do not re-map
-    // (and fault in) the lists each time; untouched headroom pages are not resident.
+    // Regrown with 10 % headroom, so that the pair count's small ups and downs between rebuilds
+    // do not re-map (and fault in) the list each time; untouched headroom pages are not
+    // resident. The history (freed above) is allocated again only now, when the other threads'
+    // lists are gone.
+    nl.pair_j.swap(lists[0]);
     if (npairs > nl.pair_j.capacity()) {
-      std::vector<std::uint32_t>().swap(nl.pair_j);
-      nl.pair_j.reserve(npairs + npairs / 10);
+      std::vector<std::uint32_t> grown;
+      grown.reserve(npairs + npairs / 10);
+      grown.assign(nl.pair_j.begin(), nl.pair_j.end());
+      nl.pair_j.swap(grown);
     }
-    if (npairs > nl.pair_history.capacity()) {
-      std::vector<ContactHistory>().swap(nl.pair_history);
-      nl.pair_history.reserve(npairs + npairs / 10);
+    for (long t = 1; t < ranges; ++t) {
+      std::vector<std::uint32_t>& part = lists[static_cast<std::size_t>(t)];
+      nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
+      std::vector<std::uint32_t>().swap(part);
     }
-    nl.pair_j.resize(npairs);
     nl.pair_history.assign(npairs, ContactHistory{});
-  #pragma omp parallel num_threads(team) if (team > 1)
-    {
-      // Contiguous sphere ranges per thread, so that one cursor walks the saved pairs in step.
-      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+    // The live contacts' histories, by one merge walk per range over the sorted saved pairs.
+  #pragma omp parallel for num_threads(team) if (team > 1) schedule(static, 1)
+    for (long r = 0; r < ranges; ++r) {
+      const long first = nsl * r / ranges, last = nsl * (r + 1) / ranges;
       auto it = std::lower_bound(saved.begin(), saved.end(), static_cast<std::uint32_t>(first),
                                  [](const SavedPair& sp, std::uint32_t key) { return sp.i < key; });
       for (long i = first; i < last; ++i) {
-        std::uint32_t p = nl.pair_start[i];
-        for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) { nl.pair_j[p++] = j; });
-        // Sorted j gives a memory-friendly access order and makes the list canonical.
-        std::sort(nl.pair_j.begin() + nl.pair_start[i], nl.pair_j.begin() + nl.pair_start[i + 1]);
         while (it != saved.end() && it->i < i) ++it;  // live contacts of earlier spheres now out of reach
         for (std::uint32_t q = nl.pair_start[i]; q < nl.pair_start[i + 1] && it != saved.end() && it->i == i; ++q) {
           const std::uint32_t j = nl.pair_j[q];
