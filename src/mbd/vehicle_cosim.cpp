@@ -130,7 +130,7 @@ void VehicleCoSimulator::hand_poses(DemWorld& world) {
   }
 }
 
-void VehicleCoSimulator::check_container(const DemWorld& world) const {
+void VehicleCoSimulator::check_container(const DemWorld& world, bool starting) const {
   if (!spec_.container_guard) return;
   for (std::size_t i = 0; i < body_.size(); ++i) {
     const BodyKinematics k = system_.body_kinematics(body_[i]);
@@ -158,6 +158,13 @@ void VehicleCoSimulator::check_container(const DemWorld& world) const {
       }
       if (depth > 0) {
         const MeshBodySpec& mb = world.model().mesh_bodies[part_mesh_body_[i]];
+        if (starting) {
+          throw Error(fmt::format("vehicle body '{}' starts {:.3g} mm past the container wall '{}': walls hold "
+                                  "grains, not vehicle bodies; move the craft ([[bodies]] pose, [vehicle.chassis] "
+                                  "position) or enlarge the [container] ([vehicle] container_guard = false if the "
+                                  "craft is meant to be outside the bed)",
+                                  mb.name, 1e3 * depth, w.name));
+        }
         throw SimulationError(fmt::format(
             "vehicle body '{}' reached {:.3g} mm past the container wall '{}' at t = {:.6g} s (driving time "
             "{:.6g} s): walls hold grains, not vehicle bodies, so the run is no longer physical. Give the "
@@ -215,14 +222,14 @@ void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
   start_lateral_ = r * Vec3::UnitZ().cross(spec_.forward).normalized();
   accumulated_ = 0;
   hand_poses(world);
-  check_container(world);
+  check_container(world, true);
 }
 
 void VehicleCoSimulator::before_step(DemWorld& world) {
   if (accumulated_ != 0) return;
   system_.step1();
   hand_poses(world);
-  check_container(world);
+  check_container(world, false);
 }
 
 void VehicleCoSimulator::after_step(const DemWorld& world) {

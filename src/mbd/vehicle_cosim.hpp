@@ -47,8 +47,9 @@ class VehicleCoSimulator final : public CoSimulator {
   void hand_poses(DemWorld& world);
   // Walls hold grains only: a vehicle part that reaches past one (a craft that digs through a
   // shallow bed's floor, or drives into an end wall) makes the run unphysical, so the run stops
-  // with a SimulationError naming the part, the wall and the time.
-  void check_container(const DemWorld& world) const;
+  // with a SimulationError naming the part, the wall and the time; a part across a wall at the
+  // start is a configuration error (helica::Error).
+  void check_container(const DemWorld& world, bool starting) const;
   void servo_and_integrate();
 
   CraftSpec spec_;

@@ -448,6 +448,19 @@ rpm = 30
     EXPECT_NE(message.find("box_z_min"), std::string::npos) << message;
     EXPECT_NE(message.find("fill_height"), std::string::npos) << message;
   }
+  // A craft that starts across a wall is a configuration error, found before any step.
+  std::string across = craft;
+  across.replace(across.find("position = [0.025, 0.02, 0.012]"), 31, "position = [0.045, 0.02, 0.012]");
+  Loaded l = load(bed_config("earth", across, scratch_dir("guard")));
+  DemWorld world(l.setup.model);
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  try {
+    cosim.start(world, 0.0);
+    ADD_FAILURE() << "a screw across the box's x_max wall was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("starts"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("box_x_max"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Vehicle, RepeatedRunsInOneProcessAreIdentical) {
