@@ -447,8 +447,11 @@ void DemWorld::rebuild_neighbours() {
       std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     }
     const std::vector<SavedMesh> saved_mesh = save_mesh_history();
-    // The pair histories are saved and are rewritten in full below: not kept through the search.
-    std::vector<ContactHistory>().swap(nl.pair_history);
+    // With several threads the search below holds part of the pair indices twice, so the pair
+    // histories (saved, and rewritten in full below) are freed first to keep the rebuild's
+    // peak down. One thread keeps their storage: faulting it in again cost more than the single
+    // search saved (50k bed with the screw: rebuilds 1.28 s kept, 1.49 s freed, per 2000 steps).
+    if (team > 1) std::vector<ContactHistory>().swap(nl.pair_history);
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
@@ -603,8 +606,8 @@ void DemWorld::rebuild_neighbours() {
     const std::size_t npairs = nl.pair_start[ns];
     // Regrown with 10 % headroom, so that the pair count's small ups and downs between rebuilds
     // do not re-map (and fault in) the list each time; untouched headroom pages are not
-    // resident. The history (freed above) is allocated again only now, when the other threads'
-    // lists are gone.
+    // resident. The history (freed above with several threads) is allocated again only now,
+    // when the other threads' lists are gone.
     nl.pair_j.swap(lists[0]);
     if (npairs > nl.pair_j.capacity()) {
       std::vector<std::uint32_t> grown;
@@ -616,6 +619,10 @@ void DemWorld::rebuild_neighbours() {
       std::vector<std::uint32_t>& part = lists[static_cast<std::size_t>(t)];
       nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
       std::vector<std::uint32_t>().swap(part);
+    }
+    if (npairs > nl.pair_history.capacity()) {
+      std::vector<ContactHistory>().swap(nl.pair_history);
+      nl.pair_history.reserve(npairs + npairs / 10);
     }
     nl.pair_history.assign(npairs, ContactHistory{});
     // The live contacts' histories, by one merge walk per range over the sorted saved pairs.
