@@ -577,11 +577,9 @@ void DemWorld::rebuild_neighbours() {
     // second searched everything twice.)
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
-    std::vector<std::uint32_t> list0;
-    list0.swap(nl.pair_j);
-    list0.clear();
     std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
-    lists[0].swap(list0);
+    lists[0].swap(nl.pair_j);
+    lists[0].clear();
     long ranges = 1;
   #pragma omp parallel num_threads(team) if (team > 1)
     {
@@ -609,12 +607,7 @@ void DemWorld::rebuild_neighbours() {
     // resident. The history (freed above with several threads) is allocated again only now,
     // when the other threads' lists are gone.
     nl.pair_j.swap(lists[0]);
-    if (npairs > nl.pair_j.capacity()) {
-      std::vector<std::uint32_t> grown;
-      grown.reserve(npairs + npairs / 10);
-      grown.assign(nl.pair_j.begin(), nl.pair_j.end());
-      nl.pair_j.swap(grown);
-    }
+    if (npairs > nl.pair_j.capacity()) nl.pair_j.reserve(npairs + npairs / 10);
     for (long t = 1; t < ranges; ++t) {
       std::vector<std::uint32_t>& part = lists[static_cast<std::size_t>(t)];
       nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
@@ -1548,15 +1541,15 @@ void DemWorld::load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& 
   const auto& st = state_;
   block.size = b1 - b0;
   for (std::uint32_t b = b0; b < b1; ++b) {
-      const std::size_t k = b - b0;
-      const Quat& q = st.body_q[b];
-      block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
-      const Vec3& w = st.body_w[b];
-      block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
-      const Vec3& t = st.body_torque[b];
-      block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
-      const Vec3& i = st.body_inertia[b];
-      block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
+    const std::size_t k = b - b0;
+    const Quat& q = st.body_q[b];
+    block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
+    const Vec3& w = st.body_w[b];
+    block.wx[k] = w.x(), block.wy[k] = w.y(), block.wz[k] = w.z();
+    const Vec3& t = st.body_torque[b];
+    block.tx[k] = t.x(), block.ty[k] = t.y(), block.tz[k] = t.z();
+    const Vec3& i = st.body_inertia[b];
+    block.ix[k] = i.x(), block.iy[k] = i.y(), block.iz[k] = i.z();
   }
 }
 
