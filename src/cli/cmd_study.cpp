@@ -28,10 +28,19 @@ struct StudyArgs {
   bool quiet = false;
   bool dry_run = false;
   bool no_run_figures = false;
+  int replicates = 0;
 };
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+}
+
+// An error with its standard error over replicates ("+4.1 +- 2.0%"), or alone.
+std::string error_cell(const nlohmann::json& row, const char* key) {
+  const double e = number_or_nan(row, key);
+  const std::string sem_key = std::string(key) + "_sem";
+  if (row.contains(sem_key)) return fmt::format("{:+.1f} +- {:.1f}%", 100 * e, 100 * row[sem_key].get<double>());
+  return fmt::format("{:+.1f}%", 100 * e);
 }
 
 void print_plan(const Study& study, const StudyPlan& plan) {
@@ -65,11 +74,16 @@ void print_plan(const Study& study, const StudyPlan& plan) {
   }
   std::size_t width = 6;
   for (const auto& d : study.designs) width = std::max(width, d.name.size());
-  fmt::print("  {:<{}} {:<8} {:>9} {:>9} {:>10}  {}\n", "design", width, "gravity", "earth rpm", "rpm", "duration s",
-             "folder");
+  if (plan.replicates > 1) {
+    fmt::print("  {} replicates: each on beds settled with [bed] seed + 0 .. {}\n", plan.replicates,
+               plan.replicates - 1);
+  }
+  fmt::print("  {:<{}} {:<8} {:>9} {:>9} {:>10} {:>9}  {}\n", "design", width, "gravity", "earth rpm", "rpm",
+             "duration s", "bed seed", "folder");
   for (const auto& r : plan.runs) {
-    fmt::print("  {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g}  {}\n", study.designs[r.design].name, width,
-               plan.gravities[r.gravity].label, r.earth_rpm, r.rpm, r.duration, r.folder);
+    fmt::print("  {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g} {:>9}  {}\n", study.designs[r.design].name, width,
+               plan.gravities[r.gravity].label, r.earth_rpm, r.rpm, r.duration, r.bed_seed, r.folder);
+    if (plan.replicates > 1) fmt::print("  {:<{}} {:<8} bed {}\n", "", width, "", r.bed_file);
   }
 }
 
@@ -82,8 +96,8 @@ bool print_note(const nlohmann::json& entry) {
 
 void print_results(const nlohmann::json& result) {
   fmt::print("study {} -> {}\n", result["config"].get<std::string>(), result["table"].get<std::string>());
-  fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8}\n", "design", "gravity", "rpm",
-             "velocity", "no-slip", "slip", "lateral", "sinkage m", "power W", "steady", "wall s");
+  fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8} {:>5}\n", "design", "gravity",
+             "rpm", "velocity", "no-slip", "slip", "lateral", "sinkage m", "power W", "steady", "wall s", "seed");
   for (const auto& run : result["runs"]) {
     if (run["status"] != "ok") {
       fmt::print("  {:<14} {:<7} {:>8.4g} failed: {}\n", run["design"].get<std::string>(),
@@ -91,17 +105,22 @@ void print_results(const nlohmann::json& result) {
       continue;
     }
     const auto& v = run["vehicle"];
-    fmt::print("  {:<14} {:<7} {:>8.4g} {:>11.4g} {:>10.4g} {:>7.3g} {:>10.3g} {:>10.4g} {:>10.4g} {:>7} {:>8.1f}\n",
+    fmt::print("  {:<14} {:<7} {:>8.4g} {:>11.4g} {:>10.4g} {:>7.3g} {:>10.3g} {:>10.4g} {:>10.4g} {:>7} {:>8.1f} "
+               "{:>5}\n",
                run["design"].get<std::string>(), run["gravity"].get<std::string>(), run["rpm"].get<double>(),
                number_or_nan(v, "velocity_m_s"), number_or_nan(v, "no_slip_velocity_m_s"), number_or_nan(v, "slip"),
                number_or_nan(v, "lateral_velocity_m_s"), number_or_nan(v, "sinkage_m"),
                number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
-               number_or_nan(run, "wall_seconds"));
+               number_or_nan(run, "wall_seconds"), run.value("bed_seed", std::uint64_t{0}));
   }
   const auto& cmp = result["scaling_comparison"];
   fmt::print("scaling law, predicted from the Earth runs against simulated -> {}\n",
              result["comparison_table"].get<std::string>());
   for (const auto& note : cmp["notes"]) fmt::print("  {}\n", note.get<std::string>());
+  if (cmp.contains("replicates")) {
+    fmt::print("  means of {} replicates (bed seeds); errors +- their standard error over the replicates\n",
+               cmp["replicates"].get<std::size_t>());
+  }
   for (const auto& e : cmp["entries"]) {
     const auto& f = e["law_factors"];
     fmt::print("  {} at {} ({:g} m/s^2), {}: speed x{:.4g}, power x{:.4g}, velocity x{:.4g}\n",
@@ -109,14 +128,14 @@ void print_results(const nlohmann::json& result) {
                e["law"].get<std::string>(), f["speed"].get<double>(), f["power"].get<double>(),
                f["velocity"].get<double>());
     if (print_note(e)) continue;
-    fmt::print("    {:>9} {:>9} {:>11} {:>11} {:>8} {:>11} {:>11} {:>8}{}\n", "earth rpm", "rpm", "P pred W", "P sim W",
-               "P err", "V pred m/s", "V sim m/s", "V err", "");
+    fmt::print("    {:>9} {:>9} {:>11} {:>11} {:>15} {:>11} {:>11} {:>15}{}\n", "earth rpm", "rpm", "P pred W",
+               "P sim W", "P err", "V pred m/s", "V sim m/s", "V err", "");
     for (const auto& r : e["rows"]) {
-      fmt::print("    {:>9.4g} {:>9.4g} {:>11.4g} {:>11.4g} {:>7.1f}% {:>11.4g} {:>11.4g} {:>7.1f}%{}\n",
+      fmt::print("    {:>9.4g} {:>9.4g} {:>11.4g} {:>11.4g} {:>15} {:>11.4g} {:>11.4g} {:>15}{}\n",
                  r["earth_rpm"].get<double>(), r["rpm"].get<double>(), number_or_nan(r, "predicted_power_W"),
-                 number_or_nan(r, "simulated_power_W"), 100 * number_or_nan(r, "power_error"),
+                 number_or_nan(r, "simulated_power_W"), error_cell(r, "power_error"),
                  number_or_nan(r, "predicted_velocity_m_s"), number_or_nan(r, "simulated_velocity_m_s"),
-                 100 * number_or_nan(r, "velocity_error"), r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
+                 error_cell(r, "velocity_error"), r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
   }
@@ -133,16 +152,17 @@ void print_results(const nlohmann::json& result) {
     }
     fmt::print("\n");
     if (print_note(e)) continue;
-    fmt::print("    {:<8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>8} {:>8} {:>8}\n", "motor", "base rpm", "rpm", "P base W",
-               "P comp W", "P ratio", "P err", "V ratio", "V err");
+    fmt::print("    {:<8} {:>8} {:>8} {:>10} {:>10} {:>8} {:>15} {:>8} {:>15}\n", "motor", "base rpm", "rpm",
+               "P base W", "P comp W", "P ratio", "P err", "V ratio", "V err");
     for (const auto& r : e["rows"]) {
       // Velocity belongs to the craft: per-motor rows leave it blank.
       const double vr = number_or_nan(r, "velocity_ratio"), ve = number_or_nan(r, "velocity_error");
-      fmt::print("    {:<8} {:>8.4g} {:>8.4g} {:>10.4g} {:>10.4g} {:>8.4g} {:>7.1f}% {:>8} {:>8}{}\n",
+      fmt::print("    {:<8} {:>8.4g} {:>8.4g} {:>10.4g} {:>10.4g} {:>8.4g} {:>15} {:>8} {:>15}{}\n",
                  r["motor"].get<std::string>(), number_or_nan(r, "base_rpm"), number_or_nan(r, "companion_rpm"),
                  number_or_nan(r, "base_power_W"), number_or_nan(r, "companion_power_W"),
-                 number_or_nan(r, "power_ratio"), 100 * number_or_nan(r, "power_error"),
-                 std::isfinite(vr) ? fmt::format("{:.4g}", vr) : "", std::isfinite(ve) ? fmt::format("{:.1f}%", 100 * ve) : "",
+                 number_or_nan(r, "power_ratio"), error_cell(r, "power_error"),
+                 std::isfinite(vr) ? fmt::format("{:.4g}", vr) : "",
+                 std::isfinite(ve) ? error_cell(r, "velocity_error") : "",
                  r["extrapolated"].get<bool>() ? "  (extrapolated)" : "");
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
@@ -160,6 +180,7 @@ int study(const StudyArgs& a) {
   o.run.rebuild_bed = a.rebuild_bed;
   o.run.quiet = a.quiet;
   o.run_figures = !a.no_run_figures;
+  o.replicates = a.replicates;
   if (a.dry_run) {
     print_plan(s, plan_study(s, o));
     return 0;
@@ -194,6 +215,10 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
                   "simulated time of each Earth run in s (default: [simulation] duration; scaled with gravity when "
                   "[study] scale_time_with_gravity = true)")
       ->check(CLI::PositiveNumber);
+  sub->add_option("--replicates", a->replicates,
+                  "runs per design, gravity and speed, replicate r on beds settled with [bed] seed + r (default: "
+                  "[study] replicates, 1); comparisons use the means, with the errors' standard errors")
+      ->check(CLI::Range(1, 100));
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines");
   sub->add_flag("--restart", a->restart, "continue each run that has a checkpoint in its folder (others start afresh)");
   sub->add_flag("--rebuild-bed", a->rebuild_bed, "build each gravity's bed again (before its first run)");

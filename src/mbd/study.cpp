@@ -29,6 +29,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
+constexpr long long kMaxReplicates = 100;
+
 bool same_gravity(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
 bool is_earth(double g) { return same_gravity(g, kStudyEarthGravity); }
 
@@ -154,6 +156,8 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
     cells.push_back(ok ? (v.value("steady", false) ? "1" : "0") : "");
     cells.push_back(number_cell(number_at(run, "simulated_s")));
     cells.push_back(number_cell(number_at(run, "wall_seconds")));
+    cells.push_back(number_cell(number_at(run, "replicate")));
+    cells.push_back(number_cell(number_at(run, "bed_seed")));
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -182,6 +186,12 @@ std::string comparison_table(const nlohmann::json& comparison) {
       }
       cells.push_back(r["extrapolated"].get<bool>() ? "1" : "0");
       cells.push_back(r["steady"].get<bool>() ? "1" : "0");
+      cells.push_back(fmt::format("{}", r.value("replicates", std::size_t{1})));
+      for (const char* key : {"earth_power_W_sd", "simulated_power_W_sd", "power_error_sd", "power_error_sem",
+                              "earth_velocity_m_s_sd", "simulated_velocity_m_s_sd", "velocity_error_sd",
+                              "velocity_error_sem"}) {
+        cells.push_back(number_cell(number_at(r, key)));
+      }
       text += fmt::format("{}\n", fmt::join(cells, ","));
     }
   }
@@ -217,7 +227,7 @@ std::vector<StudyPoint> finished_points(const nlohmann::json& runs) {
     const auto& v = run["vehicle"];
     StudyPoint p{run["design"].get<std::string>(), run["gravity"].get<std::string>(),
                  run["gravity_m_s2"].get<double>(), run["rpm"].get<double>(), number_at(v, "total_power_W"),
-                 number_at(v, "velocity_m_s"), v.value("steady", false), {}};
+                 number_at(v, "velocity_m_s"), v.value("steady", false), {}, run.value("replicate", std::size_t{0})};
     for (const auto& m : v.value("motors", nlohmann::json::array())) p.motor_power_W.push_back(number_at(m, "power_W"));
     points.push_back(p);
   }
@@ -250,6 +260,109 @@ std::vector<StudyPoint> points_of(const std::vector<StudyPoint>& points, const s
     if (p.design == design && same_gravity(p.gravity, gravity)) out.push_back(p);
   }
   return out;
+}
+
+std::set<std::size_t> replicates_of(const std::vector<StudyPoint>& points) {
+  std::set<std::size_t> r;
+  for (const auto& p : points) r.insert(p.replicate);
+  return r;
+}
+
+std::vector<StudyPoint> replicate_points(const std::vector<StudyPoint>& points, std::size_t replicate) {
+  std::vector<StudyPoint> out;
+  std::copy_if(points.begin(), points.end(), std::back_inserter(out),
+               [&](const StudyPoint& p) { return p.replicate == replicate; });
+  return out;
+}
+
+// One point per design, gravity and speed: the means of its replicates' power, velocity and
+// motor powers, steady when all of them are.
+std::vector<StudyPoint> replicate_means(const std::vector<StudyPoint>& points) {
+  std::vector<StudyPoint> means;
+  std::vector<std::size_t> count;
+  for (const auto& p : points) {
+    const auto it = std::find_if(means.begin(), means.end(), [&](const StudyPoint& m) {
+      return m.design == p.design && same_gravity(m.gravity, p.gravity) && m.rpm == p.rpm;
+    });
+    if (it == means.end()) {
+      means.push_back(p);
+      means.back().replicate = 0;
+      count.push_back(1);
+      continue;
+    }
+    it->power_W += p.power_W;
+    it->velocity_m_s += p.velocity_m_s;
+    it->steady = it->steady && p.steady;
+    if (it->motor_power_W.size() < p.motor_power_W.size()) it->motor_power_W.resize(p.motor_power_W.size(), 0.0);
+    for (std::size_t i = 0; i < p.motor_power_W.size(); ++i) it->motor_power_W[i] += p.motor_power_W[i];
+    ++count[static_cast<std::size_t>(it - means.begin())];
+  }
+  for (std::size_t k = 0; k < means.size(); ++k) {
+    const double n = static_cast<double>(count[k]);
+    means[k].power_W /= n;
+    means[k].velocity_m_s /= n;
+    for (double& m : means[k].motor_power_W) m /= n;
+  }
+  return means;
+}
+
+// Gives the rows of `means` (the comparison of the replicates' means) the scatter of the same
+// rows in `each` (one comparison per replicate): entries match by `entry_keys`, rows by position
+// and `row_keys`. Adds "replicates" (how many replicate rows were found), <value>_sd (sample sd
+// over them, from two) and power_error_sem / velocity_error_sem (sd / sqrt(n)).
+void add_replicate_spread(nlohmann::json& means, const std::vector<nlohmann::json>& each,
+                          const std::vector<const char*>& entry_keys, const std::vector<const char*>& row_keys,
+                          const std::vector<const char*>& values) {
+  const auto same = [](const nlohmann::json& a, const nlohmann::json& b, const std::vector<const char*>& keys) {
+    for (const char* k : keys) {
+      if (a.contains(k) != b.contains(k)) return false;
+      if (!a.contains(k)) continue;
+      if (a[k].is_number() && b[k].is_number()) {
+        if (std::abs(a[k].get<double>() - b[k].get<double>()) > 1e-9 * std::abs(a[k].get<double>())) return false;
+      } else if (a[k] != b[k]) {
+        return false;
+      }
+    }
+    return true;
+  };
+  for (auto& e : means["entries"]) {
+    if (!e.contains("rows") || e["rows"].empty()) continue;
+    std::vector<const nlohmann::json*> found;  // the same entry's rows in each replicate
+    for (const auto& c : each) {
+      for (const auto& o : c["entries"]) {
+        if (same(e, o, entry_keys) && o.contains("rows") && o["rows"].size() == e["rows"].size() &&
+            o.value("method", "") == e.value("method", "")) {
+          found.push_back(&o["rows"]);
+          break;
+        }
+      }
+    }
+    for (std::size_t i = 0; i < e["rows"].size(); ++i) {
+      nlohmann::json& row = e["rows"][i];
+      std::vector<const nlohmann::json*> rows;
+      for (const nlohmann::json* f : found) {
+        if (same(row, (*f)[i], row_keys)) rows.push_back(&(*f)[i]);
+      }
+      row["replicates"] = rows.size();
+      for (const char* key : values) {
+        std::vector<double> x;
+        for (const nlohmann::json* r : rows) {
+          const double v = number_at(*r, key);
+          if (std::isfinite(v)) x.push_back(v);
+        }
+        if (x.size() < 2) continue;
+        double mean = 0, ss = 0;
+        for (double v : x) mean += v;
+        mean /= static_cast<double>(x.size());
+        for (double v : x) ss += (v - mean) * (v - mean);
+        const double sd = std::sqrt(ss / static_cast<double>(x.size() - 1));
+        row[std::string(key) + "_sd"] = sd;
+        if (std::string(key).ends_with("_error")) {
+          row[std::string(key) + "_sem"] = sd / std::sqrt(static_cast<double>(x.size()));
+        }
+      }
+    }
+  }
 }
 
 }  // namespace
@@ -310,6 +423,12 @@ StudySpec read_study_spec(const ConfigTable& t, const std::string& config_dir, d
     s.designs.push_back(fs::absolute(p).lexically_normal().string());
   }
   s.per_design_rpm = t.get_bool("per_design_rpm", false);
+  const long long replicates = t.get_int("replicates", 1);
+  if (replicates < 1 || replicates > kMaxReplicates) {
+    t.fail("replicates", fmt::format("must be in [1, {}] (runs per design, gravity and speed, each on a bed of its own "
+                                     "seed)", kMaxReplicates));
+  }
+  s.replicates = static_cast<int>(replicates);
   for (const ConfigTable& pt : t.table_array("pairs")) {
     StudySpec::Pair pair{pt.require_string("base"), pt.require_string("companion"), pt.where("companion")};
     if (pair.base == pair.companion) pt.fail("companion", fmt::format("'{}' is the base itself", pair.base));
@@ -376,9 +495,15 @@ Study load_study(const std::string& config_path, const std::string& output_overr
 }
 
 std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravity) {
+  return study_bed_file(design, gravity, design.setup.bed.seed);
+}
+
+std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravity, std::uint64_t bed_seed) {
   const fs::path own = design.setup.bed.file;
-  if (same_gravity(design.setup.model.settings.gravity.norm(), gravity.magnitude)) return own.string();
-  return (own.parent_path() / (own.stem().string() + "_" + gravity.label + own.extension().string())).string();
+  std::string stem = own.stem().string();
+  if (!same_gravity(design.setup.model.settings.gravity.norm(), gravity.magnitude)) stem += "_" + gravity.label;
+  if (bed_seed != design.setup.bed.seed) stem += fmt::format("_seed{}", bed_seed);
+  return (own.parent_path() / (stem + own.extension().string())).string();
 }
 
 StudyPlan plan_study(const Study& study, const StudyOptions& options) {
@@ -400,35 +525,47 @@ StudyPlan plan_study(const Study& study, const StudyOptions& options) {
     throw Error(fmt::format("{}: {}", study.config_path, problem));
   }
   const auto& spec = study.spec;
-  for (std::size_t d = 0; d < study.designs.size(); ++d) {
-    const StudyDesign& design = study.designs[d];
-    const double earth_duration = options.run.duration_override >= 0 ? options.run.duration_override
-                                                                      : design.setup.duration;
-    if (!(earth_duration > 0)) {
-      throw Error(fmt::format("{}: the runs have no duration: set [simulation] duration or --duration",
-                              design.setup.config_path));
-    }
-    for (std::size_t g = 0; g < plan.gravities.size(); ++g) {
-      const StudyGravity& gravity = plan.gravities[g];
-      const double speed_factor = spec.scale_speed_with_gravity ? std::sqrt(gravity.magnitude / kStudyEarthGravity) : 1;
-      const double time_factor = spec.scale_time_with_gravity ? std::sqrt(kStudyEarthGravity / gravity.magnitude) : 1;
-      const std::vector<double>& earth_rpm = plan.design_rpm[d];
-      std::vector<double> speeds;
-      for (double rpm : earth_rpm) speeds.push_back(rpm * speed_factor);
-      if (const std::string problem = speed_problem(speeds); !problem.empty()) {
-        throw Error(fmt::format("{}: {} at {}: {}", study.config_path, design.name, gravity.label, problem));
+  const int replicates = options.replicates > 0 ? options.replicates : spec.replicates;
+  if (replicates < 1 || replicates > kMaxReplicates) {
+    throw Error(fmt::format("{}: {} replicates: give 1 to {}", study.config_path, replicates, kMaxReplicates));
+  }
+  plan.replicates = static_cast<std::size_t>(replicates);
+  for (std::size_t rep = 0; rep < plan.replicates; ++rep) {
+    for (std::size_t d = 0; d < study.designs.size(); ++d) {
+      const StudyDesign& design = study.designs[d];
+      const double earth_duration = options.run.duration_override >= 0 ? options.run.duration_override
+                                                                        : design.setup.duration;
+      if (!(earth_duration > 0)) {
+        throw Error(fmt::format("{}: the runs have no duration: set [simulation] duration or --duration",
+                                design.setup.config_path));
       }
-      for (std::size_t i = 0; i < speeds.size(); ++i) {
-        StudyRun run;
-        run.design = d;
-        run.gravity = g;
-        run.earth_rpm = earth_rpm[i];
-        run.rpm = speeds[i];
-        run.time_factor = time_factor;
-        run.duration = earth_duration * time_factor;
-        run.folder = (fs::path(study.output) / design.name / gravity.label / sweep_run_folder(run.rpm)).string();
-        run.bed_file = study_bed_file(design, gravity);
-        plan.runs.push_back(run);
+      for (std::size_t g = 0; g < plan.gravities.size(); ++g) {
+        const StudyGravity& gravity = plan.gravities[g];
+        const double ratio = gravity.magnitude / kStudyEarthGravity;
+        const double speed_factor = spec.scale_speed_with_gravity ? std::sqrt(ratio) : 1;
+        const double time_factor = spec.scale_time_with_gravity ? std::sqrt(1 / ratio) : 1;
+        const std::vector<double>& earth_rpm = plan.design_rpm[d];
+        std::vector<double> speeds;
+        for (double rpm : earth_rpm) speeds.push_back(rpm * speed_factor);
+        if (const std::string problem = speed_problem(speeds); !problem.empty()) {
+          throw Error(fmt::format("{}: {} at {}: {}", study.config_path, design.name, gravity.label, problem));
+        }
+        for (std::size_t i = 0; i < speeds.size(); ++i) {
+          StudyRun run;
+          run.design = d;
+          run.gravity = g;
+          run.earth_rpm = earth_rpm[i];
+          run.rpm = speeds[i];
+          run.time_factor = time_factor;
+          run.duration = earth_duration * time_factor;
+          run.replicate = rep;
+          run.bed_seed = design.setup.bed.seed + rep;
+          fs::path folder = fs::path(study.output) / design.name / gravity.label / sweep_run_folder(run.rpm);
+          if (plan.replicates > 1) folder /= fmt::format("seed_{}", run.bed_seed);
+          run.folder = folder.string();
+          run.bed_file = study_bed_file(design, gravity, run.bed_seed);
+          plan.runs.push_back(run);
+        }
       }
     }
   }
@@ -445,6 +582,7 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
   // The bed is settled under this gravity: its rest criterion follows sqrt(g d) unless the
   // config fixed it, and a weaker pull gets the same dimensionless time to fall and settle.
   s.bed.file = run.bed_file;
+  s.bed.seed = run.bed_seed;
   if (!design.settle_speed_given) s.bed.settle_speed = default_settle_speed(gravity.magnitude, s.medium.mean_size);
   if (own_g > 0 && gravity.magnitude < own_g) s.bed.settle_time_max *= std::sqrt(own_g / gravity.magnitude);
   s.output.directory = run.folder;
@@ -453,6 +591,7 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
   // of the config must not continue it, so its hash says so.
   s.config_hash = fmt::format("{}+study:g={},rpm={},time_factor={}", design.setup.config_hash, gravity.magnitude,
                               run.rpm, run.time_factor);
+  if (run.bed_seed != design.setup.bed.seed) s.config_hash += fmt::format(",bed_seed={}", run.bed_seed);
   for (MotorSpec& m : in.vehicle.motors) {
     m.rpm = m.rpm == 0 ? 0.0 : std::copysign(run.rpm, m.rpm);
     m.ramp_time *= run.time_factor;
@@ -469,7 +608,7 @@ std::vector<std::string> study_columns(std::size_t motors) {
                                 "slip",       "lateral_velocity_m_s", "sinkage_m",      "power_W"};
   for (std::size_t i = 0; i < motors; ++i) c.push_back(fmt::format("motor{}_power_W", i + 1));
   for (std::size_t i = 0; i < motors; ++i) c.push_back(fmt::format("motor{}_torque_N_m", i + 1));
-  c.insert(c.end(), {"steady", "simulated_s", "wall_s"});
+  c.insert(c.end(), {"steady", "simulated_s", "wall_s", "replicate", "bed_seed"});
   return c;
 }
 
@@ -478,14 +617,20 @@ const std::vector<std::string>& scaling_comparison_columns() {
       "design",           "gravity",         "gravity_m_s2",        "law",
       "earth_rpm",        "rpm",             "earth_power_W",       "predicted_power_W",
       "simulated_power_W", "power_error",    "earth_velocity_m_s",  "predicted_velocity_m_s",
-      "simulated_velocity_m_s", "velocity_error", "extrapolated",   "steady"};
+      "simulated_velocity_m_s", "velocity_error", "extrapolated",   "steady",
+      "replicates",       "earth_power_W_sd", "simulated_power_W_sd", "power_error_sd",
+      "power_error_sem",  "earth_velocity_m_s_sd", "simulated_velocity_m_s_sd", "velocity_error_sd",
+      "velocity_error_sem"};
   return columns;
 }
 
-nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
-                                        const std::vector<StudyGravity>& gravities,
-                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
-                                        const std::vector<std::vector<double>>& design_rpm) {
+namespace {
+
+// The gravity-variant comparison of one set of points (one replicate, or the replicates' means).
+nlohmann::json scaling_comparison_of(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
+                                     const std::vector<StudyGravity>& gravities,
+                                     const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
+                                     const std::vector<std::vector<double>>& design_rpm) {
   nlohmann::json out{{"entries", nlohmann::json::array()}, {"notes", nlohmann::json::array()}};
   const bool earth_planned =
       std::any_of(gravities.begin(), gravities.end(), [](const StudyGravity& g) { return is_earth(g.magnitude); });
@@ -574,19 +719,44 @@ nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, c
   return out;
 }
 
+}  // namespace
+
+nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
+                                        const std::vector<StudyGravity>& gravities,
+                                        const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
+                                        const std::vector<std::vector<double>>& design_rpm) {
+  const std::set<std::size_t> replicates = replicates_of(points);
+  if (replicates.size() <= 1) return scaling_comparison_of(points, earth_rpm, gravities, designs, design_rpm);
+  nlohmann::json out = scaling_comparison_of(replicate_means(points), earth_rpm, gravities, designs, design_rpm);
+  std::vector<nlohmann::json> each;
+  for (std::size_t r : replicates) {
+    each.push_back(scaling_comparison_of(replicate_points(points, r), earth_rpm, gravities, designs, design_rpm));
+  }
+  add_replicate_spread(out, each, {"design", "gravity"}, {"rpm"},
+                       {"earth_power_W", "predicted_power_W", "simulated_power_W", "power_error", "earth_velocity_m_s",
+                        "predicted_velocity_m_s", "simulated_velocity_m_s", "velocity_error"});
+  out["replicates"] = replicates.size();
+  return out;
+}
+
 const std::vector<std::string>& design_comparison_columns() {
   static const std::vector<std::string> columns = {
       "base",          "companion",         "gravity",          "gravity_m_s2",      "law",
       "size_scalar",   "mass_scalar",       "motor",            "base_motor",        "companion_motor",
       "base_rpm",      "companion_rpm",     "base_power_W",     "companion_power_W", "power_ratio",
       "law_power_ratio", "power_error",     "base_velocity_m_s", "companion_velocity_m_s", "velocity_ratio",
-      "law_velocity_ratio", "velocity_error", "extrapolated",   "steady"};
+      "law_velocity_ratio", "velocity_error", "extrapolated",   "steady",
+      "replicates",    "base_power_W_sd",   "companion_power_W_sd", "power_error_sd", "power_error_sem",
+      "base_velocity_m_s_sd", "companion_velocity_m_s_sd", "velocity_error_sd", "velocity_error_sem"};
   return columns;
 }
 
-nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
-                                       const std::vector<StudyPairDesign>& designs,
-                                       const std::vector<StudySpec::Pair>& pairs) {
+namespace {
+
+// The design-to-design comparison of one set of points (one replicate, or the replicates' means).
+nlohmann::json design_comparison_of(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
+                                    const std::vector<StudyPairDesign>& designs,
+                                    const std::vector<StudySpec::Pair>& pairs) {
   nlohmann::json out{{"entries", nlohmann::json::array()}};
   const auto find = [&](const std::string& name) -> const StudyPairDesign* {
     for (const auto& d : designs) {
@@ -676,6 +846,25 @@ nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, co
   return out;
 }
 
+}  // namespace
+
+nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
+                                       const std::vector<StudyPairDesign>& designs,
+                                       const std::vector<StudySpec::Pair>& pairs) {
+  const std::set<std::size_t> replicates = replicates_of(points);
+  if (replicates.size() <= 1) return design_comparison_of(points, gravities, designs, pairs);
+  nlohmann::json out = design_comparison_of(replicate_means(points), gravities, designs, pairs);
+  std::vector<nlohmann::json> each;
+  for (std::size_t r : replicates) {
+    each.push_back(design_comparison_of(replicate_points(points, r), gravities, designs, pairs));
+  }
+  add_replicate_spread(out, each, {"base", "companion", "gravity"}, {"motor", "companion_rpm"},
+                       {"base_power_W", "companion_power_W", "power_ratio", "power_error", "base_velocity_m_s",
+                        "companion_velocity_m_s", "velocity_ratio", "velocity_error"});
+  out["replicates"] = replicates.size();
+  return out;
+}
+
 namespace {
 
 std::string design_comparison_table(const nlohmann::json& comparison) {
@@ -709,6 +898,12 @@ std::string design_comparison_table(const nlohmann::json& comparison) {
       }
       cells.push_back(r["extrapolated"].get<bool>() ? "1" : "0");
       cells.push_back(r["steady"].get<bool>() ? "1" : "0");
+      cells.push_back(fmt::format("{}", r.value("replicates", std::size_t{1})));
+      for (const char* key : {"base_power_W_sd", "companion_power_W_sd", "power_error_sd", "power_error_sem",
+                              "base_velocity_m_s_sd", "companion_velocity_m_s_sd", "velocity_error_sd",
+                              "velocity_error_sem"}) {
+        cells.push_back(number_cell(number_at(r, key)));
+      }
       text += fmt::format("{}\n", fmt::join(cells, ","));
     }
   }
@@ -755,7 +950,10 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
     if (!d.law_note.empty()) dj["law_note"] = d.law_note;
     nlohmann::json beds = nlohmann::json::object();
     for (const auto& g : plan.gravities) beds[g.label] = study_bed_file(d, g);
-    dj["bed_files"] = beds;
+    dj["bed_files"] = beds;  // replicate 0's; each run names its own
+    std::vector<std::uint64_t> seeds;
+    for (std::size_t r = 0; r < plan.replicates; ++r) seeds.push_back(d.setup.bed.seed + r);
+    dj["bed_seeds"] = seeds;
     dj["earth_rpm"] = plan.design_rpm[designs.size()];
     designs.push_back(dj);
     kinds.emplace_back(d.name, d.law_kind);
@@ -768,6 +966,7 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
                         {"output", root.string()},
                         {"earth_rpm", plan.rpm},
                         {"per_design_rpm", study.spec.per_design_rpm},
+                        {"replicates", plan.replicates},
                         {"gravities", gravities},
                         {"earth_gravity_m_s2", kStudyEarthGravity},
                         {"scale_speed_with_gravity", study.spec.scale_speed_with_gravity},
@@ -790,13 +989,16 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
     ro.rebuild_bed = options.run.rebuild_bed && rebuilt_beds.insert(run.bed_file).second;
     ro.restart = options.run.restart && fs::exists(fs::path(run.folder) / "checkpoint.ckpt");
     if (!ro.quiet) {
-      std::fprintf(stderr, "study: run %zu of %zu, %s at %s (%g m/s^2), %g rpm -> %s%s\n", i + 1, plan.runs.size(),
-                   design.name.c_str(), gravity.label.c_str(), gravity.magnitude, run.rpm, run.folder.c_str(),
-                   ro.restart ? " (restart)" : "");
+      const std::string seed =
+          plan.replicates > 1 ? fmt::format(", bed seed {} (replicate {})", run.bed_seed, run.replicate + 1) : "";
+      std::fprintf(stderr, "study: run %zu of %zu, %s at %s (%g m/s^2), %g rpm%s -> %s%s\n", i + 1, plan.runs.size(),
+                   design.name.c_str(), gravity.label.c_str(), gravity.magnitude, run.rpm, seed.c_str(),
+                   run.folder.c_str(), ro.restart ? " (restart)" : "");
     }
     nlohmann::json entry{{"design", design.name},   {"gravity", gravity.label},   {"gravity_m_s2", gravity.magnitude},
                          {"earth_rpm", run.earth_rpm}, {"rpm", run.rpm},           {"duration_s", run.duration},
-                         {"time_factor", run.time_factor}, {"folder", run.folder}, {"bed_file", run.bed_file}};
+                         {"time_factor", run.time_factor}, {"folder", run.folder}, {"bed_file", run.bed_file},
+                         {"replicate", run.replicate}, {"bed_seed", run.bed_seed}};
     try {
       StudyRunInputs in = study_run_inputs(design, gravity, run);
       std::vector<double> motor_rpm;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <variant>
@@ -51,6 +52,10 @@ struct StudySpec {
     std::string where;  // file:line of the entry, for messages
   };
   std::vector<Pair> pairs;
+  // Runs per design, gravity and speed, each on its own bed: replicate r settles its beds with
+  // [bed] seed + r (replicate 0 is the config's own bed). The comparisons use the replicates'
+  // means and give their scatter (sd) and the errors' standard errors beside them.
+  int replicates = 1;
 };
 
 // Reads [study]; every key is checked (errors name file, line and key). Relative design paths
@@ -92,6 +97,7 @@ struct StudyOptions {
   // Each run's time-series figure (vehicle_series.png/.svg in its folder; matplotlib, about a
   // second or two per run).
   bool run_figures = true;
+  int replicates = 0;  // > 0: replaces [study] replicates
 };
 
 // One run of the study.
@@ -103,19 +109,26 @@ struct StudyRun {
   double time_factor = 1;               // sqrt(g_earth / g) when time scales, else 1
   std::string folder;                   // <output>/<design>/<gravity>/rpm_<rpm>
   std::string bed_file;                 // settled under this gravity
+  std::size_t replicate = 0;            // 0 .. replicates - 1
+  std::uint64_t bed_seed = 0;           // [bed] seed of its bed: the config's + replicate
 };
 struct StudyPlan {
   std::vector<double> rpm;                      // the config's own Earth speeds
   std::vector<std::vector<double>> design_rpm;  // each design's Earth speeds (all `rpm` unless per_design_rpm)
   std::vector<StudyGravity> gravities;
-  std::vector<StudyRun> runs;  // design by design, gravity by gravity, speed by speed
+  std::size_t replicates = 1;
+  // Replicate by replicate (a study cut short has whole replicates), then design by design,
+  // gravity by gravity, speed by speed.
+  std::vector<StudyRun> runs;
 };
 // Throws helica::Error for an empty or invalid speed or gravity list (duplicates, speeds <= 0).
 StudyPlan plan_study(const Study& study, const StudyOptions& options);
 
 // The bed file of `design` under `gravity`: the config's own when that is the config's
-// gravity, else "<stem>_<label><ext>" beside it.
+// gravity, else "<stem>_<label><ext>" beside it; a bed seed other than the config's adds
+// "_seed<seed>" to the stem (replicates).
 std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravity);
+std::string study_bed_file(const StudyDesign& design, const StudyGravity& gravity, std::uint64_t bed_seed);
 
 // The setup and vehicle of one planned run: gravity (along the config's direction), bed file
 // and settling, motor speeds (each keeping its config sign), output folder, time scaling.
@@ -128,7 +141,7 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
 // Columns of study.csv when the designs have at most `motors` motors: design, gravity,
 // gravity_m_s2, earth_rpm, rpm, status, velocity_m_s, no_slip_velocity_m_s, slip,
 // lateral_velocity_m_s, sinkage_m, power_W, motor<i>_power_W, motor<i>_torque_N_m, steady,
-// simulated_s, wall_s.
+// simulated_s, wall_s, replicate, bed_seed.
 std::vector<std::string> study_columns(std::size_t motors);
 const std::vector<std::string>& scaling_comparison_columns();
 
@@ -142,6 +155,7 @@ struct StudyPoint {
   double velocity_m_s = 0;
   bool steady = false;
   std::vector<double> motor_power_W;  // per motor, [[vehicle.motors]] order
+  std::size_t replicate = 0;          // bed replicate (StudyRun::replicate)
 };
 // Per design: the law of its kind with size and mass unchanged and the gravity scalar
 // g / g_earth (HGSL c, GSL q), applied to the linear fits of its Earth runs against speed at
@@ -154,6 +168,12 @@ struct StudyPoint {
 // "notes": [why nothing is compared, when no gravity or no Earth gravity allows it]}.
 // `design_rpm`, when given, holds each design's own Earth speeds (in `designs` order) in place
 // of `earth_rpm`.
+// Points of several replicates (bed seeds) are compared as the means over the replicates of
+// each design, gravity and speed; then each replicate is compared on its own, and every row of
+// the means' comparison gets "replicates" (how many replicate comparisons gave that row) and
+// the scatter between them: <value>_sd for the Earth, predicted and simulated power and velocity
+// and the errors (sample sd), and power_error_sem / velocity_error_sem = error sd / sqrt(n),
+// the standard error of the means' error.
 nlohmann::json study_scaling_comparison(const std::vector<StudyPoint>& points, const std::vector<double>& earth_rpm,
                                         const std::vector<StudyGravity>& gravities,
                                         const std::vector<std::pair<std::string, scaling::VehicleKind>>& designs,
@@ -176,6 +196,7 @@ struct StudyPairDesign {
 // error (ratio - law ratio) / law ratio. With fewer than two speeds of either design, run against
 // run at the law's speed (within 2 %, "method": "matched runs"). Pairs that cannot be compared
 // (kinds differ, no runs, no matching run) get a "note". Returns {"entries": [...]}.
+// Replicates as in study_scaling_comparison (sd of base, companion, ratio and error values).
 nlohmann::json study_design_comparison(const std::vector<StudyPoint>& points, const std::vector<StudyGravity>& gravities,
                                        const std::vector<StudyPairDesign>& designs,
                                        const std::vector<StudySpec::Pair>& pairs);

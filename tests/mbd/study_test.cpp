@@ -10,6 +10,8 @@
 #include <set>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "core/error.hpp"
 #include "core/types.hpp"
 #include "dem/checkpoint.hpp"
@@ -580,6 +582,203 @@ companion = "big"
   without = without.substr(0, without.find("[[study.pairs]]"));
   e = error_of(dir, without);
   EXPECT_NE(e.find("per_design_rpm = true, but design"), std::string::npos) << e;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Replicates: runs on beds of other seeds, compared as means with their scatter.
+
+// law_points of each replicate r with the lunar power factor moon_power[r] and the Earth power
+// factor earth_power[r] (one speed list for all).
+std::vector<StudyPoint> replicate_law_points(const std::vector<double>& earth_rpm, const std::vector<double>& moon_power,
+                                             const std::vector<double>& earth_power) {
+  std::vector<StudyPoint> out;
+  for (std::size_t r = 0; r < moon_power.size(); ++r) {
+    for (StudyPoint p : law_points(earth_rpm, moon_power[r], 1.0)) {
+      if (p.gravity_label == "earth") p.power_W *= earth_power[r];
+      p.replicate = r;
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+double sample_sd(const std::vector<double>& x) {
+  double m = 0, ss = 0;
+  for (double v : x) m += v;
+  m /= static_cast<double>(x.size());
+  for (double v : x) ss += (v - m) * (v - m);
+  return std::sqrt(ss / static_cast<double>(x.size() - 1));
+}
+
+TEST(StudyReplicates, TheMeansAreComparedWithTheScatterBeside) {
+  const std::vector<std::pair<std::string, scaling::VehicleKind>> craft = {{"craft", scaling::VehicleKind::screw}};
+  for (const std::vector<double> rpm : {std::vector<double>{30, 75}, std::vector<double>{30}}) {
+    // Lunar power 0, 10 and 20 % above the law on three beds, Earth the same on all: the means
+    // miss by 10 %, the single replicates by 0 / 10 / 20 % (sd 0.1, standard error 0.1 / sqrt 3).
+    nlohmann::json c = study_scaling_comparison(replicate_law_points(rpm, {1.0, 1.1, 1.2}, {1, 1, 1}), rpm, kEarthMoon,
+                                                craft);
+    EXPECT_EQ(c["replicates"], 3u);
+    const auto& e = c["entries"][0];
+    EXPECT_EQ(e["method"], rpm.size() > 1 ? "linear fits" : "matched runs");
+    ASSERT_EQ(e["rows"].size(), rpm.size());
+    for (const auto& r : e["rows"]) {
+      EXPECT_EQ(r["replicates"], 3u);
+      EXPECT_NEAR(r["power_error"].get<double>(), 0.1, 1e-12);
+      EXPECT_NEAR(r["power_error_sd"].get<double>(), 0.1, 1e-12);
+      EXPECT_NEAR(r["power_error_sem"].get<double>(), 0.1 / std::sqrt(3.0), 1e-12);
+      EXPECT_NEAR(r["earth_power_W_sd"].get<double>(), 0.0, 1e-15);
+      EXPECT_NEAR(r["simulated_power_W_sd"].get<double>(), 0.1 * r["predicted_power_W"].get<double>(), 1e-12);
+      EXPECT_NEAR(r["velocity_error"].get<double>(), 0.0, 1e-12);
+      EXPECT_NEAR(r["velocity_error_sd"].get<double>(), 0.0, 1e-12);
+    }
+    // Earth power 10 % low and high on two of the beds, the Moon on the law of the mean Earth
+    // power: the means agree (error 0), each replicate misses by 1 / e - 1.
+    c = study_scaling_comparison(replicate_law_points(rpm, {1, 1, 1}, {0.9, 1.0, 1.1}), rpm, kEarthMoon, craft);
+    for (const auto& r : c["entries"][0]["rows"]) {
+      EXPECT_NEAR(r["power_error"].get<double>(), 0.0, 1e-12);
+      const double sd = sample_sd({1 / 0.9 - 1, 0.0, 1 / 1.1 - 1});
+      EXPECT_NEAR(r["power_error_sd"].get<double>(), sd, 1e-12);
+      EXPECT_NEAR(r["power_error_sem"].get<double>(), sd / std::sqrt(3.0), 1e-12);
+      EXPECT_NEAR(r["earth_power_W_sd"].get<double>(), 0.1 * r["earth_power_W"].get<double>(), 1e-12);
+    }
+  }
+  // A replicate whose lunar runs failed: the means of what finished, its rows from two beds.
+  std::vector<StudyPoint> partial;
+  for (const auto& p : replicate_law_points({30, 75}, {1.0, 1.1, 1.2}, {1, 1, 1})) {
+    if (!(p.replicate == 2 && p.gravity_label == "moon")) partial.push_back(p);
+  }
+  const nlohmann::json c =
+      study_scaling_comparison(partial, {30, 75}, kEarthMoon, {{"craft", scaling::VehicleKind::screw}});
+  for (const auto& r : c["entries"][0]["rows"]) {
+    EXPECT_EQ(r["replicates"], 2u);
+    EXPECT_NEAR(r["power_error"].get<double>(), 0.05, 1e-12);
+    EXPECT_NEAR(r["power_error_sem"].get<double>(), sample_sd({0.0, 0.1}) / std::sqrt(2.0), 1e-12);
+  }
+  // One replicate: no scatter, as before.
+  const nlohmann::json one = study_scaling_comparison(replicate_law_points({30, 75}, {1.1}, {1}), {30, 75}, kEarthMoon,
+                                                      {{"craft", scaling::VehicleKind::screw}});
+  EXPECT_FALSE(one.contains("replicates"));
+  EXPECT_FALSE(one["entries"][0]["rows"][0].contains("power_error_sd"));
+}
+
+TEST(StudyReplicates, DesignPairsAreComparedAsMeansWithTheScatterBeside) {
+  // The companion at the law's power on one bed and 20 % above it on the other.
+  std::vector<StudyPoint> points;
+  for (std::size_t r = 0; r < 2; ++r) {
+    for (StudyPoint p : pairs::points(r == 0 ? 1.0 : 1.2, 1.0)) {
+      p.replicate = r;
+      points.push_back(p);
+    }
+  }
+  const nlohmann::json c = study_design_comparison(points, pairs::kEarth, {pairs::kBase, pairs::kCompanion},
+                                                   {{"gsl1", "gsl2", ""}});
+  EXPECT_EQ(c["replicates"], 2u);
+  const auto& rows = c["entries"][0]["rows"];
+  ASSERT_EQ(rows.size(), 15u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r["replicates"], 2u) << r.dump();
+    EXPECT_NEAR(r["power_error"].get<double>(), 0.1, 1e-9);
+    EXPECT_NEAR(r["power_error_sd"].get<double>(), sample_sd({0.0, 0.2}), 1e-9);
+    EXPECT_NEAR(r["power_error_sem"].get<double>(), 0.1, 1e-9);
+    EXPECT_NEAR(r["base_power_W_sd"].get<double>(), 0.0, 1e-15);
+  }
+}
+
+TEST(StudyReplicates, EachReplicateHasItsOwnSeedBedsAndFolders) {
+  const std::string dir = scratch_dir("replicates_plan");
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config(R"([study]
+rpm = [30, 75]
+gravity = ["earth", "moon"]
+replicates = 3
+)")));
+  EXPECT_EQ(s.spec.replicates, 3);
+  const StudyPlan plan = plan_study(s, {});
+  ASSERT_EQ(plan.replicates, 3u);
+  ASSERT_EQ(plan.runs.size(), 3u * 2u * 2u);
+  std::set<std::string> folders, beds;
+  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+    const StudyRun& r = plan.runs[i];
+    // Replicate by replicate: a study cut short has whole replicates.
+    EXPECT_EQ(r.replicate, i / 4);
+    EXPECT_EQ(r.bed_seed, 5u + r.replicate);  // the tiny bed's seed is 5
+    EXPECT_EQ(fs::path(r.folder).filename(), fmt::format("seed_{}", r.bed_seed));
+    folders.insert(r.folder);
+    beds.insert(r.bed_file);
+    const StudyRunInputs in = study_run_inputs(s.designs[0], plan.gravities[r.gravity], r);
+    EXPECT_EQ(in.setup.bed.seed, r.bed_seed);
+    EXPECT_EQ(in.setup.bed.file, r.bed_file);
+  }
+  EXPECT_EQ(folders.size(), plan.runs.size());
+  EXPECT_EQ(beds.size(), 3u * 2u);  // one per seed and gravity, shared by the speeds
+  // Replicate 0 keeps the config's own beds; the others add their seed to the name.
+  EXPECT_EQ(plan.runs[0].bed_file, s.designs[0].setup.bed.file);
+  EXPECT_EQ(fs::path(plan.runs[2].bed_file).filename(), "bed_moon.ckpt");
+  EXPECT_EQ(fs::path(plan.runs[4].bed_file).filename(), "bed_seed6.ckpt");
+  EXPECT_EQ(fs::path(plan.runs[10].bed_file).filename(), "bed_moon_seed7.ckpt");
+  // Other seeds are other bed inputs (a bed file of one seed is never reused for another), and
+  // the runs' hashes differ (no restart across replicates).
+  const auto inputs = [&](std::size_t i) {
+    return bed_inputs_json(study_run_inputs(s.designs[0], plan.gravities[plan.runs[i].gravity], plan.runs[i]).setup);
+  };
+  EXPECT_NE(inputs(0), inputs(4));
+  EXPECT_EQ(inputs(0), inputs(1));
+  EXPECT_NE(study_run_inputs(s.designs[0], plan.gravities[0], plan.runs[0]).setup.config_hash,
+            study_run_inputs(s.designs[0], plan.gravities[0], plan.runs[4]).setup.config_hash);
+  // --replicates replaces [study]'s; one replicate keeps the old folders.
+  StudyOptions o;
+  o.replicates = 1;
+  const StudyPlan single = plan_study(s, o);
+  ASSERT_EQ(single.runs.size(), 4u);
+  EXPECT_EQ(fs::path(single.runs[0].folder).filename(), "rpm_30");
+  // Out of range.
+  for (const char* bad : {"0", "101", "\"3\"", "2.5"}) {
+    const std::string e = error_of(dir, craft_config(fmt::format("[study]\nrpm = [30]\nreplicates = {}\n", bad)));
+    EXPECT_NE(e.find("key 'replicates'"), std::string::npos) << bad << " -> " << e;
+  }
+}
+
+TEST(StudyReplicates, TinyCraftOnTwoBedSeedsAtEarthAndTheMoon) {
+  const std::string dir = scratch_dir("replicates_run");
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config(R"([study]
+rpm = [30]
+gravity = ["earth", "moon"]
+scale_speed_with_gravity = true
+replicates = 2
+)")));
+  StudyOptions o;
+  o.run.quiet = true;
+  o.run_figures = false;
+  const nlohmann::json result = run_study(s, o);
+  ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+  EXPECT_EQ(result["replicates"], 2u);
+  const auto& runs = result["runs"];
+  ASSERT_EQ(runs.size(), 4u);
+  // The two seeds settle different beds (same inputs but the seed): the grains differ.
+  const CheckpointData a = load_checkpoint(runs[0]["bed_file"].get<std::string>());
+  const CheckpointData b = load_checkpoint(runs[2]["bed_file"].get<std::string>());
+  EXPECT_EQ(runs[2]["bed_seed"], 6u);
+  EXPECT_EQ(nlohmann::json::parse(b.metadata_json)["bed_inputs"]["bed"]["seed"], 6u);
+  ASSERT_GT(a.state.body_count(), 0u);
+  EXPECT_GT((a.state.body_x[0] - b.state.body_x[0]).norm(), 0.0);
+  // study.csv: one row per run with its replicate and seed.
+  const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
+  ASSERT_EQ(table.rows.size(), 4u);
+  const std::size_t seed_column = table.header.size() - 1;
+  EXPECT_EQ(table.header[seed_column], "bed_seed");
+  EXPECT_EQ(table.rows[0].cells[seed_column], "5");
+  EXPECT_EQ(table.rows[3].cells[seed_column], "6");
+  // The comparison of the means, the lunar power mean over both seeds.
+  const auto& e = result["scaling_comparison"]["entries"][0];
+  ASSERT_EQ(e["rows"].size(), 1u) << e.dump(1);
+  const auto& r = e["rows"][0];
+  EXPECT_EQ(r["replicates"], 2u);
+  const double moon_mean =
+      0.5 * (runs[1]["vehicle"]["total_power_W"].get<double>() + runs[3]["vehicle"]["total_power_W"].get<double>());
+  EXPECT_NEAR(r["simulated_power_W"].get<double>(), moon_mean, 1e-12 * std::abs(moon_mean) + 1e-300);
+  EXPECT_TRUE(r.contains("power_error_sem"));
+  const scaling::CsvFile comparison = scaling::read_csv(result["comparison_table"].get<std::string>());
+  EXPECT_EQ(comparison.header, scaling_comparison_columns());
+  ASSERT_EQ(comparison.rows.size(), 1u);
 }
 
 }  // namespace
