@@ -374,6 +374,7 @@ int bench(const BenchArgs& a) {
   std::printf("BENCH-TIMED-RUN-BEGIN\n");
   std::fflush(stdout);
   const double rebuild0 = w.rebuild_wall_seconds();
+  const DemWorld::PhaseSeconds phases0 = w.phase_seconds();
   const std::int64_t mesh_rebuilds0 = w.mesh_only_rebuilds();
   const auto t1 = std::chrono::steady_clock::now();
   w.run(a.steps);
@@ -389,6 +390,16 @@ int bench(const BenchArgs& a) {
   std::printf("kinetic_energy = %.6g J\n", st.kinetic_energy);
   std::printf("rebuild_seconds = %.3f\n", w.rebuild_wall_seconds() - rebuild0);
   std::printf("mesh_only_rebuilds = %ld\n", static_cast<long>(w.mesh_only_rebuilds() - mesh_rebuilds0));
+  // Where the loop's time went (wall seconds); the force chunks' busy times show the balance.
+  const DemWorld::PhaseSeconds& phases = w.phase_seconds();
+  std::printf("drift_seconds = %.3f\nforce_seconds = %.3f\nfinish_seconds = %.3f\n", phases.drift - phases0.drift,
+              phases.forces - phases0.forces, phases.finish - phases0.finish);
+  std::string busy;
+  for (std::size_t c = 0; c < phases.chunk_forces.size(); ++c) {
+    const double before = c < phases0.chunk_forces.size() ? phases0.chunk_forces[c] : 0.0;
+    busy += fmt::format("{}{:.3f}", c ? " " : "", phases.chunk_forces[c] - before);
+  }
+  std::printf("force_chunk_busy_seconds = %s\n", busy.c_str());
   if (a.screw_rpm > 0) {
     std::printf("mesh_triangles = %zu\nmesh_contacts = %ld\nscrew_axis_torque = %.6g N m\n",
                 w.model().mesh_bodies[0].collider->triangle_count(), static_cast<long>(st.mesh_contacts),

@@ -1322,7 +1322,12 @@ void DemWorld::compute_forces(bool kick) {
   const std::size_t chunks = chunk_body_.size() - 1;
   const bool spheres = all_spheres_;
   const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
+  using Clock = std::chrono::steady_clock;
+  const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+  const auto forces_started = Clock::now();
+  if (phase_seconds_.chunk_forces.size() < chunks) phase_seconds_.chunk_forces.resize(chunks, 0.0);
   auto run_chunk = [&](std::size_t c) {
+    const auto chunk_started = Clock::now();
     chunk_scan_[c] = ForceScan{};
     if (spheres) {
       if (rolling) force_chunk<true, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
@@ -1331,9 +1336,12 @@ void DemWorld::compute_forces(bool kick) {
       if (rolling) force_chunk<false, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
       else force_chunk<false, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
     }
+    phase_seconds_.chunk_forces[c] += seconds_since(chunk_started);
   };
+  Clock::time_point finish_started;
   if (team == 1) {
     for (std::size_t c = 0; c < chunks; ++c) run_chunk(c);
+    finish_started = Clock::now();
     for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c, kick);
   } else {
 #pragma omp parallel num_threads(team)
@@ -1343,9 +1351,13 @@ void DemWorld::compute_forces(bool kick) {
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
       for (std::size_t c = t; c < chunks; c += nt) run_chunk(c);
 #pragma omp barrier
+#pragma omp master
+      finish_started = Clock::now();
       for (std::size_t c = t; c < chunks; c += nt) finish_chunk(c, kick);
     }
   }
+  phase_seconds_.forces += std::chrono::duration<double>(finish_started - forces_started).count();
+  phase_seconds_.finish += seconds_since(finish_started);
   ForceScan all;
   for (const ForceScan& s : chunk_scan_) {
     // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
@@ -1614,6 +1626,7 @@ void DemWorld::step() {
   // First half kick and drift, the spheres moved with their bodies, and the largest squared
   // displacement since the last rebuild: one pass, one thread team.
   const Vec3* const ref = st.neighbours.position_at_build.data();
+  const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
   if (all_spheres_) {
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
@@ -1636,6 +1649,7 @@ void DemWorld::step() {
       }
     }
   }
+  phase_seconds_.drift += std::chrono::duration<double>(std::chrono::steady_clock::now() - drift_started).count();
   st.time += model_.settings.time_step;
   ++st.step;
   // Every grain stays within skin/2 of its build position (pairs: relative motion < skin), and

@@ -80,6 +80,15 @@ class DemWorld {
   double rebuild_wall_seconds() const { return rebuild_seconds_; }
   // Rebuilds of the mesh entries alone (the mesh moved, the grains did not): not state.
   std::int64_t mesh_only_rebuilds() const { return mesh_rebuilds_; }
+  // Wall-clock seconds per phase of step() so far, for benchmarks (not state): the drift pass,
+  // the force passes (pairs, walls, meshes; the whole team), within them each force chunk's own
+  // busy time (the rest of the force time on that chunk's thread is waiting at the barrier),
+  // and the closing sums and second kick.
+  struct PhaseSeconds {
+    double drift = 0, forces = 0, finish = 0;
+    std::vector<double> chunk_forces;  // per force chunk (DemSettings::threads of them)
+  };
+  const PhaseSeconds& phase_seconds() const { return phase_seconds_; }
   // Pose and velocities of mesh body b at simulation time t.
   BodyKinematics mesh_body_kinematics(std::size_t b, double t) const;
   // Co-simulation: sets the pose and velocities of coupled mesh body b (MeshBodySpec::coupled)
@@ -193,6 +202,7 @@ class DemWorld {
   std::vector<ContactLoad> mesh_loads_;  // kMeshSlots per entry
   std::vector<MeshBodyLoads> body_loads_;
   double rebuild_seconds_ = 0;
+  PhaseSeconds phase_seconds_;
   std::int64_t mesh_rebuilds_ = 0;
   mutable double max_overlap_seen_ = 0;
   mutable std::uint32_t max_overlap_sphere_ = 0;
