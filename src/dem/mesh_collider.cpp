@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <tuple>
@@ -427,17 +428,16 @@ void MeshCollider::query(const Vec3& centre, double radius, std::vector<MeshCont
   });
 }
 
-void MeshCollider::query(const Vec3& centre, double radius,
-                         const std::vector<std::uint32_t>& cached,
+void MeshCollider::query(const Vec3& centre, double radius, std::span<const std::uint32_t> cached,
                          std::vector<MeshContact>& out) const {
   out.clear();
   if (!(radius > 0)) return;
   const double r2 = radius * radius;
   const Eigen::Vector4d c4(centre.x(), centre.y(), centre.z(), 1.0);
+  // Only the plane is read for most listed triangles (the grid, so candidates(), holds no
+  // zero-area ones): the per-triangle record is touched for those near the plane.
   for (std::uint32_t t : cached) {
-    if (t >= tris_.size())
-      throw Error(fmt::format("mesh collider: cached triangle {} of {}", t, tris_.size()));
-    if (tris_[t].degenerate) continue;
+    assert(t < tris_.size() && !tris_[t].degenerate);
     const double h = planes_[t].dot(c4);
     if (h * h < r2) consider(t, centre, radius, out);
   }

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "core/types.hpp"
@@ -55,14 +56,15 @@ class MeshCollider {
   // All contacts of a sphere (centre in the BODY frame) with the mesh, one per touching region;
   // replaces the contents of `out`. Cost O(triangles near the sphere); thread-safe.
   void query(const Vec3& centre, double radius, std::vector<MeshContact>& out) const;
-  // Triangles whose exact distance to the centre is below `reach` (no de-duplication), in
-  // ascending index order; replaces the contents of `out`. For caching candidate lists.
+  // Triangles of non-zero area whose exact distance to the centre is below `reach`, once each,
+  // in ascending index order; replaces the contents of `out`. For caching candidate lists.
   void candidates(const Vec3& centre, double reach, std::vector<std::uint32_t>& out) const;
   // query() restricted to a cached candidate list: the same contacts as query() as long as
   // `cached` holds every triangle within `radius` of `centre`, e.g. candidates(c0, radius +
   // skin) while the centre, measured in the BODY frame (grain motion and body rotation
   // together), stays within skin of c0. Costs only the narrow phase on the listed triangles.
-  void query(const Vec3& centre, double radius, const std::vector<std::uint32_t>& cached,
+  // `cached` must come from candidates() of this collider (indices valid, no zero-area ones).
+  void query(const Vec3& centre, double radius, std::span<const std::uint32_t> cached,
              std::vector<MeshContact>& out) const;
 
   std::size_t triangle_count() const { return tris_.size(); }

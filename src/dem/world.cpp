@@ -726,7 +726,8 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
   nl.mesh_body.clear();
   nl.mesh_slots.clear();
   nl.mesh_build_time = st.time;
-  mesh_cand_.clear();
+  mesh_cand_start_.assign(1, 0);
+  mesh_cand_tris_.clear();
   if (!model_.mesh_bodies.empty()) {
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
@@ -741,7 +742,8 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
         mb.collider->candidates(c, reach, tris);
         if (tris.empty()) continue;
         nl.mesh_body.push_back(static_cast<std::uint16_t>(b));
-        mesh_cand_.push_back(tris);
+        mesh_cand_tris_.insert(mesh_cand_tris_.end(), tris.begin(), tris.end());
+        mesh_cand_start_.push_back(static_cast<std::uint32_t>(mesh_cand_tris_.size()));
         const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | b;
         auto it = std::lower_bound(saved_mesh.begin(), saved_mesh.end(), key,
                                    [](const SavedMesh& a, std::uint64_t k) { return a.key < k; });
@@ -802,14 +804,18 @@ void DemWorld::build_mesh_candidates() {
   // The same lists rebuild_neighbours() made: from the build positions and body poses.
   const auto& st = state_;
   const auto& nl = st.neighbours;
-  mesh_cand_.assign(nl.mesh_body.size(), {});
+  mesh_cand_start_.assign(1, 0);
+  mesh_cand_tris_.clear();
   if (nl.mesh_body.empty()) return;
   const std::vector<BodyKinematics>& kin = nl.mesh_kinematics_at_build;
+  std::vector<std::uint32_t> tris;
   for (std::size_t s = 0; s < st.sphere_count(); ++s) {
     for (std::uint32_t p = nl.mesh_start[s]; p < nl.mesh_start[s + 1]; ++p) {
       const std::uint16_t b = nl.mesh_body[p];
       model_.mesh_bodies[b].collider->candidates(body_frame(kin[b], nl.position_at_build[s]),
-                                                 st.sphere_radius[s] + model_.settings.skin, mesh_cand_[p]);
+                                                 st.sphere_radius[s] + model_.settings.skin, tris);
+      mesh_cand_tris_.insert(mesh_cand_tris_.end(), tris.begin(), tris.end());
+      mesh_cand_start_.push_back(static_cast<std::uint32_t>(mesh_cand_tris_.size()));
     }
   }
 }
@@ -860,7 +866,10 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
   const std::uint16_t b = nl.mesh_body[p];
   const MeshBodySpec& mb = model_.mesh_bodies[b];
   const BodyKinematics& kin = mesh_kin_[b];
-  mb.collider->query(body_frame(kin, xi), ri, mesh_cand_[p], contacts);
+  mb.collider->query(body_frame(kin, xi), ri,
+                     std::span<const std::uint32_t>(mesh_cand_tris_.data() + mesh_cand_start_[p],
+                                                    mesh_cand_start_[p + 1] - mesh_cand_start_[p]),
+                     contacts);
   MeshContactSlot* slots = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
   std::array<MeshContactSlot, kMeshSlots> old;
   std::copy(slots, slots + kMeshSlots, old.begin());

@@ -196,7 +196,8 @@ class DemWorld {
   // triangles, summed force/torque on the grain, and per contact the load on the body.
   std::vector<BodyKinematics> mesh_kin_;
   std::vector<double> mesh_speed_bound_;  // per body: bound on the surface speed near grains, m/s
-  std::vector<std::vector<std::uint32_t>> mesh_cand_;
+  // Entry p's cached triangles: mesh_cand_tris_[mesh_cand_start_[p] .. mesh_cand_start_[p+1]).
+  std::vector<std::uint32_t> mesh_cand_start_, mesh_cand_tris_;
   std::vector<Vec3> mesh_force_, mesh_torque_;
   std::vector<std::uint32_t> mesh_load_count_;
   std::vector<ContactLoad> mesh_loads_;  // kMeshSlots per entry
