@@ -732,29 +732,62 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
     nl.mesh_kinematics_at_build = kin;
-    std::vector<std::uint32_t> tris;
-    for (std::size_t s = 0; s < ns; ++s) {
-      const double reach = st.sphere_radius[s] + skin;
-      for (std::size_t b = 0; b < kin.size(); ++b) {
-        const MeshBodySpec& mb = model_.mesh_bodies[b];
-        const Vec3 c = body_frame(kin[b], x[s]);
-        if (!within_bound(mb, c, reach)) continue;
-        mb.collider->candidates(c, reach, tris);
-        if (tris.empty()) continue;
-        nl.mesh_body.push_back(static_cast<std::uint16_t>(b));
-        mesh_cand_tris_.insert(mesh_cand_tris_.end(), tris.begin(), tris.end());
-        mesh_cand_start_.push_back(static_cast<std::uint32_t>(mesh_cand_tris_.size()));
-        const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | b;
-        auto it = std::lower_bound(saved_mesh.begin(), saved_mesh.end(), key,
-                                   [](const SavedMesh& a, std::uint64_t k) { return a.key < k; });
-        if (it != saved_mesh.end() && it->key == key) {
-          nl.mesh_slots.insert(nl.mesh_slots.end(), it->slots.begin(), it->slots.end());
-        } else {
-          nl.mesh_slots.resize(nl.mesh_slots.size() + kMeshSlots);
+    // Each thread takes a contiguous sphere range; thread 0 writes the lists themselves, the
+    // others their own, appended after it in range order: the same lists as one thread makes.
+    struct Part {
+      std::vector<std::uint16_t> body;
+      std::vector<std::uint32_t> tris, ends;  // ends: each entry's end in tris
+      std::vector<MeshContactSlot> slots;
+    };
+    const int team = team_size();
+    std::vector<Part> parts(static_cast<std::size_t>(std::max(team, 1)));
+    const long nsl = static_cast<long>(ns);
+    long ranges = 1;
+#pragma omp parallel num_threads(team) if (team > 1)
+    {
+      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+#pragma omp single
+      ranges = nt;
+      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+      Part& part = parts[static_cast<std::size_t>(t)];
+      std::vector<std::uint16_t>& body = t == 0 ? nl.mesh_body : part.body;
+      std::vector<std::uint32_t>& cand = t == 0 ? mesh_cand_tris_ : part.tris;
+      std::vector<std::uint32_t>& ends = t == 0 ? mesh_cand_start_ : part.ends;
+      std::vector<MeshContactSlot>& slots = t == 0 ? nl.mesh_slots : part.slots;
+      std::vector<std::uint32_t> tris;
+      for (long s = first; s < last; ++s) {
+        const double reach = st.sphere_radius[s] + skin;
+        const std::size_t entries_before = body.size();
+        for (std::size_t b = 0; b < kin.size(); ++b) {
+          const MeshBodySpec& mb = model_.mesh_bodies[b];
+          const Vec3 c = body_frame(kin[b], x[s]);
+          if (!within_bound(mb, c, reach)) continue;
+          mb.collider->candidates(c, reach, tris);
+          if (tris.empty()) continue;
+          body.push_back(static_cast<std::uint16_t>(b));
+          cand.insert(cand.end(), tris.begin(), tris.end());
+          ends.push_back(static_cast<std::uint32_t>(cand.size()));
+          const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | b;
+          auto it = std::lower_bound(saved_mesh.begin(), saved_mesh.end(), key,
+                                     [](const SavedMesh& a, std::uint64_t k) { return a.key < k; });
+          if (it != saved_mesh.end() && it->key == key) {
+            slots.insert(slots.end(), it->slots.begin(), it->slots.end());
+          } else {
+            slots.resize(slots.size() + kMeshSlots);
+          }
         }
+        nl.mesh_start[s + 1] = static_cast<std::uint32_t>(body.size() - entries_before);  // counts, summed below
       }
-      nl.mesh_start[s + 1] = static_cast<std::uint32_t>(nl.mesh_body.size());
     }
+    for (long t = 1; t < ranges; ++t) {
+      Part& part = parts[static_cast<std::size_t>(t)];
+      const auto base = static_cast<std::uint32_t>(mesh_cand_tris_.size());
+      nl.mesh_body.insert(nl.mesh_body.end(), part.body.begin(), part.body.end());
+      mesh_cand_tris_.insert(mesh_cand_tris_.end(), part.tris.begin(), part.tris.end());
+      for (std::uint32_t e : part.ends) mesh_cand_start_.push_back(base + e);
+      nl.mesh_slots.insert(nl.mesh_slots.end(), part.slots.begin(), part.slots.end());
+    }
+    for (std::size_t s = 0; s < ns; ++s) nl.mesh_start[s + 1] += nl.mesh_start[s];
   }
 }
 

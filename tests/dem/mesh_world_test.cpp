@@ -184,6 +184,7 @@ TEST(MeshWorld, RollingFrictionShareReportedSeparately) {
 DemWorld grains_on_spinning_plane(int threads) {
   DemModel m = base_model(0.5, 0.05);
   m.settings.threads = threads;
+  m.settings.min_grains_per_thread = 0;  // a real team of two on these few grains
   m.mesh_bodies.push_back(plane_body(30.0, 20, 0.02));
   DemWorld w(m);
   for (int k = 0; k < 12; ++k) {
@@ -224,6 +225,11 @@ TEST(MeshWorld, TwelveGrainsOnOnePlateAgreeForOneAndTwoThreads) {
   DemWorld a = grains_on_spinning_plane(1), b = grains_on_spinning_plane(2);
   a.run(3000);
   b.run(3000);
+  // Both threads' sphere ranges hold mesh entries, so the two-thread build joins two lists.
+  const auto& ms = b.state().neighbours.mesh_start;
+  ASSERT_EQ(ms.size(), 13u);
+  EXPECT_GT(ms[6], 0u);
+  EXPECT_GT(ms[12], ms[6]);
   EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
   EXPECT_EQ(a.body_loads()[0].loads.force_world(), b.body_loads()[0].loads.force_world());
 }
