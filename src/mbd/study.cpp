@@ -1065,13 +1065,24 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
                         const char* pred_velocity, const char* sim_velocity, const std::string& name,
                         const std::string& title) {
     std::vector<scaling::PlotPoint> points;
+    // With replicates, bars of the means' standard errors: sd / sqrt(n) of each value.
+    const auto standard_error = [](const nlohmann::json& r, const char* key) {
+      const double sd = number_at(r, (std::string(key) + "_sd").c_str());
+      const double n = number_at(r, "replicates");
+      return std::isfinite(sd) && n > 1 ? sd / std::sqrt(n) : std::nan("");
+    };
     for (const auto& r : rows) {
       if (r.contains("motor") && r["motor"] != "total") continue;
       const std::string label = fmt::format("{:.3g} rpm", number_at(r, rpm_key));
       const double pp = number_at(r, pred_power), ps = number_at(r, sim_power);
-      if (std::isfinite(pp) && std::isfinite(ps)) points.push_back({"power", "W", label, pp, ps});
+      if (std::isfinite(pp) && std::isfinite(ps)) {
+        points.push_back({"power", "W", label, pp, ps, standard_error(r, pred_power), standard_error(r, sim_power)});
+      }
       const double vp = number_at(r, pred_velocity), vs = number_at(r, sim_velocity);
-      if (std::isfinite(vp) && std::isfinite(vs)) points.push_back({"velocity", "m/s", label, vp, vs});
+      if (std::isfinite(vp) && std::isfinite(vs)) {
+        points.push_back({"velocity", "m/s", label, vp, vs, standard_error(r, pred_velocity),
+                          standard_error(r, sim_velocity)});
+      }
     }
     if (points.empty()) return;
     const std::string prefix = (root / name).string();
@@ -1099,6 +1110,13 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       for (auto& r : e["rows"]) {
         r["predicted_power_W"] = number_at(r, "base_power_W") * number_at(r, "law_power_ratio");
         r["predicted_velocity_m_s"] = number_at(r, "base_velocity_m_s") * number_at(r, "law_velocity_ratio");
+        // The prediction's scatter is the base's, scaled by the law's (fixed) ratio.
+        if (r.contains("base_power_W_sd")) {
+          r["predicted_power_W_sd"] = number_at(r, "base_power_W_sd") * number_at(r, "law_power_ratio");
+        }
+        if (r.contains("base_velocity_m_s_sd")) {
+          r["predicted_velocity_m_s_sd"] = number_at(r, "base_velocity_m_s_sd") * number_at(r, "law_velocity_ratio");
+        }
       }
       const std::string base = e["base"].get<std::string>(), companion = e["companion"].get<std::string>();
       const std::string gravity = e["gravity"].get<std::string>();

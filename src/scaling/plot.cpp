@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -94,10 +95,12 @@ std::string find_python_with_matplotlib(const std::string& only) {
 void write_comparison_plot(const std::string& prefix, const std::vector<PlotPoint>& points, const std::string& title) {
   if (points.empty()) throw Error("scale plot: nothing to plot");
   std::ostringstream csv;
-  csv << "quantity,label,predicted,actual,unit\n";
+  csv << "quantity,label,predicted,actual,unit,predicted_error,actual_error\n";
+  const auto cell = [](double v) { return std::isfinite(v) ? fmt::format("{}", v) : std::string(); };
   for (const auto& p : points) {
     csv << csv_field(p.quantity) << ',' << csv_field(p.label) << ',' << fmt::format("{}", p.predicted) << ','
-        << fmt::format("{}", p.actual) << ',' << csv_field(p.unit) << '\n';
+        << fmt::format("{}", p.actual) << ',' << csv_field(p.unit) << ',' << cell(p.predicted_error) << ','
+        << cell(p.actual_error) << '\n';
   }
   const std::string data = prefix + ".csv";
   write_file_atomic(data, csv.str());

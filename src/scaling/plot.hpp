@@ -2,6 +2,7 @@
 // Debian's matplotlib draws it through src/scaling/plot_scaling.py.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,9 @@ struct PlotPoint {
   std::string label;     // shown next to the point (the speed)
   double predicted = 0.0;
   double actual = 0.0;
+  // Error bars (e.g. standard errors of means over replicates); NaN: none.
+  double predicted_error = std::numeric_limits<double>::quiet_NaN();
+  double actual_error = std::numeric_limits<double>::quiet_NaN();
 };
 
 // Writes PREFIX.csv and runs the plot script to make PREFIX.png and PREFIX.svg. Throws

@@ -779,6 +779,20 @@ replicates = 2
   const scaling::CsvFile comparison = scaling::read_csv(result["comparison_table"].get<std::string>());
   EXPECT_EQ(comparison.header, scaling_comparison_columns());
   ASSERT_EQ(comparison.rows.size(), 1u);
+  // The figure is drawn (or matplotlib is missing), and its data carry the means' standard
+  // errors as error bars: sd / sqrt(2).
+  if (result.contains("plot_note")) {
+    EXPECT_NE(result["plot_note"].get<std::string>().find("matplotlib"), std::string::npos) << result["plot_note"];
+  } else {
+    ASSERT_EQ(result["plots"].size(), 1u);
+    EXPECT_TRUE(fs::exists(result["plots"][0].get<std::string>()));
+  }
+  const scaling::CsvFile figure = scaling::read_csv((fs::path(s.output) / "scaling_craft_moon.csv").string());
+  ASSERT_EQ(figure.header.back(), "actual_error");
+  ASSERT_FALSE(figure.rows.empty());
+  EXPECT_EQ(figure.rows[0].cells[0], "power");
+  EXPECT_NEAR(std::stod(figure.rows[0].cells.back()), r["simulated_power_W_sd"].get<double>() / std::sqrt(2.0),
+              1e-9 * r["simulated_power_W_sd"].get<double>());
 }
 
 }  // namespace
