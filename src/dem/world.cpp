@@ -52,6 +52,22 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
   return (c - b.bound_centre).squaredNorm() < r * r;
 }
 
+// Runs body(t, first, last) on each thread t of a team of `team`, [first, last) its contiguous
+// part of [0, n); returns the number of parts (the threads OpenMP gave), which the caller joins
+// in order so that the result is the one-thread result.
+template <class Body>
+long for_thread_ranges(int team, long n, Body&& body) {
+  long ranges = 1;
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+    const long nt = omp_get_num_threads(), t = omp_get_thread_num();
+#pragma omp single
+    ranges = nt;
+    body(t, n * t / nt, n * (t + 1) / nt);
+  }
+  return ranges;
+}
+
 // v[n] becomes the old v[new_to_old[n]], in place by following the permutation's cycles: no
 // second copy of the array (the rebuild's peak memory) and no fresh pages to fault in.
 template <class T>
@@ -580,13 +596,7 @@ void DemWorld::rebuild_neighbours() {
     std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
     lists[0].swap(nl.pair_j);
     lists[0].clear();
-    long ranges = 1;
-  #pragma omp parallel num_threads(team) if (team > 1)
-    {
-      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-  #pragma omp single
-      ranges = nt;
-      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+    const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
       std::vector<std::uint32_t>& out = lists[static_cast<std::size_t>(t)];
       for (long i = first; i < last; ++i) {
         const std::size_t begin = out.size();
@@ -599,7 +609,7 @@ void DemWorld::rebuild_neighbours() {
         std::sort(out.begin() + static_cast<long>(begin), out.end());
         nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
       }
-    }
+    });
     for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
     const std::size_t npairs = nl.pair_start[ns];
     // Regrown with 10 % headroom, so that the pair count's small ups and downs between rebuilds
@@ -742,13 +752,7 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
     const int team = team_size();
     std::vector<Part> parts(static_cast<std::size_t>(std::max(team, 1)));
     const long nsl = static_cast<long>(ns);
-    long ranges = 1;
-#pragma omp parallel num_threads(team) if (team > 1)
-    {
-      const long nt = omp_get_num_threads(), t = omp_get_thread_num();
-#pragma omp single
-      ranges = nt;
-      const long first = nsl * t / nt, last = nsl * (t + 1) / nt;
+    const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
       Part& part = parts[static_cast<std::size_t>(t)];
       std::vector<std::uint16_t>& body = t == 0 ? nl.mesh_body : part.body;
       std::vector<std::uint32_t>& cand = t == 0 ? mesh_cand_tris_ : part.tris;
@@ -778,7 +782,7 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
         }
         nl.mesh_start[s + 1] = static_cast<std::uint32_t>(body.size() - entries_before);  // counts, summed below
       }
-    }
+    });
     for (long t = 1; t < ranges; ++t) {
       Part& part = parts[static_cast<std::size_t>(t)];
       const auto base = static_cast<std::uint32_t>(mesh_cand_tris_.size());
