@@ -52,6 +52,11 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
   return (c - b.bound_centre).squaredNorm() < r * r;
 }
 
+// Wall-clock seconds since t (the phase and rebuild timers of benchmarks; not state).
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
 // Runs body(t, first, last) on each thread t of a team of `team`, [first, last) its contiguous
 // part of [0, n); returns the number of parts (the threads OpenMP gave), which the caller joins
 // in order so that the result is the one-thread result.
@@ -676,7 +681,7 @@ void DemWorld::rebuild_neighbours() {
   ++nl.builds;
   nl.valid = true;
   freeze_inactive();
-  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  rebuild_seconds_ += seconds_since(started);
 }
 
 void DemWorld::freeze_inactive() {
@@ -721,7 +726,7 @@ void DemWorld::rebuild_mesh_entries() {
   prepare_scratch();
   ++mesh_rebuilds_;
   freeze_inactive();
-  rebuild_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  rebuild_seconds_ += seconds_since(started);
 }
 
 void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, const std::vector<Vec3>& x) {
@@ -1369,7 +1374,6 @@ void DemWorld::compute_forces(bool kick) {
   const bool spheres = all_spheres_;
   const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
   using Clock = std::chrono::steady_clock;
-  const auto seconds_since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
   const auto forces_started = Clock::now();
   if (phase_seconds_.chunk_forces.size() < chunks) phase_seconds_.chunk_forces.resize(chunks, 0.0);
   auto run_chunk = [&](std::size_t c) {
@@ -1695,7 +1699,7 @@ void DemWorld::step() {
       }
     }
   }
-  phase_seconds_.drift += std::chrono::duration<double>(std::chrono::steady_clock::now() - drift_started).count();
+  phase_seconds_.drift += seconds_since(drift_started);
   st.time += model_.settings.time_step;
   ++st.step;
   // Every grain stays within skin/2 of its build position (pairs: relative motion < skin), and
