@@ -1148,30 +1148,15 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - bx[bi]);
     const PairParams* const params_i = pair_table + static_cast<std::size_t>(mi) * n_materials;
     const std::uint32_t p_end = pair_start[i + 1];
-    for (std::uint32_t p = pair_start[i]; p < p_end; ++p) {
-      const std::uint32_t j = pair_j[p];
-      if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
-      const Vec3 xj = sx[j];
-      const Vec3 d = xj - xi;
-      const std::uint32_t bj = Spheres ? j : sphere_body[j];
-      const std::size_t k = nk;
-      const double dist2 = d.squaredNorm();
-      const double rj = sr[j];
-      const bool touch = dist2 < (ri + rj) * (ri + rj);
-      if constexpr (!Spheres) {
-        // Clump spheres: most neighbour pairs do not touch (the partner grain's other sphere
-        // does), so a branch is cheaper than filling every slot.
-        if (!touch) {
-          history[p].tangential = Vec3::Zero();
-          continue;
-        }
-      }
+    // Batch slot k for pair p (sphere j of body bj at xj, d = xj - x_i) with tangential history h.
+    auto fill_slot = [&](std::size_t k, std::uint32_t p, std::uint32_t j, std::uint32_t bj, const Vec3& xj,
+                         const Vec3& d, double dist2, const Vec3& h) {
       batch.dx[k] = d.x();
       batch.dy[k] = d.y();
       batch.dz[k] = d.z();
       batch.dist2[k] = dist2;
       batch.ri[k] = ri;
-      batch.rj[k] = rj;
+      batch.rj[k] = sr[j];
       batch.mi[k] = mbi;
       batch.mj[k] = bm[bj];
       batch.inv_ii[k] = inv_ii;
@@ -1196,12 +1181,9 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         batch.ojy[k] = oj.y();
         batch.ojz[k] = oj.z();
       }
-      const Vec3 h = history[p].tangential;
       batch.hx[k] = h.x();
       batch.hy[k] = h.y();
       batch.hz[k] = h.z();
-      // A pair out of touch has no history; a touching one gets its new history at the flush.
-      history[p].tangential = Vec3::Zero();
       if (!uniform) {
         const PairParams& pp = params_i[material[j]];
         batch.e_star[k] = pp.e_star;
@@ -1214,10 +1196,52 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.body_i[k] = bi;
       batch.body_j[k] = bj;
       batch.sphere_i[k] = i;
-      // Only touching pairs stay in the batch (the slot is reused otherwise): a branch-free
-      // compaction, since a branch on contact would be mispredicted about a third of the time.
-      nk += touch ? 1 : 0;
-      if (nk == kContactBatch) flush();
+    };
+    if constexpr (!Spheres) {
+      // Clump spheres: most candidates do not touch (the partner grain's other sphere does).
+      // A branch on contact would be mispredicted often and filling every slot costs more, so
+      // one branch-free pass over up to a batch of candidates picks the touching ones (and
+      // clears the histories: a pair out of touch has none), and a second fills the batch.
+      std::uint32_t touching_pair[kContactBatch];
+      Vec3 touching_history[kContactBatch];
+      for (std::uint32_t p_block = pair_start[i]; p_block < p_end; p_block += kContactBatch) {
+        const std::uint32_t p_stop = std::min<std::uint32_t>(p_end, p_block + kContactBatch);
+        std::uint32_t n_touching = 0;
+        for (std::uint32_t p = p_block; p < p_stop; ++p) {
+          const std::uint32_t j = pair_j[p];
+          const double rs = ri + sr[j];
+          const bool skip = i_frozen && !active[j];  // neither moves: history kept, no load
+          const bool touch = (sx[j] - xi).squaredNorm() < rs * rs && !skip;
+          touching_pair[n_touching] = p;
+          touching_history[n_touching] = history[p].tangential;
+          if (!skip) history[p].tangential = Vec3::Zero();  // a touching pair's comes back at the flush
+          n_touching += touch ? 1 : 0;
+        }
+        for (std::uint32_t t = 0; t < n_touching; ++t) {
+          const std::uint32_t p = touching_pair[t];
+          const std::uint32_t j = pair_j[p];
+          const Vec3 xj = sx[j];
+          const Vec3 d = xj - xi;
+          fill_slot(nk, p, j, sphere_body[j], xj, d, d.squaredNorm(), touching_history[t]);
+          if (++nk == kContactBatch) flush();
+        }
+      }
+    } else {
+      for (std::uint32_t p = pair_start[i]; p < p_end; ++p) {
+        const std::uint32_t j = pair_j[p];
+        if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
+        const Vec3 xj = sx[j];
+        const Vec3 d = xj - xi;
+        const double dist2 = d.squaredNorm();
+        const double rs = ri + sr[j];
+        fill_slot(nk, p, j, j, xj, d, dist2, history[p].tangential);
+        // A pair out of touch has no history; a touching one gets its new history at the flush.
+        history[p].tangential = Vec3::Zero();
+        // Only touching pairs stay in the batch (the slot is reused otherwise): a branch-free
+        // compaction, since a branch on contact would be mispredicted about a third of the time.
+        nk += dist2 < rs * rs ? 1 : 0;
+        if (nk == kContactBatch) flush();
+      }
     }
     Vec3 fi = Vec3::Zero(), ti = Vec3::Zero();
     if (!i_frozen) {

@@ -82,8 +82,8 @@ void expect_same_physics(DemWorld& ref, DemWorld& fast, int steps, DemStats& fir
     ASSERT_EQ(a.neighbours.pair_j, b.neighbours.pair_j) << "step " << s;
     ASSERT_EQ(a.body_id, b.body_id);
     const double f_scale = max_abs(a.body_force), t_scale = max_abs(a.body_torque);
-    ASSERT_GT(f_scale, 0.0);
-    ASSERT_GT(t_scale, 0.0);
+    ASSERT_GT(f_scale, 0.0) << "step " << s;
+    ASSERT_GT(t_scale, 0.0) << "step " << s;
     EXPECT_LE(max_diff(a.body_force, b.body_force), 1e-9 * f_scale) << "step " << s;
     EXPECT_LE(max_diff(a.body_torque, b.body_torque), 1e-9 * t_scale) << "step " << s;
     double h_scale = 0, h_diff = 0;
@@ -119,14 +119,19 @@ TEST(ForceKernel, FastMatchesReferenceForClumps) {
   }
 }
 
-// Grains on a spinning triangulated plate, the outer ones frozen by the active region.
-DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<void(DemModel&)>& adjust = {}) {
+// Grains on a spinning triangulated plate, the outer ones frozen by the active region: two
+// layers of 2 kR spheres, or of spinning bispheres (1.8 kR wide, aspect 1.1) lying along x,
+// pressed 0.01 kR onto the plate, the layer below and the next grain along x (one of four
+// sphere pairs), 0.02 kR apart along y.
+DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<void(DemModel&)>& adjust = {},
+                         Grains grains = Grains::spheres) {
   DemModel m = test::simple_model(1e7, 0.3, 2500, 0.5, 0.5, 0.05, 1e-5);
   m.settings.kernel = kernel;
   m.settings.threads = threads;
   m.settings.min_grains_per_thread = 0;
   m.settings.active_distance = 0.003;
-  m.shapes.push_back(sphere_shape(2 * kR));
+  const bool clumps = grains == Grains::clumps;
+  m.shapes.push_back(clumps ? bisphere_shape(1.8 * kR, 1.1) : sphere_shape(2 * kR));
   TriangleMesh plate;
   const int n = 8;
   const double h = 0.005;
@@ -152,9 +157,15 @@ DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<vo
   for (int k = 0; k < 2; ++k) {
     for (int j = 0; j < 10; ++j) {
       for (int i = 0; i < 10; ++i) {
-        const Vec3 x(1.98 * kR * (i - 4.5), 1.98 * kR * (j - 4.5), 0.99 * kR + 1.96 * kR * k);
-        w.add_body(0, 1.0, 0, x + 0.01 * kR * Vec3(u(rng), u(rng), 0.0), Quat::Identity(),
-                   0.02 * Vec3(u(rng), u(rng), u(rng)));
+        const Vec3 x = clumps ? Vec3(1.97 * kR * (i - 4.5), 1.82 * kR * (j - 4.5), 0.89 * kR + 1.78 * kR * k)
+                              : Vec3(1.98 * kR * (i - 4.5), 1.98 * kR * (j - 4.5), 0.99 * kR + 1.96 * kR * k);
+        const Vec3 jitter = 0.01 * kR * Vec3(u(rng), u(rng), 0.0);
+        const Vec3 v = 0.02 * Vec3(u(rng), u(rng), u(rng));
+        if (clumps) {
+          w.add_body(0, 1.0, 0, x, Quat::Identity(), v, 50.0 * Vec3(u(rng), u(rng), u(rng)));
+        } else {
+          w.add_body(0, 1.0, 0, x + jitter, Quat::Identity(), v);
+        }
       }
     }
   }
@@ -176,6 +187,25 @@ TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) {
     EXPECT_LE((fa - fb).norm(), 1e-9 * fa.norm());
     EXPECT_NEAR(ref.body_loads()[0].axis_torque, fast.body_loads()[0].axis_torque,
                 1e-9 * std::abs(ref.body_loads()[0].axis_torque));
+  }
+}
+
+// The clumps' force pass has its own candidate loop (touching pairs picked first, then
+// batched), frozen pairs included: the plate with bispheres, whose candidates are mostly apart.
+TEST(ForceKernel, FastMatchesReferenceForClumpsWithMeshAndFrozenGrains) {
+  for (int threads : {1, 2}) {
+    DemWorld ref = grains_on_plate(ForceKernel::reference, 1, {}, Grains::clumps);
+    DemWorld fast = grains_on_plate(ForceKernel::fast, threads, {}, Grains::clumps);
+    DemStats first;
+    expect_same_physics(ref, fast, 100, first);
+    EXPECT_GT(first.frozen_grains, 10);
+    EXPECT_LT(first.frozen_grains, 180);
+    EXPECT_EQ(ref.stats().frozen_grains, fast.stats().frozen_grains);
+    EXPECT_GT(first.mesh_contacts, 10);
+    EXPECT_GT(first.contacts, 50);
+    EXPECT_GT(first.neighbour_pairs, 2 * first.contacts) << "most clump candidates must be apart for the check";
+    const Vec3 fa = ref.body_loads()[0].loads.force_world(), fb = fast.body_loads()[0].loads.force_world();
+    EXPECT_LE((fa - fb).norm(), 1e-9 * fa.norm());
   }
 }
 
