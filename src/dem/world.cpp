@@ -1073,6 +1073,8 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const PairParams* const pair_table = model_.pair_table.data();
   const std::size_t n_materials = model_.materials.size();
   std::size_t nk = 0;  // contacts in the batch
+  // The chunk's last pair (the prefetch look-ahead stops there); unused when it has none.
+  const std::uint32_t p_last = std::max(pair_start[s_end], 1u) - 1;
   // All grains of one material (the common case): the pair parameters are written into
   // every slot once here instead of once per pair.
   const bool uniform = grain_material_ >= 0;
@@ -1209,6 +1211,13 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         std::uint32_t n_touching = 0;
         for (std::uint32_t p = p_block; p < p_stop; ++p) {
           const std::uint32_t j = pair_j[p];
+          {
+            // The candidate a few pairs ahead (as for spheres, below).
+            const std::uint32_t ja = pair_j[std::min(p + kPrefetchPairsAhead, p_last)];
+            __builtin_prefetch(sx + ja);
+            __builtin_prefetch(sr + ja);
+            __builtin_prefetch(sphere_body + ja);
+          }
           const double rs = ri + sr[j];
           const bool skip = i_frozen && !active[j];  // neither moves: history kept, no load
           const bool touch = (sx[j] - xi).squaredNorm() < rs * rs && !skip;
@@ -1229,6 +1238,20 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     } else {
       for (std::uint32_t p = pair_start[i]; p < p_end; ++p) {
         const std::uint32_t j = pair_j[p];
+        {
+          // The partner a few pairs ahead: its lines in the six arrays the pair reads and the
+          // two its loads go to. Beyond the caches (200k grains and up) each of those is a miss
+          // that the loop otherwise waits for (BENCHMARKS.md, stop 8).
+          const std::uint32_t ja = pair_j[std::min(p + kPrefetchPairsAhead, p_last)];
+          __builtin_prefetch(sx + ja);
+          __builtin_prefetch(sr + ja);
+          __builtin_prefetch(bv + ja);
+          __builtin_prefetch(bw + ja);
+          __builtin_prefetch(bm + ja);
+          __builtin_prefetch(inv_inertia + ja);
+          __builtin_prefetch(ja < b_end ? force + ja : spill_f + (ja - b_end), 1);
+          __builtin_prefetch(ja < b_end ? torque + ja : spill_t + (ja - b_end), 1);
+        }
         if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
         const Vec3 xj = sx[j];
         const Vec3 d = xj - xi;

@@ -612,7 +612,7 @@ double sample_sd(const std::vector<double>& x) {
 
 TEST(StudyReplicates, TheMeansAreComparedWithTheScatterBeside) {
   const std::vector<std::pair<std::string, scaling::VehicleKind>> craft = {{"craft", scaling::VehicleKind::screw}};
-  for (const std::vector<double> rpm : {std::vector<double>{30, 75}, std::vector<double>{30}}) {
+  for (const std::vector<double>& rpm : {std::vector<double>{30, 75}, std::vector<double>{30}}) {
     // Lunar power 0, 10 and 20 % above the law on three beds, Earth the same on all: the means
     // miss by 10 %, the single replicates by 0 / 10 / 20 % (sd 0.1, standard error 0.1 / sqrt 3).
     nlohmann::json c = study_scaling_comparison(replicate_law_points(rpm, {1.0, 1.1, 1.2}, {1, 1, 1}), rpm, kEarthMoon,
