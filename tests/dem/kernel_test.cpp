@@ -172,10 +172,12 @@ DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<vo
   return w;
 }
 
-TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) {
+// The plate's grains, the fast kernel on 1 and 2 threads against the reference: loads, frozen
+// grains and the plate's force and axis torque.
+void expect_plate_matches_reference(Grains grains) {
   for (int threads : {1, 2}) {
-    DemWorld ref = grains_on_plate(ForceKernel::reference, 1);
-    DemWorld fast = grains_on_plate(ForceKernel::fast, threads);
+    DemWorld ref = grains_on_plate(ForceKernel::reference, 1, {}, grains);
+    DemWorld fast = grains_on_plate(ForceKernel::fast, threads, {}, grains);
     DemStats first;
     expect_same_physics(ref, fast, 100, first);
     EXPECT_GT(first.frozen_grains, 10);
@@ -183,6 +185,9 @@ TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) {
     EXPECT_EQ(ref.stats().frozen_grains, fast.stats().frozen_grains);
     EXPECT_GT(first.mesh_contacts, 10);
     EXPECT_GT(first.contacts, 50);
+    if (grains == Grains::clumps) {
+      EXPECT_GT(first.neighbour_pairs, 2 * first.contacts) << "most clump candidates must be apart for the check";
+    }
     const Vec3 fa = ref.body_loads()[0].loads.force_world(), fb = fast.body_loads()[0].loads.force_world();
     EXPECT_LE((fa - fb).norm(), 1e-9 * fa.norm());
     EXPECT_NEAR(ref.body_loads()[0].axis_torque, fast.body_loads()[0].axis_torque,
@@ -190,23 +195,12 @@ TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) {
   }
 }
 
+TEST(ForceKernel, FastMatchesReferenceWithMeshAndFrozenGrains) { expect_plate_matches_reference(Grains::spheres); }
+
 // The clumps' force pass has its own candidate loop (touching pairs picked first, then
 // batched), frozen pairs included: the plate with bispheres, whose candidates are mostly apart.
 TEST(ForceKernel, FastMatchesReferenceForClumpsWithMeshAndFrozenGrains) {
-  for (int threads : {1, 2}) {
-    DemWorld ref = grains_on_plate(ForceKernel::reference, 1, {}, Grains::clumps);
-    DemWorld fast = grains_on_plate(ForceKernel::fast, threads, {}, Grains::clumps);
-    DemStats first;
-    expect_same_physics(ref, fast, 100, first);
-    EXPECT_GT(first.frozen_grains, 10);
-    EXPECT_LT(first.frozen_grains, 180);
-    EXPECT_EQ(ref.stats().frozen_grains, fast.stats().frozen_grains);
-    EXPECT_GT(first.mesh_contacts, 10);
-    EXPECT_GT(first.contacts, 50);
-    EXPECT_GT(first.neighbour_pairs, 2 * first.contacts) << "most clump candidates must be apart for the check";
-    const Vec3 fa = ref.body_loads()[0].loads.force_world(), fb = fast.body_loads()[0].loads.force_world();
-    EXPECT_LE((fa - fb).norm(), 1e-9 * fa.norm());
-  }
+  expect_plate_matches_reference(Grains::clumps);
 }
 
 TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
