@@ -8,9 +8,6 @@
 namespace helica {
 
 inline constexpr std::size_t kContactBatch = 64;
-// How far ahead in a neighbour list the force pass prefetches the partner grain (16: best of
-// 16 / 24 / 32 at 200k grains on the 2-core bench VM).
-inline constexpr std::uint32_t kPrefetchPairsAhead = 16;
 
 // One batch of neighbour pairs: the engine fills the inputs, hertz_mindlin_batch() the outputs.
 // Pairs that do not touch (|d| >= R_i + R_j) come out with zero loads and a zero history, so

@@ -52,6 +52,10 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
   return (c - b.bound_centre).squaredNorm() < r * r;
 }
 
+// How far ahead in a neighbour list the force pass prefetches the partner grain (16: best of
+// 16 / 24 / 32 at 200k grains on the 2-core bench VM).
+constexpr std::uint32_t kPrefetchPairsAhead = 16;
+
 // Wall-clock seconds since t (the phase and rebuild timers of benchmarks; not state).
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
