@@ -56,6 +56,14 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
 // 16 / 24 / 32 at 200k grains on the 2-core bench VM).
 constexpr std::uint32_t kPrefetchPairsAhead = 16;
 
+// Force chunks per thread (with more than one thread), each thread running a contiguous run of
+// them. With one chunk per thread on the 50k bed, the upper chunk ran ~25 % slower than the
+// lower whenever the two ran at once, on either thread (2-3 % apart one after the other; the
+// cause is not known); with two per thread each thread's run took its serial time and the
+// 2-thread step was 1.165x faster, with 3 about the same, 4 1.14x, 8 1.05x, 16 0.99x
+// (spill sums; BENCHMARKS.md, stop 9).
+constexpr std::size_t kForceChunksPerThread = 2;
+
 // Wall-clock seconds since t (the phase and rebuild timers of benchmarks; not state).
 double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -990,13 +998,15 @@ void DemWorld::wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& sc
 }
 
 void DemWorld::partition_chunks() {
-  // Contiguous body ranges of about equal work (pairs, walls, mesh entries), one per thread of
-  // DemSettings::threads; fixed by the neighbour list alone, so results depend on the thread
-  // count setting but not on how many threads OpenMP actually provides.
+  // Contiguous body ranges of about equal work (pairs, walls, mesh entries): one for one thread,
+  // kForceChunksPerThread per thread of DemSettings::threads otherwise; fixed by the neighbour
+  // list alone, so results depend on the thread count setting but not on how many threads
+  // OpenMP actually provides.
   const auto& st = state_;
   const auto& nl = st.neighbours;
   const std::size_t nb = st.body_count();
-  const std::size_t chunks = static_cast<std::size_t>(std::max(1, model_.settings.threads));
+  const auto threads = static_cast<std::size_t>(std::max(1, model_.settings.threads));
+  const std::size_t chunks = threads > 1 ? threads * kForceChunksPerThread : 1;
   std::vector<double> cost(nb + 1, 0.0);
   for (std::size_t b = 0; b < nb; ++b) {
     double c = 0;
@@ -1447,14 +1457,16 @@ void DemWorld::compute_forces(bool kick) {
   } else {
 #pragma omp parallel num_threads(team)
     {
-      // Chunks are fixed by the settings; which thread runs one does not change its sums.
+      // Chunks are fixed by the settings; which thread runs one does not change its sums. Each
+      // thread takes a contiguous run of chunks (the bodies it drifted, about).
       const auto nt = static_cast<std::size_t>(omp_get_num_threads());
       const auto t = static_cast<std::size_t>(omp_get_thread_num());
-      for (std::size_t c = t; c < chunks; c += nt) run_chunk(c);
+      const std::size_t c_first = chunks * t / nt, c_last = chunks * (t + 1) / nt;
+      for (std::size_t c = c_first; c < c_last; ++c) run_chunk(c);
 #pragma omp barrier
 #pragma omp master
       finish_started = Clock::now();
-      for (std::size_t c = t; c < chunks; c += nt) finish_chunk(c, kick);
+      for (std::size_t c = c_first; c < c_last; ++c) finish_chunk(c, kick);
     }
   }
   phase_seconds_.forces += std::chrono::duration<double>(finish_started - forces_started).count();

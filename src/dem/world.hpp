@@ -86,7 +86,7 @@ class DemWorld {
   // and the closing sums and second kick.
   struct PhaseSeconds {
     double drift = 0, forces = 0, finish = 0;
-    std::vector<double> chunk_forces;  // per force chunk (DemSettings::threads of them)
+    std::vector<double> chunk_forces;  // per force chunk (partition_chunks: 1, or 2 per thread)
   };
   const PhaseSeconds& phase_seconds() const { return phase_seconds_; }
   // Pose and velocities of mesh body b at simulation time t.

@@ -71,6 +71,21 @@ TEST(Determinism, RepeatedTwoThreadRunsAreBitIdentical) {
   EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
 }
 
+TEST(Determinism, ThreadsProvidedDoNotChangeTheResult) {
+  // The force chunks (two per thread of the setting) are fixed by the setting and the neighbour
+  // list; a team of two runs them in two contiguous runs, a team of one (a system below
+  // min_grains_per_thread per thread) one after the other: the same sums, the same bits.
+  DemWorld serial = poured_world(2);
+  DemModel team_model = serial.model();
+  team_model.settings.min_grains_per_thread = 1;
+  DemWorld team(team_model);
+  team.set_state(serial.state());
+  serial.run(1500);
+  team.run(1500);
+  EXPECT_EQ(serialize_state(serial.state()), serialize_state(team.state()));
+  EXPECT_GT(serial.stats().contacts, 100);
+}
+
 TEST(Determinism, ThreadCountChangesOnlyRoundOff) {
   // The fast kernel sums the loads at the seams between thread chunks in another order, so
   // one and two threads differ by round-off, which the chaotic dynamics then amplifies: after
