@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 
 #include "core/error.hpp"
 #include "dem/bed.hpp"
@@ -56,6 +57,15 @@ DemWorld poured_world(int threads) {
   return w;
 }
 
+// A world with w's model but for `change` to its settings, starting from w's state.
+DemWorld twin_with(const DemWorld& w, const std::function<void(DemSettings&)>& change) {
+  DemModel model = w.model();
+  change(model.settings);
+  DemWorld twin(model);
+  twin.set_state(w.state());
+  return twin;
+}
+
 TEST(Determinism, RepeatedRunsAreBitIdentical) {
   DemWorld a = poured_world(1), b = poured_world(1);
   a.run(2000);
@@ -76,10 +86,7 @@ TEST(Determinism, ThreadsProvidedDoNotChangeTheResult) {
   // list; a team of two runs them in two contiguous runs, a team of one (a system below
   // min_grains_per_thread per thread) one after the other: the same sums, the same bits.
   DemWorld serial = poured_world(2);
-  DemModel team_model = serial.model();
-  team_model.settings.min_grains_per_thread = 1;
-  DemWorld team(team_model);
-  team.set_state(serial.state());
+  DemWorld team = twin_with(serial, [](DemSettings& s) { s.min_grains_per_thread = 1; });
   serial.run(1500);
   team.run(1500);
   EXPECT_EQ(serialize_state(serial.state()), serialize_state(team.state()));
@@ -91,10 +98,7 @@ TEST(Determinism, ThreadCountChangesOnlyRoundOff) {
   // one and two threads differ by round-off, which the chaotic dynamics then amplifies: after
   // 20 steps the positions still agree to far below a nanometre.
   DemWorld a = poured_world(1);
-  DemModel two = a.model();
-  two.settings.threads = 2;
-  DemWorld b(two);
-  b.set_state(a.state());
+  DemWorld b = twin_with(a, [](DemSettings& s) { s.threads = 2; });
   a.run(20);
   b.run(20);
   double d = 0;
