@@ -1008,34 +1008,36 @@ void DemWorld::partition_chunks() {
   const std::size_t nb = st.body_count();
   const auto threads = static_cast<std::size_t>(std::max(1, model_.settings.threads));
   const std::size_t chunks = threads > 1 ? threads * kForceChunksPerThread : 1;
-  // Cost in candidate pairs: a pair touching at the build positions counts 1 + 2 (it goes
-  // through the law; with the screw in the 50k bed, 1 + 0 left the lower chunks 20-30 % slower
-  // than the upper, 1 + 2 balanced them within 1 %; neutral on the bed alone and on bispheres).
-  // The build positions, not the current ones: a restart must find the same chunks.
-  const Vec3* const x_build = nl.position_at_build.data();
-  std::vector<double> cost(nb + 1, 0.0);
-  for (std::size_t b = 0; b < nb && chunks > 1; ++b) {
-    double c = 0;
-    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
-      const std::uint32_t s = st.body_first_sphere[b] + k;
-      c += 1.0 + (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
-           8.0 * (nl.mesh_start[s + 1] - nl.mesh_start[s]);
-      const Vec3 xs = x_build[s];
-      const double rs = st.sphere_radius[s];
-      for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
-        const std::uint32_t j = nl.pair_j[p];
-        const double reach = rs + st.sphere_radius[j];
-        c += (x_build[j] - xs).squaredNorm() < reach * reach ? 2.0 : 0.0;
-      }
-    }
-    cost[b + 1] = cost[b] + c;
-  }
   chunk_body_.assign(chunks + 1, static_cast<std::uint32_t>(nb));
   chunk_body_[0] = 0;
-  for (std::size_t c = 1; c < chunks; ++c) {
-    const double target = cost[nb] * static_cast<double>(c) / static_cast<double>(chunks);
-    const auto it = std::lower_bound(cost.begin(), cost.end(), target);
-    chunk_body_[c] = std::max(chunk_body_[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
+  if (chunks > 1) {
+    // Cost in candidate pairs: a pair touching at the build positions counts 1 + 2 (it goes
+    // through the law; with the screw in the 50k bed, 1 + 0 left the lower chunks 20-30 % slower
+    // than the upper, 1 + 2 balanced them within 1 %; neutral on the bed alone and on bispheres).
+    // The build positions, not the current ones: a restart must find the same chunks.
+    const Vec3* const x_build = nl.position_at_build.data();
+    std::vector<double> cost(nb + 1, 0.0);
+    for (std::size_t b = 0; b < nb; ++b) {
+      double c = 0;
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+        const std::uint32_t s = st.body_first_sphere[b] + k;
+        c += 1.0 + (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
+             8.0 * (nl.mesh_start[s + 1] - nl.mesh_start[s]);
+        const Vec3 xs = x_build[s];
+        const double rs = st.sphere_radius[s];
+        for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
+          const std::uint32_t j = nl.pair_j[p];
+          const double reach = rs + st.sphere_radius[j];
+          c += (x_build[j] - xs).squaredNorm() < reach * reach ? 2.0 : 0.0;
+        }
+      }
+      cost[b + 1] = cost[b] + c;
+    }
+    for (std::size_t c = 1; c < chunks; ++c) {
+      const double target = cost[nb] * static_cast<double>(c) / static_cast<double>(chunks);
+      const auto it = std::lower_bound(cost.begin(), cost.end(), target);
+      chunk_body_[c] = std::max(chunk_body_[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
+    }
   }
   spill_force_.resize(chunks);
   spill_torque_.resize(chunks);

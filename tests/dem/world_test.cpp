@@ -134,6 +134,18 @@ std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
+TEST(Checkpoint, StateWithoutBuildPositionsIsRefused) {
+  // A valid neighbour list needs a build position per sphere (the rebuild trigger and the force
+  // chunks' split read them).
+  DemWorld a = poured_world(1);
+  DemState state = a.state();
+  ASSERT_TRUE(state.neighbours.valid);
+  state.neighbours.position_at_build.pop_back();
+  DemWorld b(a.model());
+  EXPECT_NE(error_of([&] { b.set_state(state); }).find("neighbour list does not match the particle arrays"),
+            std::string::npos);
+}
+
 TEST(Checkpoint, CorruptTruncatedAndForeignFilesAreRefused) {
   DemWorld a = poured_world(1);
   const std::string path = scratch("corrupt.ckpt");
