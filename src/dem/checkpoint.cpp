@@ -57,8 +57,8 @@ class Writer {
     static_assert(kByteCopyable<T>);
     buf_.append(reinterpret_cast<const char*>(&v), sizeof(T));
   }
-  template <class T>
-  void vec(const std::vector<T>& v) {
+  template <class T, class A>
+  void vec(const std::vector<T, A>& v) {
     static_assert(kByteCopyable<T>);
     pod<std::uint64_t>(v.size());
     buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
@@ -186,7 +186,10 @@ DemState read_state(Reader& r, std::uint32_t version) {
   n.builds = r.pod<std::int64_t>();
   n.pair_start = r.vec<std::uint32_t>();
   n.pair_j = r.vec<std::uint32_t>();
-  n.pair_history = r.vec<ContactHistory>();
+  {
+    const std::vector<ContactHistory> history = r.vec<ContactHistory>();
+    n.pair_history.assign(history.begin(), history.end());
+  }
   n.wall_start = r.vec<std::uint32_t>();
   n.wall_index = r.vec<std::uint16_t>();
   n.wall_history = r.vec<ContactHistory>();

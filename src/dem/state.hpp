@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "core/huge_pages.hpp"
 #include "core/types.hpp"
 #include "dem/contact.hpp"
 #include "dem/motion.hpp"
@@ -25,7 +26,8 @@ inline constexpr std::size_t kMeshSlots = 8;  // more regions of one body on one
 struct NeighbourList {
   std::vector<std::uint32_t> pair_start;  // size n_spheres + 1
   std::vector<std::uint32_t> pair_j;
-  std::vector<ContactHistory> pair_history;
+  // On 2 MB boundaries: with several threads a rebuild allocates it anew (world.cpp).
+  std::vector<ContactHistory, HugePageAllocator<ContactHistory>> pair_history;
   std::vector<std::uint32_t> wall_start;  // size n_spheres + 1
   std::vector<std::uint16_t> wall_index;
   std::vector<ContactHistory> wall_history;

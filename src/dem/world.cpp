@@ -4,12 +4,14 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 #include <fmt/format.h>
 #include <omp.h>
 
 #include "core/error.hpp"
+#include "core/huge_pages.hpp"
 #include "dem/clump_rotation.hpp"
 
 namespace helica {
@@ -404,24 +406,35 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
   for (std::uint32_t b : order) {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_order.push_back(st.body_first_sphere[b] + k);
   }
-  std::vector<bool> done;
-  permute(st.body_x, order, done);
-  permute(st.body_v, order, done);
-  permute(st.body_w, order, done);
-  permute(st.body_q, order, done);
-  permute(st.body_force, order, done);
-  permute(st.body_torque, order, done);
-  permute(st.body_mass, order, done);
-  permute(st.body_inertia, order, done);
-  permute(st.body_sphere_count, order, done);
-  permute(st.body_shape, order, done);
-  permute(st.body_scale, order, done);
-  permute(st.body_id, order, done);
-  permute(st.sphere_x, sphere_order, done);
-  permute(st.sphere_offset, sphere_order, done);
-  permute(st.sphere_radius, sphere_order, done);
-  permute(st.sphere_material, sphere_order, done);
-  permute(st.sphere_id, sphere_order, done);
+  // One array per job, the jobs shared among the threads (each with its own flags): a cycle walk
+  // waits on memory, so two threads permute about twice as fast; the moves are the same
+  // whichever thread makes them.
+  const std::array<std::function<void(std::vector<bool>&)>, 17> jobs = {
+      [&](std::vector<bool>& done) { permute(st.body_x, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_v, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_w, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_q, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_force, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_torque, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_mass, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_inertia, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_sphere_count, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_shape, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_scale, order, done); },
+      [&](std::vector<bool>& done) { permute(st.body_id, order, done); },
+      [&](std::vector<bool>& done) { permute(st.sphere_x, sphere_order, done); },
+      [&](std::vector<bool>& done) { permute(st.sphere_offset, sphere_order, done); },
+      [&](std::vector<bool>& done) { permute(st.sphere_radius, sphere_order, done); },
+      [&](std::vector<bool>& done) { permute(st.sphere_material, sphere_order, done); },
+      [&](std::vector<bool>& done) { permute(st.sphere_id, sphere_order, done); },
+  };
+  const int team = team_size();
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+    std::vector<bool> done;
+#pragma omp for schedule(dynamic, 1)
+    for (std::size_t k = 0; k < jobs.size(); ++k) jobs[k](done);
+  }
   std::uint32_t s = 0;
   for (std::size_t b = 0; b < nb; ++b) {
     st.body_first_sphere[b] = s;
@@ -460,24 +473,44 @@ void DemWorld::rebuild_neighbours() {
       std::uint64_t key;
       Vec3 hist;
     };
-    std::vector<SavedPair> saved;
+    std::vector<SavedPair, HugePageAllocator<SavedPair>> saved;
     std::vector<Saved> saved_walls;
     if (nl.valid) {
-      std::size_t live = 0;
-      for (const ContactHistory& h : nl.pair_history) live += h.tangential.isZero(0.0) ? 0 : 1;
-      saved.reserve(live);
-      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
-        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-          const Vec3& h = nl.pair_history[p].tangential;
-          if (h.isZero(0.0)) continue;
-          saved.push_back({static_cast<std::uint32_t>(i), nl.pair_j[p], h});
+      // Sphere ranges, one per thread: each counts its live pairs, then writes them at its
+      // offset (the order of one serial walk).
+      const long nsl = static_cast<long>(nl.pair_start.size()) - 1;
+      std::vector<std::size_t> live(static_cast<std::size_t>(std::max(team, 1)) + 1, 0);
+      std::vector<std::vector<Saved>> walls(live.size() - 1);
+      const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
+        std::size_t n = 0;
+        for (std::uint32_t p = nl.pair_start[first]; p < nl.pair_start[last]; ++p) {
+          n += nl.pair_history[p].tangential.isZero(0.0) ? 0 : 1;
         }
-        for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
-          const Vec3& h = nl.wall_history[p].tangential;
-          if (h.isZero(0.0)) continue;
-          saved_walls.push_back({(std::uint64_t(st.sphere_id[i]) << 16) | nl.wall_index[p], h});
+        live[t + 1] = n;
+        for (long i = first; i < last; ++i) {
+          for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
+            const Vec3& h = nl.wall_history[p].tangential;
+            if (h.isZero(0.0)) continue;
+            walls[t].push_back({(std::uint64_t(st.sphere_id[i]) << 16) | nl.wall_index[p], h});
+          }
+        }
+      });
+      for (long r = 0; r < ranges; ++r) live[r + 1] += live[r];
+      saved.reserve(live[ranges]);
+      advise_huge_pages(saved.data(), saved.capacity() * sizeof(SavedPair));
+      saved.resize(live[ranges]);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static, 1)
+      for (long r = 0; r < ranges; ++r) {
+        std::size_t k = live[r];
+        for (long i = nsl * r / ranges; i < nsl * (r + 1) / ranges; ++i) {
+          for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+            const Vec3& h = nl.pair_history[p].tangential;
+            if (h.isZero(0.0)) continue;
+            saved[k++] = {static_cast<std::uint32_t>(i), nl.pair_j[p], h};
+          }
         }
       }
+      for (long r = 0; r < ranges; ++r) saved_walls.insert(saved_walls.end(), walls[r].begin(), walls[r].end());
       std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     }
     const std::vector<SavedMesh> saved_mesh = save_mesh_history();
@@ -485,7 +518,7 @@ void DemWorld::rebuild_neighbours() {
     // histories (saved, and rewritten in full below) are freed first to keep the rebuild's
     // peak down. One thread keeps their storage: faulting it in again cost more than the single
     // search saved (50k bed with the screw: rebuilds 1.28 s kept, 1.49 s freed, per 2000 steps).
-    if (team > 1) std::vector<ContactHistory>().swap(nl.pair_history);
+    if (team > 1) decltype(nl.pair_history)().swap(nl.pair_history);
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
@@ -642,8 +675,11 @@ void DemWorld::rebuild_neighbours() {
       std::vector<std::uint32_t>().swap(part);
     }
     if (npairs > nl.pair_history.capacity()) {
-      std::vector<ContactHistory>().swap(nl.pair_history);
+      // Fresh storage (always, with several threads): faulted in as huge pages where it can
+      // be, up to the pairs' end only (the headroom stays unmapped until used).
+      decltype(nl.pair_history)().swap(nl.pair_history);
       nl.pair_history.reserve(npairs + npairs / 10);
+      advise_huge_pages(nl.pair_history.data(), npairs * sizeof(ContactHistory));
     }
     nl.pair_history.assign(npairs, ContactHistory{});
     // The live contacts' histories, by one merge walk per range over the sorted saved pairs.
@@ -663,24 +699,42 @@ void DemWorld::rebuild_neighbours() {
     }
 
     // 5. Wall candidates.
+    //    Per thread range, joined in range order (thread 0 writes the lists themselves).
     nl.wall_start.assign(ns + 1, 0);
     nl.wall_index.clear();
     nl.wall_history.clear();
-    for (std::size_t s = 0; s < ns; ++s) {
-      for (std::size_t w = 0; w < model_.walls.size(); ++w) {
-        Vec3 n;
-        const double d = model_.walls[w].distance(st.sphere_x[s], n);
-        if (d < st.sphere_radius[s] + skin) {
-          nl.wall_index.push_back(static_cast<std::uint16_t>(w));
-          ContactHistory hist;
-          const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | w;
-          auto it = std::lower_bound(saved_walls.begin(), saved_walls.end(), key,
-                                     [](const Saved& a, std::uint64_t k) { return a.key < k; });
-          if (it != saved_walls.end() && it->key == key) hist.tangential = it->hist;
-          nl.wall_history.push_back(hist);
+    {
+      struct WallPart {
+        std::vector<std::uint16_t> index;
+        std::vector<ContactHistory> history;
+      };
+      std::vector<WallPart> parts(static_cast<std::size_t>(std::max(team, 1)));
+      const long wall_ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
+        std::vector<std::uint16_t>& index = t == 0 ? nl.wall_index : parts[t].index;
+        std::vector<ContactHistory>& history = t == 0 ? nl.wall_history : parts[t].history;
+        for (long s = first; s < last; ++s) {
+          const std::size_t before = index.size();
+          for (std::size_t w = 0; w < model_.walls.size(); ++w) {
+            Vec3 n;
+            const double d = model_.walls[w].distance(st.sphere_x[s], n);
+            if (d < st.sphere_radius[s] + skin) {
+              index.push_back(static_cast<std::uint16_t>(w));
+              ContactHistory hist;
+              const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | w;
+              auto it = std::lower_bound(saved_walls.begin(), saved_walls.end(), key,
+                                         [](const Saved& a, std::uint64_t k) { return a.key < k; });
+              if (it != saved_walls.end() && it->key == key) hist.tangential = it->hist;
+              history.push_back(hist);
+            }
+          }
+          nl.wall_start[s + 1] = static_cast<std::uint32_t>(index.size() - before);  // counts, summed below
         }
+      });
+      for (long t = 1; t < wall_ranges; ++t) {
+        nl.wall_index.insert(nl.wall_index.end(), parts[t].index.begin(), parts[t].index.end());
+        nl.wall_history.insert(nl.wall_history.end(), parts[t].history.begin(), parts[t].history.end());
       }
-      nl.wall_start[s + 1] = static_cast<std::uint32_t>(nl.wall_index.size());
+      for (std::size_t s = 0; s < ns; ++s) nl.wall_start[s + 1] += nl.wall_start[s];
     }
 
     // 6. Mesh-body candidates from the positions now.
@@ -760,54 +814,68 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
     nl.mesh_kinematics_at_build = kin;
-    // Each thread takes a contiguous sphere range; thread 0 writes the lists themselves, the
-    // others their own, appended after it in range order: the same lists as one thread makes.
+    // Sphere blocks taken by the threads as they come free (the entries crowd where the mesh
+    // is, so equal ranges would not be equal work), each writing its own lists, joined in block
+    // order: the same lists as one thread makes.
     struct Part {
       std::vector<std::uint16_t> body;
       std::vector<std::uint32_t> tris, ends;  // ends: each entry's end in tris
       std::vector<MeshContactSlot> slots;
     };
     const int team = team_size();
-    std::vector<Part> parts(static_cast<std::size_t>(std::max(team, 1)));
     const long nsl = static_cast<long>(ns);
-    const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
-      Part& part = parts[static_cast<std::size_t>(t)];
-      std::vector<std::uint16_t>& body = t == 0 ? nl.mesh_body : part.body;
-      std::vector<std::uint32_t>& cand = t == 0 ? mesh_cand_tris_ : part.tris;
-      std::vector<std::uint32_t>& ends = t == 0 ? mesh_cand_start_ : part.ends;
-      std::vector<MeshContactSlot>& slots = t == 0 ? nl.mesh_slots : part.slots;
+    const long blocks = team > 1 ? std::min<long>(nsl, 8L * team) : 1;
+    std::vector<Part> parts(static_cast<std::size_t>(std::max(blocks, 1L)));
+#pragma omp parallel num_threads(team) if (team > 1)
+    {
       std::vector<std::uint32_t> tris;
-      for (long s = first; s < last; ++s) {
-        const double reach = st.sphere_radius[s] + skin;
-        const std::size_t entries_before = body.size();
-        for (std::size_t b = 0; b < kin.size(); ++b) {
-          const MeshBodySpec& mb = model_.mesh_bodies[b];
-          const Vec3 c = body_frame(kin[b], x[s]);
-          if (!within_bound(mb, c, reach)) continue;
-          mb.collider->candidates(c, reach, tris);
-          if (tris.empty()) continue;
-          body.push_back(static_cast<std::uint16_t>(b));
-          cand.insert(cand.end(), tris.begin(), tris.end());
-          ends.push_back(static_cast<std::uint32_t>(cand.size()));
-          const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | b;
-          auto it = std::lower_bound(saved_mesh.begin(), saved_mesh.end(), key,
-                                     [](const SavedMesh& a, std::uint64_t k) { return a.key < k; });
-          if (it != saved_mesh.end() && it->key == key) {
-            slots.insert(slots.end(), it->slots.begin(), it->slots.end());
-          } else {
-            slots.resize(slots.size() + kMeshSlots);
+#pragma omp for schedule(dynamic, 1)
+      for (long k = 0; k < blocks; ++k) {
+        // Block 0 writes the lists themselves (their storage is kept from the last build).
+        Part& own = parts[static_cast<std::size_t>(k)];
+        std::vector<std::uint16_t>& body = k == 0 ? nl.mesh_body : own.body;
+        std::vector<std::uint32_t>& cand = k == 0 ? mesh_cand_tris_ : own.tris;
+        std::vector<std::uint32_t>& ends = k == 0 ? mesh_cand_start_ : own.ends;
+        std::vector<MeshContactSlot>& slots = k == 0 ? nl.mesh_slots : own.slots;
+        for (long s = nsl * k / blocks; s < nsl * (k + 1) / blocks; ++s) {
+          const double reach = st.sphere_radius[s] + skin;
+          const std::size_t entries_before = body.size();
+          for (std::size_t b = 0; b < kin.size(); ++b) {
+            const MeshBodySpec& mb = model_.mesh_bodies[b];
+            const Vec3 c = body_frame(kin[b], x[s]);
+            if (!within_bound(mb, c, reach)) continue;
+            mb.collider->candidates(c, reach, tris);
+            if (tris.empty()) continue;
+            body.push_back(static_cast<std::uint16_t>(b));
+            cand.insert(cand.end(), tris.begin(), tris.end());
+            ends.push_back(static_cast<std::uint32_t>(cand.size()));
+            const std::uint64_t key = (std::uint64_t(st.sphere_id[s]) << 16) | b;
+            auto it = std::lower_bound(saved_mesh.begin(), saved_mesh.end(), key,
+                                       [](const SavedMesh& a, std::uint64_t k2) { return a.key < k2; });
+            if (it != saved_mesh.end() && it->key == key) {
+              slots.insert(slots.end(), it->slots.begin(), it->slots.end());
+            } else {
+              slots.resize(slots.size() + kMeshSlots);
+            }
           }
+          nl.mesh_start[s + 1] = static_cast<std::uint32_t>(body.size() - entries_before);  // counts, summed below
         }
-        nl.mesh_start[s + 1] = static_cast<std::uint32_t>(body.size() - entries_before);  // counts, summed below
       }
-    });
-    for (long t = 1; t < ranges; ++t) {
-      Part& part = parts[static_cast<std::size_t>(t)];
+    }
+    std::size_t entries = nl.mesh_body.size(), cand = mesh_cand_tris_.size();
+    for (const Part& part : parts) entries += part.body.size(), cand += part.tris.size();
+    nl.mesh_body.reserve(entries);
+    nl.mesh_slots.reserve(entries * kMeshSlots);
+    mesh_cand_start_.reserve(entries + 1);
+    mesh_cand_tris_.reserve(cand);
+    for (std::size_t k = 1; k < parts.size(); ++k) {
+      Part& part = parts[k];
       const auto base = static_cast<std::uint32_t>(mesh_cand_tris_.size());
       nl.mesh_body.insert(nl.mesh_body.end(), part.body.begin(), part.body.end());
       mesh_cand_tris_.insert(mesh_cand_tris_.end(), part.tris.begin(), part.tris.end());
       for (std::uint32_t e : part.ends) mesh_cand_start_.push_back(base + e);
       nl.mesh_slots.insert(nl.mesh_slots.end(), part.slots.begin(), part.slots.end());
+      part = Part{};
     }
     for (std::size_t s = 0; s < ns; ++s) nl.mesh_start[s + 1] += nl.mesh_start[s];
   }

@@ -225,7 +225,8 @@ TEST(MeshWorld, TwelveGrainsOnOnePlateAgreeForOneAndTwoThreads) {
   DemWorld a = grains_on_spinning_plane(1), b = grains_on_spinning_plane(2);
   a.run(3000);
   b.run(3000);
-  // Both threads' sphere ranges hold mesh entries, so the two-thread build joins two lists.
+  // Spheres of both halves hold mesh entries, so the two-thread build joins the lists of
+  // several blocks made by either thread.
   const auto& ms = b.state().neighbours.mesh_start;
   ASSERT_EQ(ms.size(), 13u);
   EXPECT_GT(ms[6], 0u);
