@@ -78,3 +78,11 @@ foreach(cfg IN LISTS example_geometry_configs)
   add_test(NAME example_geometry_${stem} COMMAND helica geometry ${cfg})
   set_tests_properties(example_geometry_${stem} PROPERTIES LABELS examples)
 endforeach()
+
+# The batch contact law must vectorise in every instruction-set clone (GCC's report; the flag
+# that makes it possible is in src/dem/CMakeLists.txt). GCC only: other compilers report otherwise.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_test(NAME Build.BatchLawVectorisesInEveryClone
+    COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_checks/batch_law_vectorises.cmake)
+  set_tests_properties(Build.BatchLawVectorisesInEveryClone PROPERTIES LABELS dem)
+endif()
