@@ -84,11 +84,11 @@ class Reader {
     p_ += sizeof(T);
     return v;
   }
-  template <class T>
-  std::vector<T> vec() {
+  template <class T, class A = std::allocator<T>>
+  std::vector<T, A> vec() {
     const auto n = pod<std::uint64_t>();
     if (n > static_cast<std::uint64_t>(end_ - p_) / sizeof(T)) fail("array length exceeds the file");
-    std::vector<T> v(n);
+    std::vector<T, A> v(n);
     std::memcpy(static_cast<void*>(v.data()), p_, n * sizeof(T));
     p_ += n * sizeof(T);
     return v;
@@ -186,10 +186,7 @@ DemState read_state(Reader& r, std::uint32_t version) {
   n.builds = r.pod<std::int64_t>();
   n.pair_start = r.vec<std::uint32_t>();
   n.pair_j = r.vec<std::uint32_t>();
-  {
-    const std::vector<ContactHistory> history = r.vec<ContactHistory>();
-    n.pair_history.assign(history.begin(), history.end());
-  }
+  n.pair_history = r.vec<ContactHistory, decltype(n.pair_history)::allocator_type>();
   n.wall_start = r.vec<std::uint32_t>();
   n.wall_index = r.vec<std::uint16_t>();
   n.wall_history = r.vec<ContactHistory>();
