@@ -555,21 +555,10 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   std::string failure;
   double last_good_checkpoint = world.state().time;
   try {
-    // Without co-simulation, the steps up to the next output go to DemWorld::run in one call
-    // (its steps share their passes over the grains; same bits as step by step), at most
-    // kStepsPerCall so that the progress line keeps moving.
-    constexpr std::int64_t kStepsPerCall = 100;
-    auto steps_to = [](std::int64_t every, std::int64_t k) { return every > 0 ? every - k % every : kStepsPerCall; };
     while (world.state().step < stop_step) {
-      if (cosim) {
-        cosim->before_step(world);
-        world.step();
-        cosim->after_step(world);
-      } else {
-        const std::int64_t k0 = world.state().step - origin_step;
-        world.run(std::min({stop_step - world.state().step, steps_to(series_every, k0), steps_to(vtk_every, k0),
-                            steps_to(ckpt_every, k0), kStepsPerCall}));
-      }
+      if (cosim) cosim->before_step(world);
+      world.step();
+      if (cosim) cosim->after_step(world);
       const std::int64_t k = world.state().step - origin_step;
       if (series_every && k % series_every == 0) record();
       if (vtk_every && k % vtk_every == 0) snapshot();

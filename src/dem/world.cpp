@@ -1497,7 +1497,7 @@ void DemWorld::check_scan(const ForceScan& scan) const {
   }
 }
 
-bool DemWorld::compute_forces(bool kick, bool drift_next, double* moved2_out) {
+void DemWorld::compute_forces(bool kick) {
   auto& st = state_;
   if (!model_.mesh_bodies.empty()) {
     mesh_kin_.resize(model_.mesh_bodies.size());
@@ -1512,7 +1512,7 @@ bool DemWorld::compute_forces(bool kick, bool drift_next, double* moved2_out) {
       for (long b = 0; b < nb; ++b) second_kick(static_cast<std::uint32_t>(b));
     }
     if (!model_.mesh_bodies.empty()) accumulate_body_loads();
-    return false;
+    return;
   }
   const std::size_t chunks = chunk_body_.size() - 1;
   const bool spheres = all_spheres_;
@@ -1533,31 +1533,12 @@ bool DemWorld::compute_forces(bool kick, bool drift_next, double* moved2_out) {
     phase_seconds_.chunk_forces[c] += seconds_since(chunk_started);
   };
   Clock::time_point finish_started;
-  // With `drift_next`, each chunk's bodies drift right after their second half kick, unless
-  // a chunk's scan failed (then nothing drifts and check_scan below throws on this step).
-  const bool fuse = drift_next && kick;
-  auto all_scans_pass = [&] {
-    for (std::size_t c = 0; c < chunks; ++c) {
-      if (!scan_passes(chunk_scan_[c])) return false;
-    }
-    return true;
-  };
-  double moved2 = 0, drift_seconds = 0;
-  bool drifted = false;
   if (team == 1) {
     for (std::size_t c = 0; c < chunks; ++c) run_chunk(c);
     finish_started = Clock::now();
-    drifted = fuse && all_scans_pass();
-    for (std::size_t c = 0; c < chunks; ++c) {
-      finish_chunk(c, kick);
-      if (drifted) {
-        const auto drift_started = Clock::now();
-        moved2 = std::max(moved2, drift_range(chunk_body_[c], chunk_body_[c + 1]));
-        drift_seconds += seconds_since(drift_started);
-      }
-    }
+    for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c, kick);
   } else {
-#pragma omp parallel num_threads(team) reduction(max : moved2)
+#pragma omp parallel num_threads(team)
     {
       // Chunks are fixed by the settings; which thread runs one does not change its sums. Each
       // thread takes a contiguous run of chunks (the bodies it drifted, about).
@@ -1566,27 +1547,13 @@ bool DemWorld::compute_forces(bool kick, bool drift_next, double* moved2_out) {
       const std::size_t c_first = chunks * t / nt, c_last = chunks * (t + 1) / nt;
       for (std::size_t c = c_first; c < c_last; ++c) run_chunk(c);
 #pragma omp barrier
-      // Every chunk's scan is complete here; all threads reach the same verdict.
-      const bool drift = fuse && all_scans_pass();
 #pragma omp master
-      {
-        finish_started = Clock::now();
-        drifted = drift;
-      }
-      for (std::size_t c = c_first; c < c_last; ++c) {
-        finish_chunk(c, kick);
-        if (drift) {
-          // The master's drift time stands for the team's (as the phase times are wall times).
-          const auto drift_started = Clock::now();
-          moved2 = std::max(moved2, drift_range(chunk_body_[c], chunk_body_[c + 1]));
-          if (t == 0) drift_seconds += seconds_since(drift_started);
-        }
-      }
+      finish_started = Clock::now();
+      for (std::size_t c = c_first; c < c_last; ++c) finish_chunk(c, kick);
     }
   }
   phase_seconds_.forces += std::chrono::duration<double>(finish_started - forces_started).count();
-  phase_seconds_.finish += seconds_since(finish_started) - drift_seconds;
-  phase_seconds_.drift += drift_seconds;
+  phase_seconds_.finish += seconds_since(finish_started);
   ForceScan all;
   for (const ForceScan& s : chunk_scan_) {
     // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
@@ -1601,12 +1568,6 @@ bool DemWorld::compute_forces(bool kick, bool drift_next, double* moved2_out) {
   max_overlap_seen_ = all.worst;
   max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
   if (!model_.mesh_bodies.empty()) accumulate_body_loads();
-  if (moved2_out != nullptr && drifted) *moved2_out = moved2;
-  return drifted;
-}
-
-bool DemWorld::scan_passes(const ForceScan& scan) const {
-  return scan.crowded < 0 && !(scan.worst > model_.settings.max_overlap_ratio);
 }
 
 void DemWorld::compute_forces_reference() {
@@ -1849,30 +1810,17 @@ void DemWorld::second_kick(std::uint32_t b) {
   st.body_w[b] += apply_inverse_inertia(st.body_q[b].toRotationMatrix(), st.body_inertia[b], half * st.body_torque[b]);
 }
 
-double DemWorld::drift_range(std::uint32_t b0, std::uint32_t b1) {
-  auto& st = state_;
-  const Vec3* const ref = st.neighbours.position_at_build.data();
-  double moved2 = 0;
-  if (all_spheres_) {
-    for (std::uint32_t b = b0; b < b1; ++b) {
-      first_kick_and_drift(b);
-      st.sphere_x[b] = st.body_x[b];
-      moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
-    }
-    return moved2;
-  }
-  ClumpBlock block;
-  for (std::uint32_t c0 = b0; c0 < b1; c0 += static_cast<std::uint32_t>(kClumpBlock)) {
-    const std::uint32_t c1 = std::min<std::uint32_t>(b1, c0 + static_cast<std::uint32_t>(kClumpBlock));
-    moved2 = std::max(moved2, drift_clumps(c0, c1, block));
-  }
-  return moved2;
-}
-
-double DemWorld::drift_all() {
+void DemWorld::step() {
   const int team = team_size();
   auto& st = state_;
   const long nb = static_cast<long>(st.body_count());
+  if (!st.neighbours.valid) {
+    update_spheres();
+    rebuild_neighbours();
+    compute_forces(false);
+  }
+  // First half kick and drift, the spheres moved with their bodies, and the largest squared
+  // displacement since the last rebuild: one pass, one thread team.
   const Vec3* const ref = st.neighbours.position_at_build.data();
   const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
@@ -1898,11 +1846,6 @@ double DemWorld::drift_all() {
     }
   }
   phase_seconds_.drift += seconds_since(drift_started);
-  return moved2;
-}
-
-void DemWorld::advance_and_maybe_rebuild(double moved2) {
-  auto& st = state_;
   st.time += model_.settings.time_step;
   ++st.step;
   // Every grain stays within skin/2 of its build position (pairs: relative motion < skin), and
@@ -1914,46 +1857,12 @@ void DemWorld::advance_and_maybe_rebuild(double moved2) {
   } else if (!model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) {
     rebuild_mesh_entries();
   }
-}
-
-void DemWorld::step() {
-  auto& st = state_;
-  if (!st.neighbours.valid) {
-    update_spheres();
-    rebuild_neighbours();
-    compute_forces(false);
-  }
-  // First half kick and drift, the spheres moved with their bodies, and the largest squared
-  // displacement since the last rebuild: one pass, one thread team.
-  advance_and_maybe_rebuild(drift_all());
   compute_forces(true);  // with the second half kick
-  if (check_due()) check_state();
+  if (model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0) check_state();
 }
 
 void DemWorld::run(std::int64_t steps) {
-  if (steps <= 0) return;
-  if (model_.settings.kernel != ForceKernel::fast) {
-    for (std::int64_t i = 0; i < steps; ++i) step();
-    return;
-  }
-  auto& st = state_;
-  if (!st.neighbours.valid) {
-    update_spheres();
-    rebuild_neighbours();
-    compute_forces(false);
-  }
-  // As step() by step(), with each step's closing pass (second half kick) also doing the next
-  // step's opening one (first half kick and drift) for the same bodies: the same arithmetic
-  // per body in the same order, so the same bits. Not across a state check (it reads the
-  // completed step) or the last step.
-  double moved2 = drift_all();
-  for (std::int64_t i = 0; i < steps; ++i) {
-    advance_and_maybe_rebuild(moved2);
-    const bool more = i + 1 < steps && !check_due();
-    const bool drifted = compute_forces(true, more, &moved2);
-    if (check_due()) check_state();
-    if (i + 1 < steps && !drifted) moved2 = drift_all();
-  }
+  for (std::int64_t i = 0; i < steps; ++i) step();
 }
 
 DemStats DemWorld::stats() const {

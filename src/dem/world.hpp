@@ -66,9 +66,6 @@ class DemWorld {
   void set_rng_state(std::string s) { state_.rng_state = std::move(s); }
 
   void step();
-  // `steps` steps, the same bits as as many step() calls. In between, each force chunk's
-  // bodies get the second half kick of one step and the first half kick and drift of the next
-  // in one pass, so a step makes one pass over the bodies and one thread-team start fewer.
   void run(std::int64_t steps);
 
   DemStats stats() const;  // deterministic, sequential sums
@@ -118,11 +115,8 @@ class DemWorld {
   std::vector<std::uint32_t> reorder_bodies();
   void update_spheres();
   // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
-  // second half kick of the step, fused into the same pass over the bodies. `drift_next`
-  // (fast kernel, with `kick`): and the first half kick and drift of the next step in that pass
-  // too, unless the step's overlap scan fails (check_scan then throws on this step's state);
-  // returns whether it drifted, with the drift's largest squared displacement in `moved2`.
-  bool compute_forces(bool kick, bool drift_next = false, double* moved2 = nullptr);
+  // second half kick of the step, fused into the same pass over the bodies.
+  void compute_forces(bool kick);
   void compute_forces_reference();  // per-pair result buffers, then a gather per sphere
   // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
   struct ForceScan {
@@ -148,18 +142,6 @@ class DemWorld {
   // Orientation, spin, torque and principal moments of bodies [b0, b1) into the block.
   void load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
-  // First half kick and drift of all bodies (spheres moved with them): the start of a step.
-  // Returns the largest squared sphere displacement since the last rebuild.
-  double drift_all();
-  // The same for bodies [b0, b1) (any range; clumps in blocks from b0).
-  double drift_range(std::uint32_t b0, std::uint32_t b1);
-  // After a drift: advances the clock and rebuilds the lists if the drift (moved2) or a mesh
-  // moved too far.
-  void advance_and_maybe_rebuild(double moved2);
-  bool scan_passes(const ForceScan& scan) const;  // check_scan would not throw
-  bool check_due() const {
-    return model_.settings.check_interval > 0 && state_.step % model_.settings.check_interval == 0;
-  }
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
   // returns the force and torque on the grain about its body's centre of mass.

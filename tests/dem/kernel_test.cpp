@@ -203,31 +203,6 @@ TEST(ForceKernel, FastMatchesReferenceForClumpsWithMeshAndFrozenGrains) {
   expect_plate_matches_reference(Grains::clumps);
 }
 
-// run(n) drifts each force chunk's bodies in the pass that closes the step before: the same
-// bits as n step() calls, for spheres and clumps, one and two threads, with a moving mesh,
-// frozen grains, a wall, rebuilds and state checks (every 7th step, where it does not fuse).
-TEST(ForceKernel, RunGivesTheBitsOfStepByStep) {
-  for (Grains grains : {Grains::spheres, Grains::clumps}) {
-    for (int threads : {1, 2}) {
-      auto every_7th = [](DemModel& m) { m.settings.check_interval = 7; };
-      DemWorld fused = grains_on_plate(ForceKernel::fast, threads, every_7th, grains);
-      DemWorld stepped = grains_on_plate(ForceKernel::fast, threads, every_7th, grains);
-      fused.run(20);
-      EXPECT_GT(fused.stats().mesh_contacts, 0);
-      fused.run(130);
-      fused.run(1);
-      fused.run(99);
-      for (int k = 0; k < 250; ++k) stepped.step();
-      EXPECT_EQ(serialize_state(fused.state()), serialize_state(stepped.state()))
-          << (grains == Grains::clumps ? "clumps, " : "spheres, ") << threads << " thread(s)";
-      EXPECT_GT(fused.state().neighbours.builds, 1);
-      const auto& la = fused.body_loads()[0], & lb = stepped.body_loads()[0];
-      EXPECT_EQ(la.axis_torque, lb.axis_torque);
-      EXPECT_EQ(la.loads.force_world(), lb.loads.force_world());
-    }
-  }
-}
-
 TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
   for (int threads : {1, 2}) {
     DemWorld a = random_pack(Grains::clumps, ForceKernel::fast, threads, 9);
