@@ -272,10 +272,12 @@ void DemWorld::set_state(DemState state) {
         nl.mesh_kinematics_at_build[b] = mesh_body_kinematics(b, nl.mesh_build_time);
       }
     }
+    classify_active();  // before the scratch: the force chunks weigh frozen grains by it
     prepare_scratch();
     build_mesh_candidates();
+  } else {
+    classify_active();
   }
-  classify_active();
 }
 
 std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int material, const Vec3& x,
@@ -744,10 +746,10 @@ void DemWorld::rebuild_neighbours() {
   nl.position_at_build = st.sphere_x;
   st.body_force.assign(nb_before, Vec3::Zero());
   st.body_torque.assign(nb_before, Vec3::Zero());
-  prepare_scratch();
   ++nl.builds;
   nl.valid = true;
-  freeze_inactive();
+  freeze_inactive();  // before the scratch: the force chunks weigh frozen grains by it
+  prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }
 
@@ -790,9 +792,9 @@ void DemWorld::rebuild_mesh_entries() {
   // grain trigger) and the mesh moves less than skin/2 near grains (the mesh trigger).
   const auto started = std::chrono::steady_clock::now();
   build_mesh_entries(save_mesh_history(), state_.neighbours.position_at_build);
-  prepare_scratch();
   ++mesh_rebuilds_;
   freeze_inactive();
+  prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }
 
@@ -891,6 +893,15 @@ void DemWorld::prepare_scratch() {
   for (std::size_t b = 0; b < st.body_count(); ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
   mesh_load_count_.assign(nm, 0);
   mesh_loads_.resize(nm * kMeshSlots);
+  sphere_idle_.assign(ns, 0);
+  if (frozen_ > 0) {
+    for (std::size_t i = 0; i < ns; ++i) {
+      if (sphere_active_[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
+      bool idle = true;
+      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1] && idle; ++p) idle = !sphere_active_[nl.pair_j[p]];
+      sphere_idle_[i] = idle ? 1 : 0;
+    }
+  }
   grain_material_ = st.sphere_material.empty() ? -1 : st.sphere_material[0];
   for (const std::int32_t m : st.sphere_material) {
     if (m != grain_material_) grain_material_ = -1;
@@ -1089,7 +1100,9 @@ void DemWorld::partition_chunks() {
       double c = 0;
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
         const std::uint32_t s = st.body_first_sphere[b] + k;
-        c += 1.0 + (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
+        c += 1.0;
+        if (sphere_idle_[s]) continue;  // skipped by the force pass
+        c += (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
              8.0 * (nl.mesh_start[s + 1] - nl.mesh_start[s]);
         const Vec3 xs = x_build[s];
         const double rs = st.sphere_radius[s];
@@ -1236,7 +1249,10 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     nw = 0;
   };
 
+  const std::uint8_t* const idle = sphere_idle_.data();
   for (std::uint32_t i = s_begin; i < s_end; ++i) {
+    // Frozen among frozen: no load, no history change (its body's loads are zeroed later).
+    if (any_frozen && idle[i]) continue;
     const Vec3 xi = sx[i];
     const double ri = sr[i];
     const std::uint32_t bi = Spheres ? i : sphere_body[i];

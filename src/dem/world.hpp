@@ -172,6 +172,10 @@ class DemWorld {
   double drag_rate_ = 0;
   bool all_spheres_ = true;
   std::vector<std::uint8_t> body_active_, sphere_active_;  // all 1 without an active region
+  // Frozen spheres whose listed pairs all have frozen partners and that have no mesh entries:
+  // the force pass has nothing to do for them and skips them (prepare_scratch; all 0 without
+  // frozen grains).
+  std::vector<std::uint8_t> sphere_idle_;
   std::size_t frozen_ = 0;
   double max_radius_ = 0;
 
