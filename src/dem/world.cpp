@@ -894,7 +894,14 @@ void DemWorld::prepare_scratch() {
   mesh_load_count_.assign(nm, 0);
   mesh_loads_.resize(nm * kMeshSlots);
   sphere_idle_.assign(ns, 0);
+  const std::size_t nb = st.body_count();
+  block_frozen_.assign((nb + kClumpBlock - 1) / kClumpBlock, 0);
   if (frozen_ > 0) {
+    for (std::size_t k = 0; k < block_frozen_.size(); ++k) {
+      bool all = true;
+      for (std::size_t b = k * kClumpBlock; b < std::min(nb, (k + 1) * kClumpBlock) && all; ++b) all = !body_active_[b];
+      block_frozen_[k] = all ? 1 : 0;
+    }
     for (std::size_t i = 0; i < ns; ++i) {
       if (sphere_active_[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
       bool idle = true;
@@ -1838,11 +1845,15 @@ void DemWorld::step() {
   // First half kick and drift, the spheres moved with their bodies, and the largest squared
   // displacement since the last rebuild: one pass, one thread team.
   const Vec3* const ref = st.neighbours.position_at_build.data();
+  const bool any_frozen = frozen_ > 0;
   const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
   if (all_spheres_) {
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
     for (long b = 0; b < nb; ++b) {
+      // A frozen grain has no velocity and no load: the drift would leave it, and its sphere,
+      // exactly where it was frozen (at its build position).
+      if (any_frozen && !body_active_[b]) continue;
       first_kick_and_drift(static_cast<std::uint32_t>(b));
       st.sphere_x[b] = st.body_x[b];
       moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
@@ -1855,6 +1866,9 @@ void DemWorld::step() {
       ClumpBlock block;
 #pragma omp for schedule(static)
       for (long k = 0; k < blocks; ++k) {
+        // A block of frozen grains stays where it was frozen (its rotation would only
+        // renormalise the orientations).
+        if (any_frozen && block_frozen_[static_cast<std::size_t>(k)]) continue;
         const auto b0 = static_cast<std::uint32_t>(k * static_cast<long>(kClumpBlock));
         const auto b1 = static_cast<std::uint32_t>(std::min(nb, (k + 1) * static_cast<long>(kClumpBlock)));
         moved2 = std::max(moved2, drift_clumps(b0, b1, block));

@@ -176,6 +176,8 @@ class DemWorld {
   // the force pass has nothing to do for them and skips them (prepare_scratch; all 0 without
   // frozen grains).
   std::vector<std::uint8_t> sphere_idle_;
+  // Per block of kClumpBlock bodies from body 0: all frozen (the drift leaves them alone).
+  std::vector<std::uint8_t> block_frozen_;
   std::size_t frozen_ = 0;
   double max_radius_ = 0;
 
