@@ -551,6 +551,11 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
 
   ProgressLine progress(options.quiet || !(setup.output.progress_interval > 0) ? 1e300 : setup.output.progress_interval,
                         static_cast<long long>(world.state().body_count()));
+  const double rebuild0 = world.rebuild_wall_seconds();
+  const DemWorld::PhaseSeconds phases0 = world.phase_seconds();
+  const std::int64_t mesh_rebuilds0 = world.mesh_only_rebuilds();
+  const std::int64_t carried0 = world.carried_pair_rows();
+  const std::int64_t builds0 = world.state().neighbours.builds;
   const auto t_loop0 = std::chrono::steady_clock::now();
   std::string failure;
   double last_good_checkpoint = world.state().time;
@@ -600,7 +605,15 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
       {"time", {{"start_s", t_start}, {"end_s", world.state().time}, {"target_end_s", t_end}, {"steps", steps_done}}},
       {"timing", {{"wall_seconds", seconds_since(t_wall0)}, {"loop_seconds", loop_seconds},
                   {"steps_per_second", loop_seconds > 0 ? steps_done / loop_seconds : 0.0},
-                  {"particle_steps_per_second", loop_seconds > 0 ? particle_steps / loop_seconds : 0.0}}},
+                  {"particle_steps_per_second", loop_seconds > 0 ? particle_steps / loop_seconds : 0.0},
+                  // Where the loop's time went: the rest is the multibody side and the outputs.
+                  {"force_seconds", world.phase_seconds().forces - phases0.forces},
+                  {"drift_seconds", world.phase_seconds().drift - phases0.drift},
+                  {"finish_seconds", world.phase_seconds().finish - phases0.finish},
+                  {"rebuild_seconds", world.rebuild_wall_seconds() - rebuild0},
+                  {"neighbour_builds", world.state().neighbours.builds - builds0},
+                  {"mesh_only_rebuilds", world.mesh_only_rebuilds() - mesh_rebuilds0},
+                  {"carried_pair_rows", world.carried_pair_rows() - carried0}}},
       {"results", {{"kinetic_energy_J", st.kinetic_energy}, {"rms_speed_m_s", st.rms_speed},
                    {"max_speed_m_s", st.max_speed}, {"contacts", st.contacts}, {"wall_contacts", st.wall_contacts},
                    {"neighbour_builds", world.state().neighbours.builds}, {"frozen_grains", st.frozen_grains}}},

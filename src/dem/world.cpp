@@ -152,32 +152,43 @@ void DemWorld::init_coupled_state() {
   }
 }
 
-std::size_t DemWorld::classify_active() {
+std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vector<BodyKinematics>& kin,
+                                      std::vector<std::uint8_t>& body_active) const {
   const auto& st = state_;
-  const auto& nl = st.neighbours;
-  const std::size_t nb = st.body_count(), ns = st.sphere_count();
-  body_active_.assign(nb, 1);
-  sphere_active_.assign(ns, 1);
-  frozen_ = 0;
+  const std::size_t nb = st.body_count();
+  body_active.assign(nb, 1);
   const double reach = model_.settings.active_distance;
-  if (!(reach > 0) || model_.mesh_bodies.empty() || nl.position_at_build.size() != ns ||
-      nl.mesh_kinematics_at_build.size() != model_.mesh_bodies.size()) {
+  if (!(reach > 0) || model_.mesh_bodies.empty() || x.size() != st.sphere_count() ||
+      kin.size() != model_.mesh_bodies.size()) {
     return 0;
   }
   std::vector<Vec3> centre(model_.mesh_bodies.size());
   for (std::size_t m = 0; m < centre.size(); ++m) {
-    centre[m] = nl.mesh_kinematics_at_build[m].pose().to_world(model_.mesh_bodies[m].bound_centre);
+    centre[m] = kin[m].pose().to_world(model_.mesh_bodies[m].bound_centre);
   }
+  std::size_t frozen = 0;
   for (std::size_t b = 0; b < nb; ++b) {
-    const Vec3& x = nl.position_at_build[st.body_first_sphere[b]];
+    const Vec3& xb = x[st.body_first_sphere[b]];
     bool near = false;
     for (std::size_t m = 0; m < centre.size() && !near; ++m) {
       const double limit = model_.mesh_bodies[m].bound_radius + reach;
-      near = (x - centre[m]).squaredNorm() <= limit * limit;
+      near = (xb - centre[m]).squaredNorm() <= limit * limit;
     }
     if (near) continue;
-    body_active_[b] = 0;
-    ++frozen_;
+    body_active[b] = 0;
+    ++frozen;
+  }
+  return frozen;
+}
+
+std::size_t DemWorld::classify_active() {
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  frozen_ = classify_bodies(nl.position_at_build, nl.mesh_kinematics_at_build, body_active_);
+  sphere_active_.assign(st.sphere_count(), 1);
+  if (frozen_ == 0) return 0;
+  for (std::size_t b = 0; b < st.body_count(); ++b) {
+    if (body_active_[b]) continue;
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_active_[st.body_first_sphere[b] + k] = 0;
   }
   return frozen_;
@@ -235,6 +246,7 @@ double DemWorld::mesh_travel_bound() const {
 
 void DemWorld::set_state(DemState state) {
   state_ = std::move(state);
+  frozen_since_build_.clear();  // how long its frozen grains have rested is not in the state
   init_coupled_state();
   all_spheres_ = true;
   max_radius_ = 0;
@@ -459,6 +471,17 @@ void DemWorld::rebuild_neighbours() {
   //    between the drift, their last reader, and the next force pass), build positions and
   //    the derived per-body scratch.
   const std::size_t nb_before = st.body_count();
+  // Spheres of grains at rest since the last build (old order): the pairs among those that
+  // stay frozen are taken from the old list below instead of searched again.
+  std::vector<std::uint8_t> was_still;
+  if (nl.valid && frozen_ > 0 && frozen_since_build_.size() == nb_before &&
+      std::find(frozen_since_build_.begin(), frozen_since_build_.end(), 1) != frozen_since_build_.end()) {
+    was_still.assign(st.sphere_count(), 0);
+    for (std::size_t b = 0; b < nb_before; ++b) {
+      if (!frozen_since_build_[b]) continue;
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) was_still[st.body_first_sphere[b] + k] = 1;
+    }
+  }
   std::vector<Vec3>().swap(st.body_force);
   std::vector<Vec3>().swap(st.body_torque);
   std::vector<Vec3>().swap(nl.position_at_build);
@@ -524,8 +547,9 @@ void DemWorld::rebuild_neighbours() {
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
+    std::vector<std::uint32_t> new_to_old;
     {
-      const std::vector<std::uint32_t> new_to_old = reorder_bodies();
+      new_to_old = reorder_bodies();
       if (!new_to_old.empty() && !saved.empty()) {
         std::vector<std::uint32_t> old_to_new(new_to_old.size());
         for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = static_cast<std::uint32_t>(n);
@@ -567,9 +591,49 @@ void DemWorld::rebuild_neighbours() {
       }
     }
     update_spheres();
+    const std::size_t ns = st.sphere_count();
+
+    // 2b. Grains at rest since the last build that stay frozen now ("still"): they and their
+    //     spheres are where the old list was built from, so a pair of two of them is in the new
+    //     list exactly when it was in the old one. Those pairs are carried (new indices, sorted
+    //     by i then j), for the spheres whose whole stencil holds still spheres only (step 4).
+    std::vector<std::uint8_t> still;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> carried;
+    if (!was_still.empty()) {
+      std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
+      for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
+      std::vector<std::uint8_t> active_now;
+      classify_bodies(st.sphere_x, kin, active_now);
+      still.assign(ns, 0);
+      std::vector<std::uint32_t> old_to_new(ns);
+      for (std::size_t n = 0; n < ns; ++n) {
+        const std::uint32_t old = new_to_old.empty() ? static_cast<std::uint32_t>(n) : new_to_old[n];
+        old_to_new[old] = static_cast<std::uint32_t>(n);
+        still[n] = was_still[old] && !active_now[st.sphere_body[n]] ? 1 : 0;
+      }
+      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
+        const std::uint32_t in = old_to_new[i];
+        if (!still[in]) continue;
+        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+          const std::uint32_t jn = old_to_new[nl.pair_j[p]];
+          if (still[jn]) carried.emplace_back(in, jn);
+        }
+      }
+      // The stable sort by cell keeps the order of grains that did not move unless the grid
+      // itself moved (a grain left the bed's bounding box): then the pairs are ordered again.
+      bool ordered = true;
+      for (std::size_t k = 0; k < carried.size() && ordered; ++k) {
+        ordered = carried[k].first < carried[k].second && (k == 0 || carried[k - 1] < carried[k]);
+      }
+      if (!ordered) {
+        for (auto& c : carried) {
+          if (c.first > c.second) std::swap(c.first, c.second);
+        }
+        std::sort(carried.begin(), carried.end());
+      }
+    }
 
     // 3. Bin spheres into cells of size 2 r_max + skin (counting sort).
-    const std::size_t ns = st.sphere_count();
     Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
     for (const auto& x : st.sphere_x) {
       lo = lo.cwiseMin(x);
@@ -644,25 +708,58 @@ void DemWorld::rebuild_neighbours() {
     // to its own list (thread 0's is the old pair list's storage), the counts give the offsets,
     // and the other threads' lists are copied in after thread 0's. (Counting first and filling
     // second searched everything twice.)
+    // A still sphere whose 27 cells hold still spheres only takes its carried row: every
+    // partner it could have is still, so the search would find that row again.
+    std::vector<std::uint8_t> cell_moving;
+    if (!still.empty()) {
+      cell_moving.assign(static_cast<std::size_t>(ncell), 0);
+      for (std::size_t s = 0; s < ns; ++s) {
+        if (!still[s]) cell_moving[cell_of[s]] = 1;
+      }
+    }
+    auto takes_carried_row = [&](std::uint32_t i) {
+      if (still.empty() || !still[i]) return false;
+      const std::uint32_t ci = cell_of[i];
+      const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
+      for (long z = std::max(0L, cz - 1); z <= std::min(nc.z() - 1, cz + 1); ++z) {
+        for (long y = std::max(0L, cy - 1); y <= std::min(nc.y() - 1, cy + 1); ++y) {
+          for (long x = std::max(0L, cx - 1); x <= std::min(nc.x() - 1, cx + 1); ++x) {
+            if (cell_moving[static_cast<std::size_t>((z * nc.y() + y) * nc.x() + x)]) return false;
+          }
+        }
+      }
+      return true;
+    };
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
     std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
+    std::vector<std::int64_t> carried_here(lists.size(), 0);
     lists[0].swap(nl.pair_j);
     lists[0].clear();
     const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
       std::vector<std::uint32_t>& out = lists[static_cast<std::size_t>(t)];
+      auto push = [&](std::uint32_t j) {
+        // Grown by an eighth, not doubled: thread 0's list becomes the pair list.
+        if (out.size() == out.capacity()) out.reserve(out.size() + out.size() / 8 + 1024);
+        out.push_back(j);
+      };
+      auto row = std::lower_bound(carried.begin(), carried.end(), std::pair<std::uint32_t, std::uint32_t>(first, 0));
       for (long i = first; i < last; ++i) {
         const std::size_t begin = out.size();
-        for_candidates(static_cast<std::uint32_t>(i), [&](std::uint32_t j) {
-          // Grown by an eighth, not doubled: thread 0's list becomes the pair list.
-          if (out.size() == out.capacity()) out.reserve(out.size() + out.size() / 8 + 1024);
-          out.push_back(j);
-        });
-        // Sorted j gives a memory-friendly access order and makes the list canonical.
-        std::sort(out.begin() + static_cast<long>(begin), out.end());
+        const auto ii = static_cast<std::uint32_t>(i);
+        if (takes_carried_row(ii)) {
+          while (row != carried.end() && row->first < ii) ++row;
+          for (; row != carried.end() && row->first == ii; ++row) push(row->second);
+          ++carried_here[static_cast<std::size_t>(t)];
+        } else {
+          for_candidates(ii, push);
+          // Sorted j gives a memory-friendly access order and makes the list canonical.
+          std::sort(out.begin() + static_cast<long>(begin), out.end());
+        }
         nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
       }
     });
+    for (const std::int64_t c : carried_here) carried_rows_ += c;
     for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
     const std::size_t npairs = nl.pair_start[ns];
     // Regrown with 10 % headroom, so that the pair count's small ups and downs between rebuilds
@@ -749,6 +846,8 @@ void DemWorld::rebuild_neighbours() {
   ++nl.builds;
   nl.valid = true;
   freeze_inactive();  // before the scratch: the force chunks weigh frozen grains by it
+  frozen_since_build_.resize(body_active_.size());
+  for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] = body_active_[b] ? 0 : 1;
   prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }
@@ -794,6 +893,9 @@ void DemWorld::rebuild_mesh_entries() {
   build_mesh_entries(save_mesh_history(), state_.neighbours.position_at_build);
   ++mesh_rebuilds_;
   freeze_inactive();
+  if (frozen_since_build_.size() == body_active_.size()) {
+    for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] &= body_active_[b] ? 0 : 1;
+  }
   prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }
@@ -895,12 +997,11 @@ void DemWorld::prepare_scratch() {
   mesh_loads_.resize(nm * kMeshSlots);
   sphere_idle_.assign(ns, 0);
   const std::size_t nb = st.body_count();
-  block_frozen_.assign((nb + kClumpBlock - 1) / kClumpBlock, 0);
+  active_bodies_.clear();
   if (frozen_ > 0) {
-    for (std::size_t k = 0; k < block_frozen_.size(); ++k) {
-      bool all = true;
-      for (std::size_t b = k * kClumpBlock; b < std::min(nb, (k + 1) * kClumpBlock) && all; ++b) all = !body_active_[b];
-      block_frozen_[k] = all ? 1 : 0;
+    active_bodies_.reserve(nb - frozen_);
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (body_active_[b]) active_bodies_.push_back(static_cast<std::uint32_t>(b));
     }
     for (std::size_t i = 0; i < ns; ++i) {
       if (sphere_active_[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
@@ -1487,16 +1588,20 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
     }
   }
   if (!kick || all_spheres_) return;
-  // Clumps' angular velocities in vectorised blocks (a frozen grain's zero torque adds zero).
+  // Clumps' angular velocities in vectorised blocks of the chunk's active bodies (a frozen
+  // grain has no spin and no torque: nothing to kick).
   ClumpBlock block;
-  for (std::uint32_t b0 = b_begin; b0 < b_end; b0 += static_cast<std::uint32_t>(kClumpBlock)) {
-    const std::uint32_t b1 = std::min<std::uint32_t>(b_end, b0 + static_cast<std::uint32_t>(kClumpBlock));
-    load_clump_block(b0, b1, block);
-    kick_clumps(block, half);
-    for (std::uint32_t b = b0; b < b1; ++b) {
-      const std::size_t k = b - b0;
-      st.body_w[b] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
+  std::uint32_t ids[kClumpBlock];
+  std::uint32_t b = b_begin;
+  while (b < b_end) {
+    std::size_t n = 0;
+    for (; b < b_end && n < kClumpBlock; ++b) {
+      if (frozen_ == 0 || body_active_[b]) ids[n++] = b;
     }
+    if (n == 0) break;
+    load_clump_block(ids, n, block);
+    kick_clumps(block, half);
+    for (std::size_t k = 0; k < n; ++k) st.body_w[ids[k]] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
   }
 }
 
@@ -1768,11 +1873,11 @@ void DemWorld::first_kick_and_drift(std::uint32_t b) {
   st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
 }
 
-void DemWorld::load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) const {
+void DemWorld::load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const {
   const auto& st = state_;
-  block.size = b1 - b0;
-  for (std::uint32_t b = b0; b < b1; ++b) {
-    const std::size_t k = b - b0;
+  block.size = n;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t b = bodies[k];
     const Quat& q = st.body_q[b];
     block.qw[k] = q.w(), block.qx[k] = q.x(), block.qy[k] = q.y(), block.qz[k] = q.z();
     const Vec3& w = st.body_w[b];
@@ -1784,20 +1889,21 @@ void DemWorld::load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& 
   }
 }
 
-double DemWorld::drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) {
+double DemWorld::drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) {
   auto& st = state_;
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
   const Vec3* const ref = st.neighbours.position_at_build.data();
-  for (std::uint32_t b = b0; b < b1; ++b) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t b = bodies[k];
     st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
     st.body_x[b] += dt * st.body_v[b];
   }
-  load_clump_block(b0, b1, block);
+  load_clump_block(bodies, n, block);
   rotate_clumps(block, dt);
   double moved2 = 0;
-  for (std::uint32_t b = b0; b < b1; ++b) {
-    const std::size_t k = b - b0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::uint32_t b = bodies[k];
     double r[9];
     if (block.large[k]) {
       Mat3 r1;
@@ -1859,19 +1965,26 @@ void DemWorld::step() {
       moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
     }
   } else {
-    // Clumps in blocks, whose rotations are evaluated together (vectorised).
-    const long blocks = (nb + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
+    // Clumps in blocks, whose rotations are evaluated together (vectorised). With frozen
+    // grains the blocks are made of the active ones only: a frozen grain stays where it was
+    // frozen (its rotation would only renormalise its orientation).
+    const long na = any_frozen ? static_cast<long>(active_bodies_.size()) : nb;
+    const long blocks = (na + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
 #pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
     {
       ClumpBlock block;
+      std::uint32_t ids[kClumpBlock];
 #pragma omp for schedule(static)
       for (long k = 0; k < blocks; ++k) {
-        // A block of frozen grains stays where it was frozen (its rotation would only
-        // renormalise the orientations).
-        if (any_frozen && block_frozen_[static_cast<std::size_t>(k)]) continue;
-        const auto b0 = static_cast<std::uint32_t>(k * static_cast<long>(kClumpBlock));
-        const auto b1 = static_cast<std::uint32_t>(std::min(nb, (k + 1) * static_cast<long>(kClumpBlock)));
-        moved2 = std::max(moved2, drift_clumps(b0, b1, block));
+        const long first = k * static_cast<long>(kClumpBlock);
+        const auto n = static_cast<std::size_t>(std::min(na - first, static_cast<long>(kClumpBlock)));
+        const std::uint32_t* bodies = ids;
+        if (any_frozen) {
+          bodies = active_bodies_.data() + first;
+        } else {
+          for (std::size_t u = 0; u < n; ++u) ids[u] = static_cast<std::uint32_t>(first) + static_cast<std::uint32_t>(u);
+        }
+        moved2 = std::max(moved2, drift_clumps(bodies, n, block));
       }
     }
   }

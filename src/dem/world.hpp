@@ -80,6 +80,9 @@ class DemWorld {
   double rebuild_wall_seconds() const { return rebuild_seconds_; }
   // Rebuilds of the mesh entries alone (the mesh moved, the grains did not): not state.
   std::int64_t mesh_only_rebuilds() const { return mesh_rebuilds_; }
+  // Sphere pair rows the rebuilds took unchanged from the previous list (grains frozen by the
+  // active region with only such grains around: nothing near them moved): not state.
+  std::int64_t carried_pair_rows() const { return carried_rows_; }
   // Wall-clock seconds per phase of step() so far, for benchmarks (not state): the drift pass,
   // the force passes (pairs, walls, meshes; the whole team), within them each force chunk's own
   // busy time (the rest of the force time on that chunk's thread is waiting at the barrier),
@@ -109,6 +112,10 @@ class DemWorld {
   // Active-region flags from the build positions and body poses of the last rebuild (so a
   // restart reproduces them); returns the number of frozen grains.
   std::size_t classify_active();
+  // The same rule for sphere positions x and mesh-body kinematics kin: body_active[b] is 0 for
+  // a grain out of every body's reach; returns how many are.
+  std::size_t classify_bodies(const std::vector<Vec3>& x, const std::vector<BodyKinematics>& kin,
+                              std::vector<std::uint8_t>& body_active) const;
   void prepare_scratch();
   // Sorts bodies (and their spheres) by cell; returns the spheres' new-to-old index map, or
   // an empty one when the order did not change.
@@ -136,11 +143,11 @@ class DemWorld {
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
   void finish_chunk(std::size_t chunk, bool kick);
   void first_kick_and_drift(std::uint32_t body);  // velocity Verlet of a one-sphere grain
-  // The same for clumps [b0, b1) (at most kClumpBlock), their rotations and spheres; returns
-  // the largest squared displacement of their spheres since the last rebuild.
-  double drift_clumps(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block);
-  // Orientation, spin, torque and principal moments of bodies [b0, b1) into the block.
-  void load_clump_block(std::uint32_t b0, std::uint32_t b1, ClumpBlock& block) const;
+  // The same for the clumps bodies[0..n) (n at most kClumpBlock), their rotations and spheres;
+  // returns the largest squared displacement of their spheres since the last rebuild.
+  double drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block);
+  // Orientation, spin, torque and principal moments of bodies[0..n) into the block.
+  void load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
@@ -176,9 +183,17 @@ class DemWorld {
   // the force pass has nothing to do for them and skips them (prepare_scratch; all 0 without
   // frozen grains).
   std::vector<std::uint8_t> sphere_idle_;
-  // Per block of kClumpBlock bodies from body 0: all frozen (the drift leaves them alone).
-  std::vector<std::uint8_t> block_frozen_;
+  // The bodies that are not frozen, ascending (prepare_scratch; empty without frozen grains):
+  // the clumps' drift goes through them in full blocks, so that its cost follows the active
+  // grains (in index order a block of 32 spans ~20 cells along x and is rarely all frozen).
+  std::vector<std::uint32_t> active_bodies_;
   std::size_t frozen_ = 0;
+  // Per body: frozen at the last full rebuild and at every classification since, so it has
+  // not moved since that build (its sphere positions are those the list was built from). The
+  // next rebuild takes the pairs among such grains from the old list instead of searching
+  // them (rebuild_neighbours); all 0 after set_state, when nothing is known.
+  std::vector<std::uint8_t> frozen_since_build_;
+  std::int64_t carried_rows_ = 0;  // pair rows taken from the old list, for the timing report
   double max_radius_ = 0;
 
   // Scratch, reused every step (no allocation inside step() except at rebuilds).

@@ -124,7 +124,7 @@ TEST(ForceKernel, FastMatchesReferenceForClumps) {
 // pressed 0.01 kR onto the plate, the layer below and the next grain along x (one of four
 // sphere pairs), 0.02 kR apart along y.
 DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<void(DemModel&)>& adjust = {},
-                         Grains grains = Grains::spheres) {
+                         Grains grains = Grains::spheres, int across = 10) {
   DemModel m = test::simple_model(1e7, 0.3, 2500, 0.5, 0.5, 0.05, 1e-5);
   m.settings.kernel = kernel;
   m.settings.threads = threads;
@@ -155,10 +155,11 @@ DemWorld grains_on_plate(ForceKernel kernel, int threads, const std::function<vo
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int k = 0; k < 2; ++k) {
-    for (int j = 0; j < 10; ++j) {
-      for (int i = 0; i < 10; ++i) {
-        const Vec3 x = clumps ? Vec3(1.97 * kR * (i - 4.5), 1.82 * kR * (j - 4.5), 0.89 * kR + 1.78 * kR * k)
-                              : Vec3(1.98 * kR * (i - 4.5), 1.98 * kR * (j - 4.5), 0.99 * kR + 1.96 * kR * k);
+    for (int j = 0; j < across; ++j) {
+      for (int i = 0; i < across; ++i) {
+        const double ci = i - 0.5 * (across - 1), cj = j - 0.5 * (across - 1);
+        const Vec3 x = clumps ? Vec3(1.97 * kR * ci, 1.82 * kR * cj, 0.89 * kR + 1.78 * kR * k)
+                              : Vec3(1.98 * kR * ci, 1.98 * kR * cj, 0.99 * kR + 1.96 * kR * k);
         const Vec3 jitter = 0.01 * kR * Vec3(u(rng), u(rng), 0.0);
         const Vec3 v = 0.02 * Vec3(u(rng), u(rng), u(rng));
         if (clumps) {
@@ -287,6 +288,78 @@ TEST(MeshEntries, RebuiltAloneWhenOnlyTheMeshMoved) {
   const double ta = usual.body_loads()[0].axis_torque, tb = thin.body_loads()[0].axis_torque;
   EXPECT_GT(std::abs(ta), 0.0);
   EXPECT_NEAR(ta, tb, 1e-9 * std::abs(ta));
+}
+
+// The drift goes through the active clumps only (gathered into full blocks): every grain that
+// moves (non-zero velocity or spin) must be advanced, and a frozen one must stay exactly where
+// it was frozen, its orientation unrenormalised, over steps with rebuilds in between.
+TEST(ForceKernel, DriftAdvancesEveryActiveClumpAndLeavesFrozenOnesExactly) {
+  for (int threads : {1, 2}) {
+    DemWorld w = grains_on_plate(ForceKernel::fast, threads, {}, Grains::clumps);
+    w.run(1);
+    const std::int64_t builds0 = w.state().neighbours.builds;
+    long frozen_seen = 0, moving_seen = 0;
+    for (int step = 0; step < 300; ++step) {
+      const DemState before = w.state();
+      w.run(1);
+      const DemState& after = w.state();
+      ASSERT_EQ(before.body_count(), after.body_count());
+      if (after.neighbours.builds != before.neighbours.builds) continue;  // a rebuild reorders
+      for (std::size_t b = 0; b < after.body_count(); ++b) {
+        const bool still = before.body_v[b].isZero(0.0) && before.body_w[b].isZero(0.0) &&
+                           before.body_force[b].isZero(0.0) && before.body_torque[b].isZero(0.0);
+        if (still) {
+          ++frozen_seen;
+          ASSERT_EQ(after.body_x[b], before.body_x[b]) << "frozen body " << b << " moved, step " << step;
+          ASSERT_EQ(after.body_q[b].coeffs(), before.body_q[b].coeffs()) << "frozen body " << b << " turned";
+        } else {
+          ++moving_seen;
+          // One drift of a moving grain changes its position or orientation.
+          ASSERT_TRUE(after.body_x[b] != before.body_x[b] || after.body_q[b].coeffs() != before.body_q[b].coeffs())
+              << "active body " << b << " was not advanced, step " << step << ", threads " << threads;
+        }
+      }
+    }
+    EXPECT_GT(w.state().neighbours.builds, builds0) << "the check must span a rebuild";
+    EXPECT_GT(frozen_seen, 300 * 10);
+    EXPECT_GT(moving_seen, 300 * 10);
+  }
+}
+
+
+// Rebuilds take the pair rows of grains frozen since the last build (with only such grains
+// around) from the old list. A restart knows nothing of how long grains have rested, so its
+// first rebuilds search every row: the restarted run must continue bit for bit, neighbour
+// list included, which fails if a carried row differs from the searched one.
+TEST(ForceKernel, CarriedPairRowsEqualSearchedOnes) {
+  for (Grains grains : {Grains::spheres, Grains::clumps}) {
+    for (int threads : {1, 2}) {
+      // 24 x 24 grains in each layer: the plate's reach covers the middle 10 x 10 or so.
+      DemWorld straight = grains_on_plate(ForceKernel::fast, threads, {}, grains, 24);
+      straight.run(200);
+      DemWorld restarted = grains_on_plate(ForceKernel::fast, threads, {}, grains, 24);
+      restarted.set_state(straight.state());
+      const std::int64_t carried0 = straight.carried_pair_rows(), builds0 = straight.state().neighbours.builds;
+      // Up to the first rebuild after the restart: the straight run carries rows there, the
+      // restarted one searches them all.
+      int steps = 0;
+      while (restarted.state().neighbours.builds == builds0 && steps < 2000) {
+        straight.run(1);
+        restarted.run(1);
+        ++steps;
+      }
+      ASSERT_EQ(straight.state().neighbours.builds, builds0 + 1);
+      EXPECT_GT(straight.carried_pair_rows(), carried0) << "no row was carried: the check means nothing";
+      EXPECT_EQ(restarted.carried_pair_rows(), 0);
+      // (compared as a whole; the two byte strings are too long to print)
+      EXPECT_TRUE(serialize_state(straight.state()) == serialize_state(restarted.state())) << "at the first rebuild";
+      straight.run(400);
+      restarted.run(400);
+      EXPECT_GT(straight.state().neighbours.builds, builds0 + 2);
+      EXPECT_TRUE(serialize_state(straight.state()) == serialize_state(restarted.state()))
+          << (grains == Grains::clumps ? "clumps" : "spheres") << ", threads " << threads;
+    }
+  }
 }
 
 }  // namespace
