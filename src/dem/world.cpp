@@ -74,15 +74,22 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
 // Runs body(t, first, last) on each thread t of a team of `team`, [first, last) its contiguous
 // part of [0, n); returns the number of parts (the threads OpenMP gave), which the caller joins
 // in order so that the result is the one-thread result.
+// With `work` (n + 1 running sums of a per-item cost), the parts are of equal cost instead of
+// equal length.
 template <class Body>
-long for_thread_ranges(int team, long n, Body&& body) {
+long for_thread_ranges(int team, long n, Body&& body, const std::vector<double>* work = nullptr) {
   long ranges = 1;
+  auto bound = [&](long t, long nt) -> long {
+    if (work == nullptr || t == 0 || t == nt) return n * t / nt;
+    const double target = work->back() * static_cast<double>(t) / static_cast<double>(nt);
+    return static_cast<long>(std::lower_bound(work->begin(), work->end(), target) - work->begin());
+  };
 #pragma omp parallel num_threads(team) if (team > 1)
   {
     const long nt = omp_get_num_threads(), t = omp_get_thread_num();
 #pragma omp single
     ranges = nt;
-    body(t, n * t / nt, n * (t + 1) / nt);
+    body(t, bound(t, nt), bound(t + 1, nt));
   }
   return ranges;
 }
@@ -611,13 +618,24 @@ void DemWorld::rebuild_neighbours() {
         old_to_new[old] = static_cast<std::uint32_t>(n);
         still[n] = was_still[old] && !active_now[st.sphere_body[n]] ? 1 : 0;
       }
-      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
-        const std::uint32_t in = old_to_new[i];
-        if (!still[in]) continue;
-        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-          const std::uint32_t jn = old_to_new[nl.pair_j[p]];
-          if (still[jn]) carried.emplace_back(in, jn);
+      // Old rows in thread ranges, joined in order (the serial walk's order).
+      std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> parts(static_cast<std::size_t>(std::max(team, 1)));
+      const long old_rows = static_cast<long>(nl.pair_start.size()) - 1;
+      const long carried_ranges = for_thread_ranges(team, old_rows, [&](long t, long first, long last) {
+        auto& out = t == 0 ? carried : parts[static_cast<std::size_t>(t)];
+        out.reserve(nl.pair_start[last] - nl.pair_start[first]);
+        for (long i = first; i < last; ++i) {
+          const std::uint32_t in = old_to_new[i];
+          if (!still[in]) continue;
+          for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+            const std::uint32_t jn = old_to_new[nl.pair_j[p]];
+            if (still[jn]) out.emplace_back(in, jn);
+          }
         }
+      });
+      for (long t = 1; t < carried_ranges; ++t) {
+        carried.insert(carried.end(), parts[t].begin(), parts[t].end());
+        decltype(parts)::value_type().swap(parts[t]);
       }
       // The stable sort by cell keeps the order of grains that did not move unless the grid
       // itself moved (a grain left the bed's bounding box): then the pairs are ordered again.
@@ -717,8 +735,8 @@ void DemWorld::rebuild_neighbours() {
         if (!still[s]) cell_moving[cell_of[s]] = 1;
       }
     }
-    auto takes_carried_row = [&](std::uint32_t i) {
-      if (still.empty() || !still[i]) return false;
+    auto stencil_still = [&](std::uint32_t i) {
+      if (!still[i]) return false;
       const std::uint32_t ci = cell_of[i];
       const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
       for (long z = std::max(0L, cz - 1); z <= std::min(nc.z() - 1, cz + 1); ++z) {
@@ -730,6 +748,18 @@ void DemWorld::rebuild_neighbours() {
       }
       return true;
     };
+    // Per sphere: takes its carried row; and the running cost of the rows (a searched row costs
+    // ~10 carried ones), so that the threads' ranges are of equal work, not of equal length.
+    std::vector<std::uint8_t> carry_row;
+    std::vector<double> row_work;
+    if (!still.empty()) {
+      carry_row.assign(ns, 0);
+      row_work.assign(ns + 1, 0.0);
+      for (std::size_t i = 0; i < ns; ++i) {
+        carry_row[i] = stencil_still(static_cast<std::uint32_t>(i)) ? 1 : 0;
+        row_work[i + 1] = row_work[i] + (carry_row[i] ? 1.0 : 10.0);
+      }
+    }
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
     std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
@@ -747,7 +777,7 @@ void DemWorld::rebuild_neighbours() {
       for (long i = first; i < last; ++i) {
         const std::size_t begin = out.size();
         const auto ii = static_cast<std::uint32_t>(i);
-        if (takes_carried_row(ii)) {
+        if (!carry_row.empty() && carry_row[ii]) {
           while (row != carried.end() && row->first < ii) ++row;
           for (; row != carried.end() && row->first == ii; ++row) push(row->second);
           ++carried_here[static_cast<std::size_t>(t)];
@@ -758,7 +788,7 @@ void DemWorld::rebuild_neighbours() {
         }
         nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
       }
-    });
+    }, row_work.empty() ? nullptr : &row_work);
     for (const std::int64_t c : carried_here) carried_rows_ += c;
     for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
     const std::size_t npairs = nl.pair_start[ns];
