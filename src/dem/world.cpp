@@ -173,8 +173,12 @@ std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vec
   for (std::size_t m = 0; m < centre.size(); ++m) {
     centre[m] = kin[m].pose().to_world(model_.mesh_bodies[m].bound_centre);
   }
-  std::size_t frozen = 0;
-  for (std::size_t b = 0; b < nb; ++b) {
+  // Every grain at every rebuild, on the team.
+  long frozen = 0;
+  const long nbl = static_cast<long>(nb);
+  const int team = team_size();
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(+ : frozen)
+  for (long b = 0; b < nbl; ++b) {
     const Vec3& xb = x[st.body_first_sphere[b]];
     bool near = false;
     for (std::size_t m = 0; m < centre.size() && !near; ++m) {
@@ -185,7 +189,7 @@ std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vec
     body_active[b] = 0;
     ++frozen;
   }
-  return frozen;
+  return static_cast<std::size_t>(frozen);
 }
 
 std::size_t DemWorld::classify_active() {
@@ -194,7 +198,10 @@ std::size_t DemWorld::classify_active() {
   frozen_ = classify_bodies(nl.position_at_build, nl.mesh_kinematics_at_build, body_active_);
   sphere_active_.assign(st.sphere_count(), 1);
   if (frozen_ == 0) return 0;
-  for (std::size_t b = 0; b < st.body_count(); ++b) {
+  const long nbl = static_cast<long>(st.body_count());
+  const int team = team_size();
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+  for (long b = 0; b < nbl; ++b) {
     if (body_active_[b]) continue;
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_active_[st.body_first_sphere[b] + k] = 0;
   }
@@ -410,14 +417,25 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
   const auto nx = static_cast<std::uint64_t>((hi.x() - lo.x()) / h) + 1;
   const auto ny = static_cast<std::uint64_t>((hi.y() - lo.y()) / h) + 1;
   std::vector<std::uint64_t> key(nb);
-  for (std::size_t b = 0; b < nb; ++b) {
+  const long nbl = static_cast<long>(nb);
+  const int team = team_size();
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+  for (long b = 0; b < nbl; ++b) {
     const Vec3 c = (st.body_x[b] - lo) / h;
     key[b] = (static_cast<std::uint64_t>(c.z()) * ny + static_cast<std::uint64_t>(c.y())) * nx +
              static_cast<std::uint64_t>(c.x());
   }
   std::vector<std::uint32_t> order(nb);
-  std::iota(order.begin(), order.end(), 0u);
-  std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  if (*std::max_element(key.begin(), key.end()) < (std::uint64_t(1) << 32)) {
+    // Key and index in one word: a plain sort of those is the stable sort by key (ties in
+    // index order), without the comparator's indirect loads.
+    for (long b = 0; b < nbl; ++b) key[b] = (key[b] << 32) | static_cast<std::uint64_t>(b);
+    std::sort(key.begin(), key.end());
+    for (long b = 0; b < nbl; ++b) order[b] = static_cast<std::uint32_t>(key[b] & 0xffffffffu);
+  } else {
+    std::iota(order.begin(), order.end(), 0u);
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key[a] < key[b]; });
+  }
   bool identity = true;
   for (std::size_t i = 0; i < nb && identity; ++i) identity = order[i] == i;
   if (identity) return {};
@@ -449,7 +467,6 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
       [&](std::vector<bool>& done) { permute(st.sphere_material, sphere_order, done); },
       [&](std::vector<bool>& done) { permute(st.sphere_id, sphere_order, done); },
   };
-  const int team = team_size();
 #pragma omp parallel num_threads(team) if (team > 1)
   {
     std::vector<bool> done;
@@ -675,14 +692,18 @@ void DemWorld::rebuild_neighbours() {
     std::vector<std::uint32_t> cell_of(ns);
     // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory).
     std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
-    for (std::size_t s = 0; s < ns; ++s) {
-      const Vec3 c = (st.sphere_x[s] - lo) / h;
-      const long cx = std::min<long>(static_cast<long>(c.x()), nc.x() - 1);
-      const long cy = std::min<long>(static_cast<long>(c.y()), nc.y() - 1);
-      const long cz = std::min<long>(static_cast<long>(c.z()), nc.z() - 1);
-      cell_of[s] = static_cast<std::uint32_t>((cz * nc.y() + cy) * nc.x() + cx);
-      ++cell_start[cell_of[s] + 1];
+    {
+      const long nsl_cells = static_cast<long>(ns);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+      for (long s = 0; s < nsl_cells; ++s) {
+        const Vec3 c = (st.sphere_x[s] - lo) / h;
+        const long cx = std::min<long>(static_cast<long>(c.x()), nc.x() - 1);
+        const long cy = std::min<long>(static_cast<long>(c.y()), nc.y() - 1);
+        const long cz = std::min<long>(static_cast<long>(c.z()), nc.z() - 1);
+        cell_of[s] = static_cast<std::uint32_t>((cz * nc.y() + cy) * nc.x() + cx);
+      }
     }
+    for (std::size_t s = 0; s < ns; ++s) ++cell_start[cell_of[s] + 1];
     for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
     std::vector<std::uint32_t> cell_spheres(ns);
     {
@@ -755,10 +776,10 @@ void DemWorld::rebuild_neighbours() {
     if (!still.empty()) {
       carry_row.assign(ns, 0);
       row_work.assign(ns + 1, 0.0);
-      for (std::size_t i = 0; i < ns; ++i) {
-        carry_row[i] = stencil_still(static_cast<std::uint32_t>(i)) ? 1 : 0;
-        row_work[i + 1] = row_work[i] + (carry_row[i] ? 1.0 : 10.0);
-      }
+      const long nsl_still = static_cast<long>(ns);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+      for (long i = 0; i < nsl_still; ++i) carry_row[i] = stencil_still(static_cast<std::uint32_t>(i)) ? 1 : 0;
+      for (std::size_t i = 0; i < ns; ++i) row_work[i + 1] = row_work[i] + (carry_row[i] ? 1.0 : 10.0);
     }
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
@@ -926,7 +947,7 @@ void DemWorld::rebuild_mesh_entries() {
   if (frozen_since_build_.size() == body_active_.size()) {
     for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] &= body_active_[b] ? 0 : 1;
   }
-  prepare_scratch();
+  prepare_scratch(false);
   rebuild_seconds_ += seconds_since(started);
 }
 
@@ -1015,34 +1036,43 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
   }
 }
 
-void DemWorld::prepare_scratch() {
-  // Derived from the neighbour list and the body order of the last rebuild.
+void DemWorld::prepare_scratch(bool bodies_changed) {
+  // Derived from the neighbour list and the body order of the last rebuild. The per-sphere and
+  // per-body maps run on the team: on a long bed at rest they are a walk over every grain at
+  // every rebuild.
   const auto& st = state_;
   const auto& nl = st.neighbours;
+  const int team = team_size();
   const std::size_t ns = st.sphere_count();
   const std::size_t nm = nl.mesh_body.size();
-  body_inv_inertia_.resize(st.body_count());
-  for (std::size_t b = 0; b < st.body_count(); ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
+  const std::size_t nb = st.body_count();
+  if (bodies_changed || body_inv_inertia_.size() != nb) {
+    body_inv_inertia_.resize(nb);
+    const long nbl = static_cast<long>(nb);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+    for (long b = 0; b < nbl; ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
+    grain_material_ = st.sphere_material.empty() ? -1 : st.sphere_material[0];
+    for (const std::int32_t m : st.sphere_material) {
+      if (m != grain_material_) grain_material_ = -1;
+    }
+  }
   mesh_load_count_.assign(nm, 0);
   mesh_loads_.resize(nm * kMeshSlots);
   sphere_idle_.assign(ns, 0);
-  const std::size_t nb = st.body_count();
   active_bodies_.clear();
   if (frozen_ > 0) {
     active_bodies_.reserve(nb - frozen_);
     for (std::size_t b = 0; b < nb; ++b) {
       if (body_active_[b]) active_bodies_.push_back(static_cast<std::uint32_t>(b));
     }
-    for (std::size_t i = 0; i < ns; ++i) {
+    const long nsl = static_cast<long>(ns);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+    for (long i = 0; i < nsl; ++i) {
       if (sphere_active_[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
       bool idle = true;
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1] && idle; ++p) idle = !sphere_active_[nl.pair_j[p]];
       sphere_idle_[i] = idle ? 1 : 0;
     }
-  }
-  grain_material_ = st.sphere_material.empty() ? -1 : st.sphere_material[0];
-  for (const std::int32_t m : st.sphere_material) {
-    if (m != grain_material_) grain_material_ = -1;
   }
   if (model_.settings.kernel == ForceKernel::fast) {
     partition_chunks();
@@ -1232,9 +1262,13 @@ void DemWorld::partition_chunks() {
     // through the law; with the screw in the 50k bed, 1 + 0 left the lower chunks 20-30 % slower
     // than the upper, 1 + 2 balanced them within 1 %; neutral on the bed alone and on bispheres).
     // The build positions, not the current ones: a restart must find the same chunks.
+    // Per body on the team, summed in body order after (the same sums as one walk: every
+    // term is a small multiple of 1/2, exact in double).
     const Vec3* const x_build = nl.position_at_build.data();
     std::vector<double> cost(nb + 1, 0.0);
-    for (std::size_t b = 0; b < nb; ++b) {
+    const long nbl = static_cast<long>(nb);
+#pragma omp parallel for num_threads(team_size()) if (team_size() > 1) schedule(static)
+    for (long b = 0; b < nbl; ++b) {
       double c = 0;
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
         const std::uint32_t s = st.body_first_sphere[b] + k;
@@ -1250,8 +1284,9 @@ void DemWorld::partition_chunks() {
           c += (x_build[j] - xs).squaredNorm() < reach * reach ? 2.0 : 0.0;
         }
       }
-      cost[b + 1] = cost[b] + c;
+      cost[b + 1] = c;
     }
+    for (std::size_t b = 0; b < nb; ++b) cost[b + 1] += cost[b];
     for (std::size_t c = 1; c < chunks; ++c) {
       const double target = cost[nb] * static_cast<double>(c) / static_cast<double>(chunks);
       const auto it = std::lower_bound(cost.begin(), cost.end(), target);
@@ -1264,7 +1299,9 @@ void DemWorld::partition_chunks() {
   chunk_contacts_.resize(chunks);
   while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
   while (chunk_wall_batch_.size() < chunks) chunk_wall_batch_.push_back(std::make_unique<ContactBatch>());
-  for (std::size_t c = 0; c < chunks; ++c) {
+  const long nchunks = static_cast<long>(chunks);
+#pragma omp parallel for num_threads(team_size()) if (team_size() > 1) schedule(dynamic, 1)
+  for (long c = 0; c < nchunks; ++c) {
     const std::uint32_t end = chunk_body_[c + 1];
     std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end
     for (std::uint32_t b = chunk_body_[c]; b < end; ++b) {

@@ -116,7 +116,9 @@ class DemWorld {
   // a grain out of every body's reach; returns how many are.
   std::size_t classify_bodies(const std::vector<Vec3>& x, const std::vector<BodyKinematics>& kin,
                               std::vector<std::uint8_t>& body_active) const;
-  void prepare_scratch();
+  // Scratch derived from the neighbour list; bodies_changed = false (a mesh-only rebuild: same
+  // bodies, same order) keeps what depends on the bodies alone.
+  void prepare_scratch(bool bodies_changed = true);
   // Sorts bodies (and their spheres) by cell; returns the spheres' new-to-old index map, or
   // an empty one when the order did not change.
   std::vector<std::uint32_t> reorder_bodies();
