@@ -70,7 +70,23 @@ struct MeshBodySpec {
   SliceSpec slices;         // axial slices for the per-body force output
   Vec3 bound_centre = Vec3::Zero();  // body-frame bounding sphere of the mesh, m
   double bound_radius = 0;
+  // Body-frame bounding cylinders about bound_centre, one along each body axis k: the mesh
+  // lies within bound_half_length[k] of the centre along axis k and within bound_axis_radius[k]
+  // of that axis. A screw spinning about its own axis moves its points by its radius, not by
+  // its bounding sphere's (mesh_point_travel, mesh_spin_radius).
+  Vec3 bound_half_length = Vec3::Zero();
+  Vec3 bound_axis_radius = Vec3::Zero();
 };
+
+// Largest distance a body point within `reach` of body b's mesh moves between poses `then`
+// and `now`: the bound centre's shift plus the rotation about it, the rotation bounded with the
+// bounding sphere and with each axis cylinder, the smallest of those.
+double mesh_point_travel(const MeshBodySpec& b, const Pose& then, const Pose& now, double reach);
+
+// Largest distance from the prescribed spin axis (b.motion) of a body point within `reach` of
+// the mesh, for the pose `pose` (the same for every pose of the motion: the spin keeps each
+// body axis's angle to the spin axis and each point's distance from it).
+double mesh_spin_radius(const MeshBodySpec& b, const Pose& pose, double reach);
 
 // Builds the collider (throws helica::Error for an empty or non-finite mesh) and the bounding
 // sphere (centre of the vertices' bounding box, radius to the farthest vertex).

@@ -131,16 +131,17 @@ DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_
     if (!(b.bound_radius > 0) || !b.bound_centre.allFinite()) {
       throw Error(fmt::format("mesh body '{}' has no bounding sphere (build it with make_mesh_body)", b.name));
     }
-    // Distance of the bounding-sphere centre from the spin axis line (fixed under the motion).
-    const Vec3 arm = b.initial_pose.to_world(b.bound_centre) - b.motion.axis_point;
-    const Vec3 axis = b.motion.axis_world.normalized();
-    const double d_axis = (arm - arm.dot(axis) * axis).norm();
+    if (!(b.bound_half_length.minCoeff() >= 0) || !(b.bound_axis_radius.minCoeff() >= 0) ||
+        !((b.bound_half_length.cwiseProduct(b.bound_half_length) + b.bound_axis_radius.cwiseProduct(b.bound_axis_radius))
+              .minCoeff() >= b.bound_radius * b.bound_radius * (1 - 1e-9))) {
+      // Each cylinder holds the farthest vertex, so h^2 + r^2 >= R^2: zero cylinders were never set.
+      throw Error(fmt::format("mesh body '{}' has no bounding cylinders (build it with make_mesh_body)", b.name));
+    }
     body_loads_.push_back(MeshBodyLoads{});
     body_loads_.back().loads = BodyLoadAccumulator(b.slices);
     body_loads_.back().kinematics = evaluate_motion(b.motion, b.initial_pose, -b.motion_start);
     body_loads_.back().loads.reset(body_loads_.back().kinematics.pose());
-    mesh_speed_bound_.push_back(b.motion.velocity.norm() + std::abs(b.motion.omega()) *
-                                                            (d_axis + b.bound_radius));
+    mesh_speed_bound_.push_back(b.motion.velocity.norm());
   }
   init_coupled_state();
 }
@@ -229,30 +230,27 @@ BodyKinematics DemWorld::mesh_body_kinematics(std::size_t b, double t) const {
 }
 
 double DemWorld::mesh_travel_bound() const {
-  // A grain that can touch body b lies within bound_radius + r + skin of its bounding-sphere
-  // centre, whose distance to the spin axis line is fixed, so mesh points it meets move at most
-  // |v| + |omega| (d_axis + bound_radius + r_max + skin) (the ramp only slows them).
+  // A grain that can touch body b lies within r + skin of its mesh, so within the bounding
+  // sphere and cylinders grown by that reach; under a prescribed motion the mesh points it meets
+  // move at most |v| + |omega| rho, rho their largest distance from the spin axis
+  // (mesh_spin_radius; the ramp only slows them).
   double travel = 0;
   const auto& nl = state_.neighbours;
   for (std::size_t b = 0; b < model_.mesh_bodies.size(); ++b) {
     const MeshBodySpec& mb = model_.mesh_bodies[b];
     if (mb.coupled) {
-      // No closed form: compare the pose now with the pose at the rebuild. A body point at
-      // distance u from the bounding-sphere centre c moved by at most |d(c)| + 2 sin(theta/2) u,
-      // theta the rotation between the two poses.
+      // No closed form: compare the pose now with the pose at the rebuild (mesh_point_travel).
       const BodyKinematics now = mesh_body_kinematics(b, state_.time);
       const BodyKinematics& then = nl.mesh_kinematics_at_build[b];
-      const Vec3 centre_shift = now.pose().to_world(mb.bound_centre) - then.pose().to_world(mb.bound_centre);
-      const double half_sin = (now.orientation * then.orientation.conjugate()).vec().norm();  // sin(theta/2)
-      travel = std::max(travel, centre_shift.norm() + 2.0 * half_sin * (mb.bound_radius + max_radius_ + model_.settings.skin));
+      travel = std::max(travel, mesh_point_travel(mb, then.pose(), now.pose(), max_radius_ + model_.settings.skin));
       continue;
     }
     // Only the time since the rebuild during which the body moves counts (it rests before
     // motion_start).
-    const double since = std::max(state_.neighbours.mesh_build_time, model_.mesh_bodies[b].motion_start);
+    const double since = std::max(state_.neighbours.mesh_build_time, mb.motion_start);
     const double elapsed = std::max(0.0, state_.time - since);
-    const double speed = mesh_speed_bound_[b] + std::abs(model_.mesh_bodies[b].motion.omega()) *
-                                                    (max_radius_ + model_.settings.skin);
+    const double speed = mesh_speed_bound_[b] + std::abs(mb.motion.omega()) *
+                                                    mesh_spin_radius(mb, mb.initial_pose, max_radius_ + model_.settings.skin);
     travel = std::max(travel, speed * elapsed);
   }
   return travel;

@@ -218,7 +218,7 @@ class DemWorld {
   // Mesh bodies: kinematics at the current force evaluation, per entry cached candidate
   // triangles, summed force/torque on the grain, and per contact the load on the body.
   std::vector<BodyKinematics> mesh_kin_;
-  std::vector<double> mesh_speed_bound_;  // per body: bound on the surface speed near grains, m/s
+  std::vector<double> mesh_speed_bound_;  // per body: its prescribed translation speed, m/s (the spin adds |omega| rho)
   // Entry p's cached triangles: mesh_cand_tris_[mesh_cand_start_[p] .. mesh_cand_start_[p+1]).
   std::vector<std::uint32_t> mesh_cand_start_, mesh_cand_tris_;
   std::vector<Vec3> mesh_force_, mesh_torque_;
