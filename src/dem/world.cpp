@@ -141,9 +141,20 @@ DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_
     body_loads_.back().loads = BodyLoadAccumulator(b.slices);
     body_loads_.back().kinematics = evaluate_motion(b.motion, b.initial_pose, -b.motion_start);
     body_loads_.back().loads.reset(body_loads_.back().kinematics.pose());
-    mesh_speed_bound_.push_back(b.motion.velocity.norm());
   }
+  refresh_mesh_speed_bounds();
   init_coupled_state();
+}
+
+void DemWorld::refresh_mesh_speed_bounds() {
+  // Fixed by the model and the largest grain radius: made again only when that changes, not
+  // at every step's trigger check.
+  const double reach = max_radius_ + model_.settings.skin;
+  mesh_speed_bound_.clear();
+  for (const MeshBodySpec& b : model_.mesh_bodies) {
+    mesh_speed_bound_.push_back(b.motion.velocity.norm() +
+                                std::abs(b.motion.omega()) * mesh_spin_radius(b, b.initial_pose, reach));
+  }
 }
 
 void DemWorld::init_coupled_state() {
@@ -249,9 +260,7 @@ double DemWorld::mesh_travel_bound() const {
     // motion_start).
     const double since = std::max(state_.neighbours.mesh_build_time, mb.motion_start);
     const double elapsed = std::max(0.0, state_.time - since);
-    const double speed = mesh_speed_bound_[b] + std::abs(mb.motion.omega()) *
-                                                    mesh_spin_radius(mb, mb.initial_pose, max_radius_ + model_.settings.skin);
-    travel = std::max(travel, speed * elapsed);
+    travel = std::max(travel, mesh_speed_bound_[b] * elapsed);
   }
   return travel;
 }
@@ -268,6 +277,7 @@ void DemWorld::set_state(DemState state) {
     }
   }
   for (double r : state_.sphere_radius) max_radius_ = std::max(max_radius_, r);
+  refresh_mesh_speed_bounds();
   if (state_.neighbours.valid) {
     if (state_.neighbours.pair_start.size() != state_.sphere_count() + 1 ||
         state_.neighbours.wall_start.size() != state_.sphere_count() + 1 ||
@@ -339,6 +349,7 @@ std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int ma
     max_radius_ = std::max(max_radius_, s.radius * scale);
   }
   if (!shape.is_sphere()) all_spheres_ = false;
+  if (!model_.mesh_bodies.empty()) refresh_mesh_speed_bounds();
   st.neighbours.valid = false;
   return id;
 }
@@ -1253,6 +1264,7 @@ void DemWorld::partition_chunks() {
   const std::size_t nb = st.body_count();
   const auto threads = static_cast<std::size_t>(std::max(1, model_.settings.threads));
   const std::size_t chunks = threads > 1 ? threads * kForceChunksPerThread : 1;
+  const int team = team_size();
   chunk_body_.assign(chunks + 1, static_cast<std::uint32_t>(nb));
   chunk_body_[0] = 0;
   if (chunks > 1) {
@@ -1265,7 +1277,7 @@ void DemWorld::partition_chunks() {
     const Vec3* const x_build = nl.position_at_build.data();
     std::vector<double> cost(nb + 1, 0.0);
     const long nbl = static_cast<long>(nb);
-#pragma omp parallel for num_threads(team_size()) if (team_size() > 1) schedule(static)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
     for (long b = 0; b < nbl; ++b) {
       double c = 0;
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
@@ -1298,7 +1310,7 @@ void DemWorld::partition_chunks() {
   while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
   while (chunk_wall_batch_.size() < chunks) chunk_wall_batch_.push_back(std::make_unique<ContactBatch>());
   const long nchunks = static_cast<long>(chunks);
-#pragma omp parallel for num_threads(team_size()) if (team_size() > 1) schedule(dynamic, 1)
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(dynamic, 1)
   for (long c = 0; c < nchunks; ++c) {
     const std::uint32_t end = chunk_body_[c + 1];
     std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end

@@ -174,6 +174,8 @@ class DemWorld {
   void rebuild_mesh_entries();
   void freeze_inactive();  // classify_active(), then stop the grains it froze
   void accumulate_body_loads();
+  // |v| + |omega| mesh_spin_radius per prescribed body, for the largest grain radius now.
+  void refresh_mesh_speed_bounds();
   double mesh_travel_bound() const;  // max distance a mesh point near a grain moved since the rebuild
 
   DemModel model_;
@@ -218,7 +220,7 @@ class DemWorld {
   // Mesh bodies: kinematics at the current force evaluation, per entry cached candidate
   // triangles, summed force/torque on the grain, and per contact the load on the body.
   std::vector<BodyKinematics> mesh_kin_;
-  std::vector<double> mesh_speed_bound_;  // per body: its prescribed translation speed, m/s (the spin adds |omega| rho)
+  std::vector<double> mesh_speed_bound_;  // per body: bound on the surface speed near grains, m/s (refresh_mesh_speed_bounds)
   // Entry p's cached triangles: mesh_cand_tris_[mesh_cand_start_[p] .. mesh_cand_start_[p+1]).
   std::vector<std::uint32_t> mesh_cand_start_, mesh_cand_tris_;
   std::vector<Vec3> mesh_force_, mesh_torque_;
