@@ -156,6 +156,7 @@ void write_state(Writer& w, const DemState& s) {
   w.str(s.rng_state);
   w.vec(pack_kinematics(s.coupled_kinematics));
   w.vec(s.coupled_time);
+  w.vec(n.moving_at_build);
 }
 
 DemState read_state(Reader& r, std::uint32_t version) {
@@ -210,6 +211,7 @@ DemState read_state(Reader& r, std::uint32_t version) {
     s.coupled_time = r.vec<double>();
     if (s.coupled_kinematics.size() != s.coupled_time.size()) r.fail("inconsistent array sizes (coupled bodies)");
   }
+  if (version >= 4) n.moving_at_build = r.vec<std::uint8_t>();
   // Cross-check sizes so a damaged but checksum-colliding file cannot index out of range.
   const std::size_t nb = s.body_x.size(), ns = s.sphere_x.size();
   auto same = [&](std::size_t a, std::size_t b, const char* what) {
@@ -233,6 +235,7 @@ DemState read_state(Reader& r, std::uint32_t version) {
     same(n.pair_history.size(), n.pair_j.size(), "pair history");
     same(n.wall_history.size(), n.wall_index.size(), "wall history");
     same(n.position_at_build.size(), ns, "build positions");
+    if (!n.moving_at_build.empty()) same(n.moving_at_build.size(), nb, "grains moving at build");
     same(n.mesh_start.size(), ns + 1, "mesh index");
     same(n.mesh_slots.size(), n.mesh_body.size() * kMeshSlots, "mesh history");
     if (n.mesh_start.back() != n.mesh_body.size()) r.fail("mesh candidate offsets do not match");

@@ -18,8 +18,9 @@ struct CheckpointData {
   std::string coupling_state;               // opaque bytes of a co-simulator (multibody state)
 };
 
-// 2: mesh-body contact history; 3: co-simulated body poses and the coupler's state.
-inline constexpr std::uint32_t kCheckpointVersion = 3;
+// 2: mesh-body contact history; 3: co-simulated body poses and the coupler's state; 4: the grains
+// kept active by their speed beyond the active region.
+inline constexpr std::uint32_t kCheckpointVersion = 4;
 inline constexpr std::uint32_t kOldestCheckpointVersion = 2;  // read, never written
 
 void save_checkpoint(const std::string& path, const CheckpointData& data);

@@ -44,6 +44,10 @@ struct DemSettings {
   // neighbour rebuild; frozen grains keep their place and push on active ones, but are not
   // moved and their mutual contacts are not evaluated). 0: every grain is simulated.
   double active_distance = 0;
+  // A grain beyond active_distance still moving faster than this (m/s: |v| + |w| r of its first
+  // sphere) stays active until it slows down, so that grains thrown or sliding away from a body
+  // are not stopped in flight or on a slope. 0: beyond the distance every grain freezes.
+  double active_rest_speed = 0;
 };
 
 // A rigid triangle-mesh boundary (screw, wheel, STL part) driven by a prescribed motion: its

@@ -250,6 +250,10 @@ double default_settle_speed(double gravity, double mean_grain_size) {
   return 0.01 * std::sqrt(std::max(gravity, 0.01) * mean_grain_size);
 }
 
+double default_active_rest_speed(double gravity, double mean_grain_size) {
+  return 10 * default_settle_speed(gravity, mean_grain_size);
+}
+
 DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_override) {
   const ConfigTable& root = doc.root();
   DemSetup s;
@@ -461,6 +465,8 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   set.time_step = ts.time_step;
   set.skin = sim.get_positive("skin", 0.1 * s.medium.mean_size);
   set.active_distance = sim.get_in_range("active_distance", 0.0, 0.0, 1e3, false, false);
+  set.active_rest_speed = sim.get_in_range(
+      "active_rest_speed", default_active_rest_speed(set.gravity.norm(), s.medium.mean_size), 0.0, 1e3, false, false);
   set.threads = static_cast<int>(sim.get_int("threads", 1));
   if (set.threads < 1 || set.threads > 1024) sim.fail("threads", "must be in [1, 1024]");
   const std::string rolling = sim.get_string("rolling_model", "constant_torque");

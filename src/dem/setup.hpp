@@ -101,6 +101,9 @@ struct DemSetup {
 // The rms grain speed under which a bed counts as at rest when [bed] settle_speed is not given:
 // 1 % of sqrt(g d) for gravity magnitude g (m/s^2) and mean grain size d (m).
 double default_settle_speed(double gravity, double mean_grain_size);
+// The speed under which a grain beyond the active region freezes when [simulation]
+// active_rest_speed is not given: 0.1 sqrt(g d), the bed's own limit on its fastest grain.
+double default_active_rest_speed(double gravity, double mean_grain_size);
 
 // Builds everything; throws helica::Error naming file, line and key on any bad input,
 // including a time step above the safe bound (unless allow_unsafe_time_step = true).

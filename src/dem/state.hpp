@@ -40,6 +40,9 @@ struct NeighbourList {
   double mesh_build_time = 0;               // simulation time of the last rebuild (body poses)
   std::vector<BodyKinematics> mesh_kinematics_at_build;  // per mesh body, at mesh_build_time
   std::vector<Vec3> position_at_build;    // per sphere
+  // Per body, from its speed at the last full rebuild: 1 keeps a grain beyond the active
+  // region active (DemSettings::active_rest_speed). Empty without that rule.
+  std::vector<std::uint8_t> moving_at_build;
   std::int64_t builds = 0;
   bool valid = false;
 };

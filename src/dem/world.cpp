@@ -186,6 +186,10 @@ std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vec
     centre[m] = kin[m].pose().to_world(model_.mesh_bodies[m].bound_centre);
   }
   // Every grain at every rebuild, on the team.
+  // Grains still moving at the last full rebuild stay active (flags made there, so that a
+  // mesh-only rebuild and a restart judge them alike).
+  const std::vector<std::uint8_t>& moving = st.neighbours.moving_at_build;
+  const bool by_speed = moving.size() == nb;
   long frozen = 0;
   const long nbl = static_cast<long>(nb);
   const int team = team_size();
@@ -197,7 +201,7 @@ std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vec
       const double limit = model_.mesh_bodies[m].bound_radius + reach;
       near = (xb - centre[m]).squaredNorm() <= limit * limit;
     }
-    if (near) continue;
+    if (near || (by_speed && moving[b])) continue;
     body_active[b] = 0;
     ++frozen;
   }
@@ -625,6 +629,7 @@ void DemWorld::rebuild_neighbours() {
     }
     update_spheres();
     const std::size_t ns = st.sphere_count();
+    mark_moving_grains();
 
     // 2b. Grains at rest since the last build that stay frozen now ("still"): they and their
     //     spheres are where the old list was built from, so a pair of two of them is in the new
@@ -910,6 +915,24 @@ void DemWorld::rebuild_neighbours() {
   for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] = body_active_[b] ? 0 : 1;
   prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
+}
+
+void DemWorld::mark_moving_grains() {
+  auto& st = state_;
+  auto& moving = st.neighbours.moving_at_build;
+  const double rest_speed = model_.settings.active_rest_speed;
+  if (!(rest_speed > 0) || !(model_.settings.active_distance > 0) || model_.mesh_bodies.empty()) {
+    std::vector<std::uint8_t>().swap(moving);
+    return;
+  }
+  const long nbl = static_cast<long>(st.body_count());
+  moving.assign(st.body_count(), 0);
+  const int team = team_size();
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+  for (long b = 0; b < nbl; ++b) {
+    const double r = st.sphere_radius[st.body_first_sphere[b]];
+    moving[b] = st.body_v[b].norm() + st.body_w[b].norm() * r > rest_speed ? 1 : 0;
+  }
 }
 
 void DemWorld::freeze_inactive() {

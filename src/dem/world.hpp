@@ -172,6 +172,9 @@ class DemWorld {
   void build_mesh_entries(const std::vector<SavedMesh>& saved, const std::vector<Vec3>& x);
   // Mesh entries alone, when only the mesh bodies moved too far since the last build.
   void rebuild_mesh_entries();
+  // At a full rebuild: which grains move faster than DemSettings::active_rest_speed
+  // (NeighbourList::moving_at_build).
+  void mark_moving_grains();
   void freeze_inactive();  // classify_active(), then stop the grains it froze
   void accumulate_body_loads();
   // |v| + |omega| mesh_spin_radius per prescribed body, for the largest grain radius now.

@@ -106,6 +106,8 @@ StudyDesign design_from(const ConfigDocument& doc) {
   }
   const auto bt = doc.root().table("bed");
   d.settle_speed_given = bt && bt->has("settle_speed");
+  const auto simt = doc.root().table("simulation");
+  d.active_rest_speed_given = simt && simt->has("active_rest_speed");
   d.name = fs::path(d.setup.config_path).stem().string();
   choose_law(d);
   return d;
@@ -584,6 +586,9 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
   s.bed.file = run.bed_file;
   s.bed.seed = run.bed_seed;
   if (!design.settle_speed_given) s.bed.settle_speed = default_settle_speed(gravity.magnitude, s.medium.mean_size);
+  if (!design.active_rest_speed_given) {
+    s.model.settings.active_rest_speed = default_active_rest_speed(gravity.magnitude, s.medium.mean_size);
+  }
   if (own_g > 0 && gravity.magnitude < own_g) s.bed.settle_time_max *= std::sqrt(own_g / gravity.magnitude);
   s.output.directory = run.folder;
   s.duration = run.duration;

@@ -68,6 +68,7 @@ struct StudyDesign {
   DemSetup setup;      // with the motors' bodies marked co-simulated
   CraftSpec vehicle;
   bool settle_speed_given = false;  // [bed] settle_speed is explicit (else it follows gravity)
+  bool active_rest_speed_given = false;  // [simulation] active_rest_speed is explicit (same)
   scaling::VehicleKind law_kind = scaling::VehicleKind::wheel;  // screws: HGSL, else GSL
   std::string law_note;  // why the law was chosen when the motors' bodies are not all one kind
   std::vector<double> own_rpm;  // its own [study] rpm, read when the study has per_design_rpm

@@ -267,6 +267,9 @@ designs = ["twin.toml"]
   EXPECT_NEAR(in.setup.model.settings.gravity.head<2>().norm(), 0.0, 1e-15);
   const double tf = std::sqrt(1 / kQ);
   EXPECT_NEAR(in.setup.bed.settle_speed, s.designs[1].setup.bed.settle_speed * std::sqrt(kQ), 1e-15);
+  EXPECT_NEAR(in.setup.model.settings.active_rest_speed,
+              s.designs[1].setup.model.settings.active_rest_speed * std::sqrt(kQ), 1e-15);
+  EXPECT_GT(in.setup.model.settings.active_rest_speed, 0.0);
   EXPECT_NEAR(in.setup.bed.settle_time_max, 0.4 * tf, 1e-12);
   EXPECT_NEAR(in.vehicle.steady.window_s, 0.01 * tf, 1e-15);
   EXPECT_NEAR(in.vehicle.motors[0].ramp_time, 0.002 * tf, 1e-15);
@@ -294,9 +297,11 @@ designs = ["twin.toml"]
   EXPECT_NEAR(small.runs[0].rpm, 20 * std::sqrt(3.71 / kStudyEarthGravity), 1e-12);
   std::string fixed = craft_config("[study]\nrpm = [30]\ngravity = [\"moon\"]\n");
   fixed.replace(fixed.find("seed = 5"), 8, "seed = 5\nsettle_speed = 0.002");
+  fixed.replace(fixed.find("[simulation]"), 12, "[simulation]\nactive_rest_speed = 0.003");
   const Study f = load_study(write_file(dir, "fixed.toml", fixed));
   const StudyPlan fp = plan_study(f, {});
   EXPECT_EQ(study_run_inputs(f.designs[0], fp.gravities[0], fp.runs[0]).setup.bed.settle_speed, 0.002);
+  EXPECT_EQ(study_run_inputs(f.designs[0], fp.gravities[0], fp.runs[0]).setup.model.settings.active_rest_speed, 0.003);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -562,6 +562,14 @@ TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("active_distance"), std::string::npos) << e.what();
   }
+  std::string slow = bed_config("earth", t, dir);
+  slow.replace(slow.find("threads = 1"), 11, "threads = 1\nactive_rest_speed = -1");
+  try {
+    load(slow);
+    ADD_FAILURE() << "a negative active_rest_speed was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("active_rest_speed"), std::string::npos) << e.what();
+  }
   EXPECT_NE(error_of(t + "coupling_intervall = 2\n").find("coupling_intervall"), std::string::npos);
   std::string missing = kWheelOnBed;
   missing.replace(missing.find("body = \"wheel\""), 14, "body = \"whel\"");
