@@ -113,6 +113,28 @@ void print_results(const nlohmann::json& result) {
                number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
                number_or_nan(run, "wall_seconds"), run.value("bed_seed", std::uint64_t{0}));
   }
+  // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta).
+  bool rft_header = false;
+  for (const auto& run : result["runs"]) {
+    if (run["status"] != "ok" || !run.contains("rft")) continue;
+    const auto& r = run["rft"];
+    if (!rft_header) {
+      fmt::print("RFT at each run's sinkage, pitch and speeds (quasi-static, plates independent; columns rft_* of the table)\n");
+      fmt::print("  {:<14} {:<7} {:>8} {:>12} {:>12} {:>9} {:>9} {:>9} {:>12} {:>11}\n", "design", "gravity", "rpm",
+                 "forward N", "vertical N", "weight N", "P RFT W", "P DEM W", "V free RFT", "V DEM");
+      rft_header = true;
+    }
+    if (r.value("status", "") != "ok") {
+      fmt::print("  {:<14} {:<7} {:>8.4g} RFT {}: {}\n", run["design"].get<std::string>(), run["gravity"].get<std::string>(),
+                 run["rpm"].get<double>(), r.value("status", std::string("?")), r.value("reason", std::string("?")));
+      continue;
+    }
+    fmt::print("  {:<14} {:<7} {:>8.4g} {:>12.4g} {:>12.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>12.4g} {:>11.4g}\n",
+               run["design"].get<std::string>(), run["gravity"].get<std::string>(), run["rpm"].get<double>(),
+               number_or_nan(r, "forward_force_N"), number_or_nan(r, "vertical_force_N"), number_or_nan(r, "weight_N"),
+               number_or_nan(r, "power_W"), number_or_nan(run["vehicle"], "total_power_W"),
+               number_or_nan(r, "free_velocity_m_s"), number_or_nan(run["vehicle"], "velocity_m_s"));
+  }
   const auto& cmp = result["scaling_comparison"];
   fmt::print("scaling law, predicted from the Earth runs against simulated -> {}\n",
              result["comparison_table"].get<std::string>());

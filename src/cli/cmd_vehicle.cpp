@@ -50,6 +50,23 @@ void print_vehicle_results(const nlohmann::json& v) {
                m["torque_N_m"].get<double>(), m["power_W"].get<double>(), m["sinkage_m"].get<double>());
   }
   fmt::print("    {}\n", v["note"].get<std::string>());
+  if (v.contains("rft")) {
+    const auto& r = v["rft"];
+    if (r.value("status", "") != "ok") {
+      fmt::print("  RFT beside it: {} ({})\n", r.value("status", std::string("?")), r.value("reason", std::string("?")));
+    } else {
+      fmt::print("  RFT at this sinkage, pitch and speed: forward force {:+.4g} N, vertical {:.4g} N (weight {:.4g} N), "
+                 "power {:.4g} W\n",
+                 r["forward_force_N"].get<double>(), r["vertical_force_N"].get<double>(), r["weight_N"].get<double>(),
+                 r["power_W"].get<double>());
+      if (r.contains("free_velocity_m_s")) {
+        fmt::print("    RFT free-running speed there {:.4g} m/s (slip {:.3g}), power {:.4g} W\n",
+                   r["free_velocity_m_s"].get<double>(), r["free_slip"].get<double>(), r["free_power_W"].get<double>());
+      } else {
+        fmt::print("    {}\n", r.value("free_velocity_note", std::string()));
+      }
+    }
+  }
 }
 
 }  // namespace helica::cli

@@ -160,6 +160,11 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
     cells.push_back(number_cell(number_at(run, "wall_seconds")));
     cells.push_back(number_cell(number_at(run, "replicate")));
     cells.push_back(number_cell(number_at(run, "bed_seed")));
+    const nlohmann::json rft =
+        ok && run.contains("rft") && run["rft"].value("status", "") == "ok" ? run["rft"] : nlohmann::json::object();
+    for (const char* key : {"forward_force_N", "vertical_force_N", "weight_N", "power_W", "free_velocity_m_s", "free_slip"}) {
+      cells.push_back(number_cell(number_at(rft, key)));
+    }
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -614,6 +619,9 @@ std::vector<std::string> study_columns(std::size_t motors) {
   for (std::size_t i = 0; i < motors; ++i) c.push_back(fmt::format("motor{}_power_W", i + 1));
   for (std::size_t i = 0; i < motors; ++i) c.push_back(fmt::format("motor{}_torque_N_m", i + 1));
   c.insert(c.end(), {"steady", "simulated_s", "wall_s", "replicate", "bed_seed"});
+  // RFT beside the run (rft_beside.hpp): empty where it does not apply.
+  c.insert(c.end(), {"rft_forward_N", "rft_vertical_N", "weight_N", "rft_power_W", "rft_free_velocity_m_s",
+                     "rft_free_slip"});
   return c;
 }
 
@@ -1035,6 +1043,7 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       if (summary["status"] == "completed" && vehicle.contains("velocity_m_s")) {
         entry["status"] = "ok";
         entry["vehicle"] = vehicle;
+        if (vehicle.contains("rft")) entry["rft"] = vehicle["rft"];  // RFT at the run's operating point
       } else {
         entry["status"] = "failed";
         entry["error"] = vehicle.value("error", fmt::format("run {}, no vehicle summary", summary["status"].get<std::string>()));

@@ -119,6 +119,7 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
     if (mb.shape_kind == "wheel") advance = mb.rim_radius;
     summary_info_.push_back({mb.name, mb.shape_kind, advance, mo.omega()});
   }
+  rft_inputs_ = rft_beside_inputs(setup, spec_);
 }
 
 double VehicleCoSimulator::motor_speed(std::size_t i) const { return system_.dof_velocity(dof_[i]); }
@@ -383,7 +384,15 @@ void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double
 }
 
 nlohmann::json VehicleCoSimulator::summary(const std::string& series_path) const {
-  return vehicle_summary(series_path, summary_info_, spec_.steady, system_.subtree_mass(chassis_), bed_surface_);
+  nlohmann::json v =
+      vehicle_summary(series_path, summary_info_, spec_.steady, system_.subtree_mass(chassis_), bed_surface_);
+  // RFT at the run's operating point; its failure costs the comparison, not the summary.
+  try {
+    v["rft"] = rft_beside_vehicle_run(rft_inputs_, v);
+  } catch (const std::exception& e) {
+    v["rft"] = {{"status", "failed"}, {"reason", e.what()}};
+  }
+  return v;
 }
 
 }  // namespace helica

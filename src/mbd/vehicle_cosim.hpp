@@ -8,6 +8,7 @@
 #include "dem/cosim.hpp"
 #include "dem/setup.hpp"
 #include "mbd/mujoco_system.hpp"
+#include "mbd/rft_beside.hpp"
 #include "mbd/vehicle_spec.hpp"
 #include "mbd/vehicle_summary.hpp"
 
@@ -66,6 +67,7 @@ class VehicleCoSimulator final : public CoSimulator {
   std::vector<double> bound_radius_;     // largest vertex distance from the body origin, m
   std::vector<double> kp_, ki_;   // servo gains, N m s and N m
   std::vector<MotorSummaryInfo> summary_info_;
+  RftBesideInputs rft_inputs_;    // for the RFT beside the summary (rft_beside.hpp)
   // Mutable coupling state (checkpointed).
   double bed_surface_ = 0;
   double start_time_ = 0;         // DEM time at which the run (and the multibody clock) started

@@ -4,6 +4,7 @@
 // run end to end at two speeds on Earth and the Moon.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -343,9 +344,14 @@ scale_speed_with_gravity = true
     EXPECT_EQ(cells[1], i < 2 ? "earth" : "moon");
     EXPECT_EQ(cells[5], "ok");
     EXPECT_NEAR(std::stod(cells[4]), expected_rpm[i], 1e-9);
-    // Every number is there and finite (a wheel has a no-slip speed and a slip).
+    // Every number is there and finite (a wheel has a no-slip speed and a slip), except RFT's
+    // columns, empty for a wheel (RFT beside a run is for screw crafts).
     for (std::size_t c = 2; c < cells.size(); ++c) {
       if (c == 5) continue;
+      if (table.header[c].rfind("rft_", 0) == 0 || table.header[c] == "weight_N") {
+        EXPECT_TRUE(cells[c].empty()) << table.header[c] << " row " << i;
+        continue;
+      }
       ASSERT_FALSE(cells[c].empty()) << table.header[c] << " row " << i;
       EXPECT_TRUE(std::isfinite(std::stod(cells[c]))) << table.header[c];
     }
@@ -768,7 +774,9 @@ replicates = 2
   // study.csv: one row per run with its replicate and seed.
   const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
   ASSERT_EQ(table.rows.size(), 4u);
-  const std::size_t seed_column = table.header.size() - 1;
+  const std::size_t seed_column = static_cast<std::size_t>(
+      std::find(table.header.begin(), table.header.end(), "bed_seed") - table.header.begin());
+  ASSERT_LT(seed_column, table.header.size());
   EXPECT_EQ(table.header[seed_column], "bed_seed");
   EXPECT_EQ(table.rows[0].cells[seed_column], "5");
   EXPECT_EQ(table.rows[3].cells[seed_column], "6");

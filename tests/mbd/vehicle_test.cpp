@@ -212,6 +212,9 @@ TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
   const auto& v = summary["vehicle"];
   EXPECT_TRUE(v.contains("slip"));
   EXPECT_NEAR(v["no_slip_velocity_m_s"].get<double>(), 0.01 * v["motors"][0]["speed_rad_s"].get<double>(), 1e-12);
+  // RFT beside the run is for screw crafts: a wheel gets the reason instead.
+  EXPECT_EQ(v["rft"]["status"], "skipped");
+  EXPECT_EQ(v["rft"]["reason"], "no motor turns a screw");
 }
 
 // The example 2 cm ABS cube (STL) as a part fixed to the chassis, its centre at z.

@@ -1,0 +1,237 @@
+#include "mbd/rft_beside.hpp"
+
+#include <cmath>
+#include <set>
+
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+#include "rft/analysis.hpp"
+#include "rft/coefficients.hpp"
+#include "rft/surface.hpp"
+
+namespace helica {
+
+namespace {
+
+constexpr double kEarthGravity = 9.81;  // m/s^2: the gravity RFT's zeta presets were measured in
+
+double number_or_nan(const nlohmann::json& j, const char* key) {
+  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+}
+
+}  // namespace
+
+RftCraft::RftCraft(std::vector<RftCraftScrew> screws, Vec3 forward, double surface_z, RftSettings settings,
+                   int roll_steps)
+    : screws_(std::move(screws)),
+      forward_(forward),
+      surface_z_(surface_z),
+      settings_(std::move(settings)),
+      roll_steps_(roll_steps) {
+  if (roll_steps_ < 1) throw Error("RftCraft: roll_steps must be >= 1");
+  forward_.z() = 0;
+  if (!(forward_.norm() > 0)) throw Error("RftCraft: the forward direction must not be vertical");
+  forward_.normalize();
+  bodies_.reserve(screws_.size());
+  for (const RftCraftScrew& s : screws_) {
+    if (!s.mesh) throw Error(fmt::format("RftCraft: screw {} has no mesh", s.body));
+    bodies_.emplace_back(*s.mesh);  // RftBody keeps its own copy
+  }
+}
+
+RftCraftLoads RftCraft::loads(const RftCraftState& state) const {
+  if (state.sinkage.size() != screws_.size() || state.omega.size() != screws_.size()) {
+    throw Error("RftCraft::loads: one sinkage and one spin rate per screw are needed");
+  }
+  const Vec3 up = Vec3::UnitZ();
+  const Vec3 lateral = up.cross(forward_);
+  // Nose up by pitch: the forward direction turns towards +z about forward x up.
+  const Quat tilt(Eigen::AngleAxisd(state.pitch_rad, forward_.cross(up).normalized()));
+  const FreeSurface surface = FreeSurface::plane(surface_z_);
+  RftCraftLoads out;
+  for (std::size_t i = 0; i < screws_.size(); ++i) {
+    const RftCraftScrew& s = screws_[i];
+    Pose pose = s.start_pose;
+    pose.orientation = (tilt * pose.orientation).normalized();
+    const Vec3 axis = (pose.orientation * s.axis_body).normalized();
+    // The axis point where the DEM's sinkage puts it: envelope's lowest point `sinkage` down.
+    Vec3 axis_point = pose.to_world(s.axis_point_body);
+    const double target_z =
+        surface_z_ - state.sinkage[i] + s.envelope_radius * std::sqrt(std::max(0.0, 1.0 - axis.z() * axis.z()));
+    pose.position.z() += target_z - axis_point.z();
+    axis_point.z() = target_z;
+    const Vec3 omega = state.omega[i] * axis;
+    const RftEvaluator evaluator(bodies_[i], settings_);
+    Vec3 force = Vec3::Zero();
+    double axial_torque = 0;
+    for (int k = 0; k < roll_steps_; ++k) {
+      const Quat roll(Eigen::AngleAxisd(2.0 * kPi * k / roll_steps_, axis));
+      Pose p;
+      p.orientation = (roll * pose.orientation).normalized();
+      p.position = axis_point + roll * (pose.position - axis_point);
+      // Velocity of the body origin: the craft's travel plus the spin about the axis point.
+      const Vec3 v_origin = state.velocity * forward_ + omega.cross(p.position - axis_point);
+      const RftLoad load = evaluator.evaluate(p, v_origin, omega, surface);
+      force += load.force;
+      // Torque about the axis point (the evaluator gives it about the body origin).
+      axial_torque += (load.torque + (p.position - axis_point).cross(load.force)).dot(axis);
+    }
+    force /= roll_steps_;
+    axial_torque /= roll_steps_;
+    const double power = -axial_torque * state.omega[i];
+    out.screw_forward_force.push_back(force.dot(forward_));
+    out.screw_power.push_back(power);
+    out.forward_force += force.dot(forward_);
+    out.vertical_force += force.z();
+    out.lateral_force += force.dot(lateral);
+    out.power += power;
+  }
+  return out;
+}
+
+std::optional<double> RftCraft::free_velocity(const RftCraftState& state, double no_slip_speed) const {
+  if (!(no_slip_speed > 0)) return std::nullopt;
+  RftCraftState s = state;
+  auto forward_at = [&](double v) {
+    s.velocity = v;
+    return loads(s).forward_force;
+  };
+  double lo = -no_slip_speed, hi = 2.0 * no_slip_speed;
+  double f_lo = forward_at(lo), f_hi = forward_at(hi);
+  if (!(f_lo > 0 && f_hi < 0)) return std::nullopt;
+  // To 1e-5 of the no-slip speed (0.001 % slip).
+  while (hi - lo > 1e-5 * no_slip_speed) {
+    const double mid = 0.5 * (lo + hi);
+    const double f = forward_at(mid);
+    if (f > 0) {
+      lo = mid;
+      f_lo = f;
+    } else {
+      hi = mid;
+      f_hi = f;
+    }
+  }
+  // Linear between the last bracket's ends.
+  return f_lo == f_hi ? 0.5 * (lo + hi) : lo + (hi - lo) * f_lo / (f_lo - f_hi);
+}
+
+RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicle) {
+  RftBesideInputs in;
+  in.forward = vehicle.forward;
+  in.gravity = setup.model.settings.gravity.norm();
+  for (const MotorSpec& m : vehicle.motors) {
+    const MeshBodySpec& mb = setup.model.mesh_bodies.at(m.mesh_body);
+    if (mb.shape_kind != "screw" || !mb.mesh) continue;
+    RftCraftScrew s;
+    s.body = m.body;
+    s.mesh = mb.mesh;
+    s.axis_body = m.axis_body;
+    s.axis_point_body = m.axis_point_body;
+    s.start_pose = mb.initial_pose;
+    for (const Vec3& v : mb.mesh->vertices) {
+      const Vec3 d = v - m.axis_point_body;
+      s.envelope_radius = std::max(s.envelope_radius, (d - d.dot(m.axis_body) * m.axis_body).norm());
+    }
+    in.screws.push_back(std::move(s));
+  }
+  // One medium with an RFT zeta (RFT has none for mixtures or media it was not measured in).
+  std::set<std::string> media;
+  for (const GrainComponent& c : setup.medium.components) media.insert(setup.model.materials.at(c.material).name);
+  if (in.screws.empty()) {
+    in.skip_reason = "no motor turns a screw";
+  } else if (in.screws.size() != vehicle.motors.size()) {
+    in.skip_reason = "not every motor turns a screw";
+  } else if (media.size() != 1) {
+    in.skip_reason = "the medium mixes several grain materials; RFT has one zeta per medium";
+  } else if (!(in.gravity > 0)) {
+    in.skip_reason = "no gravity";
+  } else {
+    in.medium = *media.begin();
+    if (const std::optional<double> zeta = rft_zeta_preset(in.medium)) {
+      in.zeta = *zeta * in.gravity / kEarthGravity;
+    } else {
+      in.skip_reason = fmt::format("no RFT zeta for the medium '{}'", in.medium);
+    }
+  }
+  return in;
+}
+
+nlohmann::json rft_beside_vehicle_run(const RftBesideInputs& in, const nlohmann::json& run_vehicle) {
+  const auto skipped = [](const std::string& reason) { return nlohmann::json{{"status", "skipped"}, {"reason", reason}}; };
+  if (!in.skip_reason.empty()) return skipped(in.skip_reason);
+  const nlohmann::json motors = run_vehicle.value("motors", nlohmann::json::array());
+  if (motors.size() != in.screws.size()) return skipped("the run's summary lacks per-motor results");
+  RftCraftState state;
+  for (std::size_t i = 0; i < in.screws.size(); ++i) {
+    state.sinkage.push_back(number_or_nan(motors[i], "sinkage_m"));
+    // The measured mean speed, with the sign of the set speed (the servo turns it that way).
+    const double speed = number_or_nan(motors[i], "speed_rad_s");
+    const double set = number_or_nan(motors[i], "set_speed_rad_s");
+    state.omega.push_back(std::copysign(std::abs(speed), set));
+  }
+  state.pitch_rad = number_or_nan(run_vehicle, "pitch_deg") * kPi / 180.0;
+  state.velocity = number_or_nan(run_vehicle, "velocity_m_s");
+  const double surface = number_or_nan(run_vehicle, "bed_surface_z_m");
+  const double no_slip = number_or_nan(run_vehicle, "no_slip_velocity_m_s");
+  const double mass = number_or_nan(run_vehicle, "craft_mass_kg");
+  for (double x : state.sinkage) {
+    if (!std::isfinite(x)) return skipped("the run's summary lacks a motor's sinkage");
+  }
+  for (double x : state.omega) {
+    if (!std::isfinite(x)) return skipped("the run's summary lacks a motor's speed");
+  }
+  if (!std::isfinite(state.pitch_rad) || !std::isfinite(state.velocity) || !std::isfinite(surface) ||
+      !std::isfinite(mass)) {
+    return skipped("the run's summary lacks the craft's pitch, velocity, surface or mass");
+  }
+  RftSettings settings;
+  settings.coefficients = li2013_generic();
+  settings.medium = in.medium;
+  settings.zeta = in.zeta;
+  const int roll_steps = 24;
+  const RftCraft craft(in.screws, in.forward, surface, settings, roll_steps);
+  const RftCraftLoads at = craft.loads(state);
+  const double weight = mass * in.gravity;
+  nlohmann::json j{{"status", "ok"},
+                   {"model", "treers2021"},
+                   {"medium", in.medium},
+                   {"zeta_N_m3", settings.zeta},
+                   {"zeta_note", fmt::format("preset {} x g / {} (RFT stresses scale with gravity)", in.medium,
+                                             kEarthGravity)},
+                   {"roll_steps", roll_steps},
+                   {"sinkage_m", state.sinkage},
+                   {"pitch_deg", state.pitch_rad * 180.0 / kPi},
+                   {"velocity_m_s", state.velocity},
+                   {"weight_N", weight},
+                   {"forward_force_N", at.forward_force},
+                   {"forward_force_over_weight", at.forward_force / weight},
+                   {"vertical_force_N", at.vertical_force},
+                   {"vertical_force_over_weight", at.vertical_force / weight},
+                   {"lateral_force_N", at.lateral_force},
+                   {"power_W", at.power},
+                   {"screw_forward_force_N", at.screw_forward_force},
+                   {"screw_power_W", at.screw_power}};
+  const double dem_power = number_or_nan(run_vehicle, "total_power_W");
+  if (std::isfinite(dem_power) && dem_power != 0) j["power_error"] = at.power / dem_power - 1.0;
+  if (const std::optional<double> v = craft.free_velocity(state, no_slip)) {
+    RftCraftState free = state;
+    free.velocity = *v;
+    const RftCraftLoads there = craft.loads(free);
+    j["free_velocity_m_s"] = *v;
+    j["free_slip"] = 1.0 - *v / no_slip;
+    j["free_power_W"] = there.power;
+    j["free_vertical_force_N"] = there.vertical_force;
+    if (state.velocity != 0) j["free_velocity_error"] = *v / state.velocity - 1.0;
+  } else {
+    j["free_velocity_note"] = "the screws' RFT forward force does not change sign between -1 and 2 no-slip speeds";
+  }
+  j["note"] =
+      "RFT (quasi-static, each plate alone) at the DEM run's mean sinkage, pitch, speed and motor speeds on a flat "
+      "surface at the undisturbed bed height: forward_force is what RFT says the screws push the craft with there (the "
+      "DEM craft's is ~0 at steady speed), vertical_force what it says the medium carries (DEM: the weight), power the "
+      "motors' spin power; free_velocity the speed at which RFT's forward force is zero at that sinkage and pitch";
+  return j;
+}
+
+}  // namespace helica
