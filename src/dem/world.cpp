@@ -311,6 +311,14 @@ void DemWorld::set_state(DemState state) {
       }
     }
     classify_active();  // before the scratch: the force chunks weigh frozen grains by it
+    // Frozen grains' loads are zero between steps (the force pass leaves unloaded ones alone).
+    if (state_.body_force.size() == state_.body_count() && state_.body_torque.size() == state_.body_count()) {
+      for (std::size_t b = 0; b < body_active_.size(); ++b) {
+        if (body_active_[b]) continue;
+        state_.body_force[b].setZero();
+        state_.body_torque[b].setZero();
+      }
+    }
     prepare_scratch();
     build_mesh_candidates();
   } else {
@@ -940,10 +948,16 @@ void DemWorld::freeze_inactive() {
   // what the active distance must be large enough to make negligible).
   if (classify_active() == 0) return;
   auto& st = state_;
+  // Loads too: the force pass leaves a frozen grain's alone unless a neighbour loads it.
+  const bool loads = st.body_force.size() == st.body_count() && st.body_torque.size() == st.body_count();
   for (std::size_t b = 0; b < st.body_count(); ++b) {
     if (body_active_[b]) continue;
     st.body_v[b].setZero();
     st.body_w[b].setZero();
+    if (loads) {
+      st.body_force[b].setZero();
+      st.body_torque[b].setZero();
+    }
   }
 }
 
@@ -1106,8 +1120,32 @@ void DemWorld::prepare_scratch(bool bodies_changed) {
       sphere_idle_[i] = idle ? 1 : 0;
     }
   }
+  loaded_bodies_.clear();
+  busy_spheres_.clear();
+  if (frozen_ > 0) {
+    std::vector<std::uint8_t> loaded(body_active_.begin(), body_active_.end());
+    for (std::size_t i = 0; i < ns; ++i) {
+      if (sphere_idle_[i]) continue;
+      busy_spheres_.push_back(static_cast<std::uint32_t>(i));
+      loaded[st.sphere_body[i]] = 1;
+      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) loaded[st.sphere_body[nl.pair_j[p]]] = 1;
+    }
+    for (std::size_t b = 0; b < nb; ++b) {
+      if (loaded[b]) loaded_bodies_.push_back(static_cast<std::uint32_t>(b));
+    }
+  }
   if (model_.settings.kernel == ForceKernel::fast) {
     partition_chunks();
+    chunk_loaded_.resize(chunk_body_.size());
+    chunk_busy_.resize(chunk_body_.size());
+    for (std::size_t c = 0; c < chunk_body_.size(); ++c) {
+      chunk_loaded_[c] = static_cast<std::uint32_t>(
+          std::lower_bound(loaded_bodies_.begin(), loaded_bodies_.end(), chunk_body_[c]) - loaded_bodies_.begin());
+      const std::uint32_t first_sphere = chunk_body_[c] < nb ? st.body_first_sphere[chunk_body_[c]]
+                                                              : static_cast<std::uint32_t>(ns);
+      chunk_busy_[c] = static_cast<std::uint32_t>(
+          std::lower_bound(busy_spheres_.begin(), busy_spheres_.end(), first_sphere) - busy_spheres_.begin());
+    }
     return;
   }
   // Reference kernel: the reverse index (for each sphere, the pairs in which it is j,
@@ -1364,8 +1402,16 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   Vec3* const torque = st.body_torque.data();
   Vec3* const spill_f = spill_force_[chunk].data();
   Vec3* const spill_t = spill_torque_[chunk].data();
-  std::fill(force + b_begin, force + b_end, Vec3::Zero());
-  std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
+  if (frozen_ > 0) {
+    // The other bodies' loads are zero and stay so (loaded_bodies_).
+    for (std::uint32_t k = chunk_loaded_[chunk]; k < chunk_loaded_[chunk + 1]; ++k) {
+      force[loaded_bodies_[k]].setZero();
+      torque[loaded_bodies_[k]].setZero();
+    }
+  } else {
+    std::fill(force + b_begin, force + b_end, Vec3::Zero());
+    std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
+  }
   std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
   std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
   const bool any_frozen = frozen_ > 0;
@@ -1457,10 +1503,13 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     nw = 0;
   };
 
-  const std::uint8_t* const idle = sphere_idle_.data();
-  for (std::uint32_t i = s_begin; i < s_end; ++i) {
-    // Frozen among frozen: no load, no history change (its body's loads are zeroed later).
-    if (any_frozen && idle[i]) continue;
+  // With frozen grains only the spheres that are not idle (frozen among frozen: no load, no
+  // history change), from the list; otherwise every sphere of the chunk.
+  const std::uint32_t* const busy = busy_spheres_.data();
+  const std::uint32_t q_begin = any_frozen ? chunk_busy_[chunk] : s_begin;
+  const std::uint32_t q_end = any_frozen ? chunk_busy_[chunk + 1] : s_end;
+  for (std::uint32_t q = q_begin; q < q_end; ++q) {
+    const std::uint32_t i = any_frozen ? busy[q] : q;
     const Vec3 xi = sx[i];
     const double ri = sr[i];
     const std::uint32_t bi = Spheres ? i : sphere_body[i];
@@ -1667,8 +1716,13 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
       st.body_torque[b] += spill_torque_[u][b - first];
     }
   }
-  for (std::uint32_t b = b_begin; b < b_end; ++b) {
-    if (frozen_ > 0 && !body_active_[b]) {
+  // With frozen grains only the loaded bodies (the others' loads are zero and stay so).
+  const bool listed = frozen_ > 0;
+  const std::uint32_t k_begin = listed ? chunk_loaded_[chunk] : b_begin;
+  const std::uint32_t k_end = listed ? chunk_loaded_[chunk + 1] : b_end;
+  for (std::uint32_t k = k_begin; k < k_end; ++k) {
+    const std::uint32_t b = listed ? loaded_bodies_[k] : k;
+    if (listed && !body_active_[b]) {
       st.body_force[b].setZero();
       st.body_torque[b].setZero();
       continue;
@@ -1692,11 +1746,12 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
   // grain has no spin and no torque: nothing to kick).
   ClumpBlock block;
   std::uint32_t ids[kClumpBlock];
-  std::uint32_t b = b_begin;
-  while (b < b_end) {
+  std::uint32_t k = k_begin;
+  while (k < k_end) {
     std::size_t n = 0;
-    for (; b < b_end && n < kClumpBlock; ++b) {
-      if (frozen_ == 0 || body_active_[b]) ids[n++] = b;
+    for (; k < k_end && n < kClumpBlock; ++k) {
+      const std::uint32_t b = listed ? loaded_bodies_[k] : k;
+      if (!listed || body_active_[b]) ids[n++] = b;
     }
     if (n == 0) break;
     load_clump_block(ids, n, block);

@@ -194,6 +194,14 @@ class DemWorld {
   // the clumps' drift goes through them in full blocks, so that its cost follows the active
   // grains (in index order a block of 32 spans ~20 cells along x and is rarely all frozen).
   std::vector<std::uint32_t> active_bodies_;
+  // The bodies a force pass can load, ascending (prepare_scratch; empty without frozen grains):
+  // the active ones, those with a sphere that is not idle, and the partners of such spheres.
+  // Every other body's force and torque stay zero, so the pass neither clears nor finishes
+  // them: its cost per step follows the grains near the bodies, not the bed's length.
+  // chunk_loaded_[c] is the first entry of force chunk c (size chunks + 1).
+  std::vector<std::uint32_t> loaded_bodies_, chunk_loaded_;
+  // The spheres that are not idle, ascending, and each chunk's first entry (the same way).
+  std::vector<std::uint32_t> busy_spheres_, chunk_busy_;
   std::size_t frozen_ = 0;
   // Per body: frozen at the last full rebuild and at every classification since, so it has
   // not moved since that build (its sphere positions are those the list was built from). The
