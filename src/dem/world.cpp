@@ -1015,6 +1015,11 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
     nl.mesh_kinematics_at_build = kin;
+    // Each body's bounding sphere in the world frame: most spheres of a long bed are far from
+    // every body and are turned away by it without the rotation into the body frame (with a
+    // margin far above round-off, so that only the body-frame test decides the others).
+    std::vector<Vec3> centre_world(kin.size());
+    for (std::size_t b = 0; b < kin.size(); ++b) centre_world[b] = kin[b].pose().to_world(model_.mesh_bodies[b].bound_centre);
     // Sphere blocks taken by the threads as they come free (the entries crowd where the mesh
     // is, so equal ranges would not be equal work), each writing its own lists, joined in block
     // order: the same lists as one thread makes.
@@ -1043,6 +1048,8 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, cons
           const std::size_t entries_before = body.size();
           for (std::size_t b = 0; b < kin.size(); ++b) {
             const MeshBodySpec& mb = model_.mesh_bodies[b];
+            const double far = 1.001 * (mb.bound_radius + reach);
+            if ((x[s] - centre_world[b]).squaredNorm() > far * far) continue;
             const Vec3 c = body_frame(kin[b], x[s]);
             if (!within_bound(mb, c, reach)) continue;
             mb.collider->candidates(c, reach, tris);
