@@ -29,6 +29,7 @@ struct StudyArgs {
   bool dry_run = false;
   bool no_run_figures = false;
   int replicates = 0;
+  bool active_check = false;
 };
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
@@ -99,6 +100,7 @@ void print_results(const nlohmann::json& result) {
   fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8} {:>5}\n", "design", "gravity",
              "rpm", "velocity", "no-slip", "slip", "lateral", "sinkage m", "power W", "steady", "wall s", "seed");
   for (const auto& run : result["runs"]) {
+    if (!run.value("active_check", std::string()).empty()) continue;  // printed with the check below
     if (run["status"] != "ok") {
       fmt::print("  {:<14} {:<7} {:>8.4g} failed: {}\n", run["design"].get<std::string>(),
                  run["gravity"].get<std::string>(), run["rpm"].get<double>(), run.value("error", std::string("?")));
@@ -116,7 +118,7 @@ void print_results(const nlohmann::json& result) {
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta).
   bool rft_header = false;
   for (const auto& run : result["runs"]) {
-    if (run["status"] != "ok" || !run.contains("rft")) continue;
+    if (run["status"] != "ok" || !run.contains("rft") || !run.value("active_check", std::string()).empty()) continue;
     const auto& r = run["rft"];
     if (!rft_header) {
       fmt::print("RFT at each run's sinkage, pitch and speeds (quasi-static, plates independent; columns rft_* of the table)\n");
@@ -161,6 +163,26 @@ void print_results(const nlohmann::json& result) {
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
   }
+  if (result.contains("active_check")) {
+    fmt::print("active region check, against the run at the config's active_distance -> {}\n",
+               result["active_check_table"].get<std::string>());
+    fmt::print("  {:<14} {:<7} {:>8} {:>10} {:>11} {:>10} {:>10} {:>12} {:>9}\n", "design", "gravity", "rpm",
+               "distance m", "velocity", "V change", "P change", "sinkage dmm", "frozen");
+    for (const auto& e : result["active_check"]["entries"]) {
+      if (e.contains("note") || e["status"] != "ok") {
+        fmt::print("  {:<14} {:<7} {:>8.4g} {:>10.4g} {}\n", e["design"].get<std::string>(), e["gravity"].get<std::string>(),
+                   e["rpm"].get<double>(), e["active_distance_m"].get<double>(),
+                   e.value("note", std::string("the run failed")));
+        continue;
+      }
+      fmt::print("  {:<14} {:<7} {:>8.4g} {:>10.4g} {:>11.4g} {:>9.1f}% {:>9.1f}% {:>12.2f} {:>9}\n",
+                 e["design"].get<std::string>(), e["gravity"].get<std::string>(), e["rpm"].get<double>(),
+                 e["active_distance_m"].get<double>(), number_or_nan(e, "velocity_m_s"),
+                 100 * number_or_nan(e, "velocity_change"), 100 * number_or_nan(e, "power_change"),
+                 1e3 * number_or_nan(e, "sinkage_change_m"), e["frozen_grains"].get<long long>());
+    }
+    fmt::print("  {}\n", result["active_check"]["note"].get<std::string>());
+  }
   if (!result.contains("design_comparison")) return;
   fmt::print("design pairs, fixed-gravity law from the base's runs against the companion's -> {}\n",
              result["design_comparison_table"].get<std::string>());
@@ -203,6 +225,7 @@ int study(const StudyArgs& a) {
   o.run.quiet = a.quiet;
   o.run_figures = !a.no_run_figures;
   o.replicates = a.replicates;
+  o.active_check = a.active_check;
   if (a.dry_run) {
     print_plan(s, plan_study(s, o));
     return 0;
@@ -241,6 +264,9 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
                   "runs per design, gravity and speed, replicate r on beds settled with [bed] seed + r (default: "
                   "[study] replicates, 1); comparisons use the means, with the errors' standard errors")
       ->check(CLI::Range(1, 100));
+  sub->add_flag("--active-check", a->active_check,
+                "also run each design's slowest speed at each gravity with [simulation] active_distance doubled and "
+                "with it off, and compare them in active_check.csv (as [study] active_check = true)");
   sub->add_flag("-q,--quiet", a->quiet, "no progress lines");
   sub->add_flag("--restart", a->restart, "continue each run that has a checkpoint in its folder (others start afresh)");
   sub->add_flag("--rebuild-bed", a->rebuild_bed, "build each gravity's bed again (before its first run)");

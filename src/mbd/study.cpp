@@ -139,6 +139,7 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
   const auto columns = study_columns(motors);
   text += fmt::format("{}\n", fmt::join(columns, ","));
   for (const auto& run : result["runs"]) {
+    if (!run.value("active_check", std::string()).empty()) continue;  // in active_check.csv
     std::vector<std::string> cells = {run["design"].get<std::string>(), run["gravity"].get<std::string>(),
                                       number_cell(run["gravity_m_s2"].get<double>()),
                                       number_cell(run["earth_rpm"].get<double>()),
@@ -165,6 +166,26 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
     for (const char* key : {"forward_force_N", "vertical_force_N", "weight_N", "power_W", "free_velocity_m_s", "free_slip"}) {
       cells.push_back(number_cell(number_at(rft, key)));
     }
+    text += fmt::format("{}\n", fmt::join(cells, ","));
+  }
+  return text;
+}
+
+std::string active_check_table(const nlohmann::json& check) {
+  std::string text =
+      "# helica study: the active region's convergence check, each run against the study's own run at the config's "
+      "active_distance (velocity_change and power_change relative, sinkage_change in m)\n";
+  text += fmt::format("{}\n", fmt::join(active_check_columns(), ","));
+  for (const auto& e : check["entries"]) {
+    const std::vector<std::string> cells = {
+        e["design"].get<std::string>(),      e["gravity"].get<std::string>(),
+        number_cell(e["rpm"].get<double>()), number_cell(e["active_distance_m"].get<double>()),
+        number_cell(number_at(e, "reference_distance_m")), e["status"].get<std::string>(),
+        number_cell(number_at(e, "velocity_m_s")), number_cell(number_at(e, "power_W")),
+        number_cell(number_at(e, "sinkage_m")), number_cell(number_at(e, "frozen_grains")),
+        number_cell(number_at(e, "wall_s")), number_cell(number_at(e, "velocity_change")),
+        number_cell(number_at(e, "power_change")), number_cell(number_at(e, "sinkage_change_m")),
+        e.value("steady", false) ? "1" : "0"};
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -230,7 +251,7 @@ std::size_t distinct_speeds(const std::vector<StudyPoint>& points) {
 std::vector<StudyPoint> finished_points(const nlohmann::json& runs) {
   std::vector<StudyPoint> points;
   for (const auto& run : runs) {
-    if (run["status"] != "ok") continue;
+    if (run["status"] != "ok" || !run.value("active_check", std::string()).empty()) continue;
     const auto& v = run["vehicle"];
     StudyPoint p{run["design"].get<std::string>(), run["gravity"].get<std::string>(),
                  run["gravity_m_s2"].get<double>(), run["rpm"].get<double>(), number_at(v, "total_power_W"),
@@ -436,6 +457,7 @@ StudySpec read_study_spec(const ConfigTable& t, const std::string& config_dir, d
                                      "seed)", kMaxReplicates));
   }
   s.replicates = static_cast<int>(replicates);
+  s.active_check = t.get_bool("active_check", false);
   for (const ConfigTable& pt : t.table_array("pairs")) {
     StudySpec::Pair pair{pt.require_string("base"), pt.require_string("companion"), pt.where("companion")};
     if (pair.base == pair.companion) pt.fail("companion", fmt::format("'{}' is the base itself", pair.base));
@@ -576,6 +598,34 @@ StudyPlan plan_study(const Study& study, const StudyOptions& options) {
       }
     }
   }
+  // The active-region check, after the study's own runs: each design's slowest speed at each
+  // gravity (replicate 0's bed) with the distance doubled and with no active region.
+  if (spec.active_check || options.active_check) {
+    const std::size_t own = plan.runs.size();
+    for (std::size_t d = 0; d < study.designs.size(); ++d) {
+      const double distance = study.designs[d].setup.model.settings.active_distance;
+      if (!(distance > 0)) {
+        throw Error(fmt::format("{}: [study] active_check needs [simulation] active_distance > 0 in design {} ({})",
+                                study.config_path, study.designs[d].name, study.designs[d].setup.config_path));
+      }
+      for (std::size_t g = 0; g < plan.gravities.size(); ++g) {
+        const StudyRun* slowest = nullptr;
+        for (std::size_t k = 0; k < own; ++k) {
+          const StudyRun& r = plan.runs[k];
+          if (r.design == d && r.gravity == g && r.replicate == 0 && (!slowest || r.rpm < slowest->rpm)) slowest = &r;
+        }
+        if (!slowest) continue;
+        const StudyRun base = *slowest;
+        for (const auto& [variant, value] : {std::pair<std::string, double>{"2d", 2 * distance}, {"0", 0.0}}) {
+          StudyRun run = base;
+          run.active_distance = value;
+          run.active_variant = variant;
+          run.folder = base.folder + "_active_" + variant;
+          plan.runs.push_back(run);
+        }
+      }
+    }
+  }
   return plan;
 }
 
@@ -602,6 +652,10 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
   s.config_hash = fmt::format("{}+study:g={},rpm={},time_factor={}", design.setup.config_hash, gravity.magnitude,
                               run.rpm, run.time_factor);
   if (run.bed_seed != design.setup.bed.seed) s.config_hash += fmt::format(",bed_seed={}", run.bed_seed);
+  if (run.active_distance >= 0) {
+    s.model.settings.active_distance = run.active_distance;
+    s.config_hash += fmt::format(",active_distance={}", run.active_distance);
+  }
   for (MotorSpec& m : in.vehicle.motors) {
     m.rpm = m.rpm == 0 ? 0.0 : std::copysign(run.rpm, m.rpm);
     m.ramp_time *= run.time_factor;
@@ -945,6 +999,68 @@ scaling::LawFactors study_pair_law(const StudyPairDesign& base, const StudyPairD
                                                   : scaling::gsl_fixed_gravity(size, mass);
 }
 
+std::vector<StudyPoint> study_points(const nlohmann::json& runs) { return finished_points(runs); }
+
+const std::vector<std::string>& active_check_columns() {
+  static const std::vector<std::string> columns = {
+      "design",        "gravity",        "rpm",          "active_distance_m", "reference_distance_m",
+      "status",        "velocity_m_s",   "power_W",      "sinkage_m",         "frozen_grains",
+      "wall_s",        "velocity_change", "power_change", "sinkage_change_m", "steady"};
+  return columns;
+}
+
+nlohmann::json study_active_check(const nlohmann::json& runs) {
+  nlohmann::json entries = nlohmann::json::array();
+  const auto value = [](const nlohmann::json& run, const char* key) {
+    return run.value("status", "") == "ok" ? number_at(run["vehicle"], key) : std::nan("");
+  };
+  for (const auto& run : runs) {
+    const std::string variant = run.value("active_check", std::string());
+    if (variant.empty()) continue;
+    // The study's own run of this design, gravity and speed on replicate 0's bed.
+    const nlohmann::json* reference = nullptr;
+    for (const auto& r : runs) {
+      if (r.value("active_check", std::string()).empty() && r["design"] == run["design"] &&
+          r["gravity"] == run["gravity"] && r["rpm"] == run["rpm"] && r.value("replicate", 0) == 0) {
+        reference = &r;
+      }
+    }
+    nlohmann::json e{{"design", run["design"]},
+                     {"gravity", run["gravity"]},
+                     {"rpm", run["rpm"]},
+                     {"variant", variant},
+                     {"active_distance_m", run["active_distance_m"]},
+                     {"status", run["status"]},
+                     {"velocity_m_s", value(run, "velocity_m_s")},
+                     {"power_W", value(run, "total_power_W")},
+                     {"sinkage_m", value(run, "sinkage_m")},
+                     {"frozen_grains", run.value("frozen_grains", -1LL)},
+                     {"wall_s", number_at(run, "wall_seconds")},
+                     {"steady", run.value("status", "") == "ok" && run["vehicle"].value("steady", false)}};
+    if (!reference) {
+      e["note"] = "the study's own run at this speed is missing";
+    } else {
+      e["reference_distance_m"] = (*reference)["active_distance_m"];
+      const double v0 = value(*reference, "velocity_m_s"), p0 = value(*reference, "total_power_W");
+      const double s0 = value(*reference, "sinkage_m");
+      e["reference_velocity_m_s"] = v0;
+      e["reference_power_W"] = p0;
+      e["reference_sinkage_m"] = s0;
+      e["velocity_change"] = e["velocity_m_s"].get<double>() / v0 - 1;
+      e["power_change"] = e["power_W"].get<double>() / p0 - 1;
+      e["sinkage_change_m"] = e["sinkage_m"].get<double>() - s0;
+      e["steady"] = e["steady"].get<bool>() && reference->value("status", "") == "ok" &&
+                    (*reference)["vehicle"].value("steady", false);
+    }
+    entries.push_back(e);
+  }
+  return {{"entries", entries},
+          {"note", "each run against the study's own run at the config's active_distance (same design, gravity, speed "
+                   "and bed); a change within the run-to-run scatter of chaotic realisations (docs/mbd.md: about 1 % "
+                   "in power, 3 % in velocity, 0.2 mm in sinkage on the reduced S2 craft) is not resolved by one "
+                   "pair of runs"}};
+}
+
 nlohmann::json run_study(const Study& study, const StudyOptions& options) {
   const StudyPlan plan = plan_study(study, options);
   const fs::path root(study.output);
@@ -1012,6 +1128,12 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
                          {"earth_rpm", run.earth_rpm}, {"rpm", run.rpm},           {"duration_s", run.duration},
                          {"time_factor", run.time_factor}, {"folder", run.folder}, {"bed_file", run.bed_file},
                          {"replicate", run.replicate}, {"bed_seed", run.bed_seed}};
+    if (!run.active_variant.empty()) {
+      entry["active_check"] = run.active_variant;
+      entry["active_distance_m"] = run.active_distance;
+    } else {
+      entry["active_distance_m"] = design.setup.model.settings.active_distance;
+    }
     try {
       StudyRunInputs in = study_run_inputs(design, gravity, run);
       std::vector<double> motor_rpm;
@@ -1038,6 +1160,7 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
         motion_start = bodies[first_motor]["motion_start_s"].get<double>();
       }
       entry["simulated_s"] = summary["time"]["end_s"].get<double>() - motion_start;
+      entry["frozen_grains"] = summary["results"].value("frozen_grains", 0LL);
       if (summary.contains("bed")) entry["bed"] = summary["bed"];
       const nlohmann::json vehicle = summary.value("vehicle", nlohmann::json::object());
       if (summary["status"] == "completed" && vehicle.contains("velocity_m_s")) {
@@ -1069,6 +1192,11 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       result["design_comparison"] =
           study_design_comparison(points, plan.gravities, study_pair_designs(study, plan), study.spec.pairs);
       write_file_atomic((root / "design_comparison.csv").string(), design_comparison_table(result["design_comparison"]));
+    }
+    if (!plan.runs.empty() && !plan.runs.back().active_variant.empty()) {
+      result["active_check"] = study_active_check(result["runs"]);
+      result["active_check_table"] = (root / "active_check.csv").string();
+      write_file_atomic((root / "active_check.csv").string(), active_check_table(result["active_check"]));
     }
     write_json_atomic((root / "study.json").string(), result);
   }

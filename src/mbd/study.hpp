@@ -56,6 +56,10 @@ struct StudySpec {
   // [bed] seed + r (replicate 0 is the config's own bed). The comparisons use the replicates'
   // means and give their scatter (sd) and the errors' standard errors beside them.
   int replicates = 1;
+  // The active region's convergence check (docs/mbd.md "Active region"): for each design and
+  // gravity, its slowest speed again with [simulation] active_distance doubled and with it off
+  // (0), compared with the run at the config's distance in active_check.csv.
+  bool active_check = false;
 };
 
 // Reads [study]; every key is checked (errors name file, line and key). Relative design paths
@@ -99,6 +103,7 @@ struct StudyOptions {
   // second or two per run).
   bool run_figures = true;
   int replicates = 0;  // > 0: replaces [study] replicates
+  bool active_check = false;  // true: the active-region check even without [study] active_check
 };
 
 // One run of the study.
@@ -112,6 +117,10 @@ struct StudyRun {
   std::string bed_file;                 // settled under this gravity
   std::size_t replicate = 0;            // 0 .. replicates - 1
   std::uint64_t bed_seed = 0;           // [bed] seed of its bed: the config's + replicate
+  // A run of the active-region check: active_distance it runs with (m; < 0: the config's) and
+  // "2d" or "0" (empty for the study's own runs, the only ones its tables and laws use).
+  double active_distance = -1;
+  std::string active_variant;
 };
 struct StudyPlan {
   std::vector<double> rpm;                      // the config's own Earth speeds
@@ -206,6 +215,15 @@ const std::vector<std::string>& design_comparison_columns();
 // fixed-gravity law between two of them (GSL r, s or HGSL a, b from length and mass ratios).
 std::vector<StudyPairDesign> study_pair_designs(const Study& study, const StudyPlan& plan);
 scaling::LawFactors study_pair_law(const StudyPairDesign& base, const StudyPairDesign& companion);
+
+// study.json's finished runs as the comparisons take them (the active-region check's left out).
+std::vector<StudyPoint> study_points(const nlohmann::json& runs);
+
+// The active-region check from study.json's runs: per design and gravity, the runs at 2d and 0
+// against the run at d (same speed, replicate 0): velocity and power changes relative to the
+// d run's, sinkage change in m. Returns {"entries": [...]}, empty without check runs.
+nlohmann::json study_active_check(const nlohmann::json& runs);
+const std::vector<std::string>& active_check_columns();
 
 // Runs the plan into <output>, writing study.csv, study.json and scaling_comparison.csv
 // (atomically, after every run, so a study cut short keeps the table of the runs done). A run

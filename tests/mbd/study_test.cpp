@@ -422,6 +422,92 @@ scale_speed_with_gravity = true
   }
 }
 
+// The active-region check: the slowest speed of each gravity again at 2d and at 0, on the same
+// bed, after the study's own runs; kept out of study.csv and the laws, compared in
+// active_check.csv against the run at d. Without an active region in the config it is refused.
+TEST(StudyRun, ActiveRegionCheckRunsTheSlowestSpeedAtTwiceAndNoDistance) {
+  const std::string dir = scratch_dir("active_check");
+  std::string text = craft_config("[study]\nrpm = [60, 30]\ngravity = [\"earth\"]\nactive_check = true\n");
+  try {
+    plan_study(load_study(write_file(dir, "craft.toml", text)), {});
+    ADD_FAILURE() << "active_check without an active region was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("active_check needs [simulation] active_distance > 0"), std::string::npos)
+        << e.what();
+  }
+  text.replace(text.find("threads = 1"), 11, "threads = 1\nactive_distance = 0.008");
+  const Study s = load_study(write_file(dir, "craft.toml", text));
+  const StudyPlan plan = plan_study(s, {});
+  ASSERT_EQ(plan.runs.size(), 4u);
+  EXPECT_TRUE(plan.runs[0].active_variant.empty());
+  EXPECT_TRUE(plan.runs[1].active_variant.empty());
+  for (std::size_t k : {2u, 3u}) {
+    const StudyRun& r = plan.runs[k];
+    EXPECT_EQ(r.rpm, 30);  // the slowest
+    EXPECT_EQ(r.bed_file, plan.runs[1].bed_file);
+    EXPECT_NE(r.folder, plan.runs[1].folder);
+    const StudyRunInputs in = study_run_inputs(s.designs[0], plan.gravities[0], r);
+    EXPECT_EQ(in.setup.model.settings.active_distance, r.active_distance);
+    EXPECT_NE(in.setup.config_hash, study_run_inputs(s.designs[0], plan.gravities[0], plan.runs[1]).setup.config_hash);
+  }
+  EXPECT_EQ(plan.runs[2].active_variant, "2d");
+  EXPECT_DOUBLE_EQ(plan.runs[2].active_distance, 0.016);
+  EXPECT_EQ(plan.runs[3].active_variant, "0");
+  EXPECT_EQ(plan.runs[3].active_distance, 0.0);
+  // The check's table from finished runs (the comparison alone, without running them).
+  auto finished = [](const StudyRun& r, const std::string& variant, double v, double p, double sink) {
+    nlohmann::json j{{"design", "craft"}, {"gravity", "earth"}, {"gravity_m_s2", 9.81}, {"rpm", r.rpm}, {"replicate", 0},
+                     {"status", "ok"},     {"wall_seconds", 1.0}, {"frozen_grains", 7},
+                     {"active_distance_m", r.active_distance < 0 ? 0.008 : r.active_distance},
+                     {"vehicle", {{"velocity_m_s", v}, {"total_power_W", p}, {"sinkage_m", sink}, {"steady", true}}}};
+    if (!variant.empty()) j["active_check"] = variant;
+    return j;
+  };
+  const nlohmann::json runs = nlohmann::json::array(
+      {finished(plan.runs[0], "", 0.05, 0.5, 0.01), finished(plan.runs[1], "", 0.02, 0.2, 0.010),
+       finished(plan.runs[2], "2d", 0.021, 0.19, 0.0105), finished(plan.runs[3], "0", 0.02, 0.22, 0.0112)});
+  const nlohmann::json check = study_active_check(runs);
+  ASSERT_EQ(check["entries"].size(), 2u);
+  const auto& twice = check["entries"][0];
+  EXPECT_NEAR(twice["velocity_change"].get<double>(), 0.05, 1e-12);
+  EXPECT_NEAR(twice["power_change"].get<double>(), -0.05, 1e-12);
+  EXPECT_NEAR(twice["sinkage_change_m"].get<double>(), 0.0005, 1e-12);
+  EXPECT_NEAR(twice["reference_distance_m"].get<double>(), 0.008, 1e-15);
+  EXPECT_NEAR(check["entries"][1]["power_change"].get<double>(), 0.1, 1e-12);
+  // The laws see only the study's own runs.
+  const std::vector<StudyPoint> points = study_points(runs);
+  EXPECT_EQ(points.size(), 2u);
+}
+
+// End to end on the tiny craft: one speed, then the check's two runs; study.csv keeps the
+// study's own run, active_check.csv the two against it.
+TEST(StudyRun, ActiveRegionCheckEndToEnd) {
+  const std::string dir = scratch_dir("active_check_run");
+  std::string text = craft_config("[study]\nrpm = [30]\ngravity = [\"earth\"]\n");
+  text.replace(text.find("threads = 1"), 11, "threads = 1\nactive_distance = 0.006");
+  const Study s = load_study(write_file(dir, "craft.toml", text));
+  StudyOptions o;
+  o.run.quiet = true;
+  o.run_figures = false;
+  o.active_check = true;  // as --active-check
+  const nlohmann::json result = run_study(s, o);
+  ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+  ASSERT_EQ(result["runs"].size(), 3u);
+  EXPECT_GT(result["runs"][0]["frozen_grains"].get<long long>(), 0);  // the region freezes grains here
+  EXPECT_EQ(result["runs"][2]["frozen_grains"].get<long long>(), 0);  // d = 0: none
+  const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
+  EXPECT_EQ(table.rows.size(), 1u);
+  const scaling::CsvFile check = scaling::read_csv(result["active_check_table"].get<std::string>());
+  EXPECT_EQ(check.header, active_check_columns());
+  ASSERT_EQ(check.rows.size(), 2u);
+  EXPECT_EQ(check.rows[0].cells[3], "0.012");
+  EXPECT_EQ(check.rows[1].cells[3], "0");
+  for (const auto& row : check.rows) {
+    EXPECT_EQ(row.cells[5], "ok");
+    EXPECT_TRUE(std::isfinite(std::stod(row.cells[12]))) << "power_change";
+  }
+}
+
 TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
   // The config's bed file is not a checkpoint, so its run fails at once; the design after it
   // (its own bed) still runs, and both are in the table.
