@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -115,9 +116,19 @@ void print_results(const nlohmann::json& result) {
                number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
                number_or_nan(run, "wall_seconds"), run.value("bed_seed", std::uint64_t{0}));
   }
-  // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta).
+  // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
+  // when it applies to none for one reason (a wheeled craft's study).
+  std::set<std::string> rft_skips;
+  bool rft_any = false;
+  for (const auto& run : result["runs"]) {
+    if (run["status"] != "ok" || !run.contains("rft")) continue;
+    if (run["rft"].value("status", "") == "ok") rft_any = true;
+    else rft_skips.insert(run["rft"].value("reason", std::string("?")));
+  }
+  if (!rft_any && rft_skips.size() == 1) fmt::print("RFT beside the runs: not applied ({})\n", *rft_skips.begin());
   bool rft_header = false;
   for (const auto& run : result["runs"]) {
+    if (!rft_any && rft_skips.size() == 1) break;
     if (run["status"] != "ok" || !run.contains("rft") || !run.value("active_check", std::string()).empty()) continue;
     const auto& r = run["rft"];
     if (!rft_header) {
