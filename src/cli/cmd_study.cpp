@@ -86,6 +86,10 @@ void print_plan(const Study& study, const StudyPlan& plan) {
     fmt::print("  {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g} {:>9}  {}\n", study.designs[r.design].name, width,
                plan.gravities[r.gravity].label, r.earth_rpm, r.rpm, r.duration, r.bed_seed, r.folder);
     if (plan.replicates > 1) fmt::print("  {:<{}} {:<8} bed {}\n", "", width, "", r.bed_file);
+    if (!r.active_variant.empty()) {
+      fmt::print("  {:<{}} {:<8} active-region check: active_distance {:g} m (the config's x {})\n", "", width, "",
+                 r.active_distance, r.active_variant == "2d" ? "2" : "0");
+    }
   }
 }
 
