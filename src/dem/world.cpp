@@ -311,14 +311,7 @@ void DemWorld::set_state(DemState state) {
       }
     }
     classify_active();  // before the scratch: the force chunks weigh frozen grains by it
-    // Frozen grains' loads are zero between steps (the force pass leaves unloaded ones alone).
-    if (state_.body_force.size() == state_.body_count() && state_.body_torque.size() == state_.body_count()) {
-      for (std::size_t b = 0; b < body_active_.size(); ++b) {
-        if (body_active_[b]) continue;
-        state_.body_force[b].setZero();
-        state_.body_torque[b].setZero();
-      }
-    }
+    stop_frozen(false);  // their loads are zero between steps (the force pass leaves unloaded ones alone)
     prepare_scratch();
     build_mesh_candidates();
   } else {
@@ -947,13 +940,20 @@ void DemWorld::freeze_inactive() {
   // Grains leaving the active region stop where they are (their little remaining motion is
   // what the active distance must be large enough to make negligible).
   if (classify_active() == 0) return;
-  auto& st = state_;
+  stop_frozen(true);
+}
+
+void DemWorld::stop_frozen(bool velocities) {
   // Loads too: the force pass leaves a frozen grain's alone unless a neighbour loads it.
+  auto& st = state_;
+  if (frozen_ == 0) return;
   const bool loads = st.body_force.size() == st.body_count() && st.body_torque.size() == st.body_count();
-  for (std::size_t b = 0; b < st.body_count(); ++b) {
+  for (std::size_t b = 0; b < body_active_.size(); ++b) {
     if (body_active_[b]) continue;
-    st.body_v[b].setZero();
-    st.body_w[b].setZero();
+    if (velocities) {
+      st.body_v[b].setZero();
+      st.body_w[b].setZero();
+    }
     if (loads) {
       st.body_force[b].setZero();
       st.body_torque[b].setZero();

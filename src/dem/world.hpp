@@ -176,6 +176,8 @@ class DemWorld {
   // (NeighbourList::moving_at_build).
   void mark_moving_grains();
   void freeze_inactive();  // classify_active(), then stop the grains it froze
+  // Zero the frozen grains' loads, and with `velocities` their velocities and spins.
+  void stop_frozen(bool velocities);
   void accumulate_body_loads();
   // |v| + |omega| mesh_spin_radius per prescribed body, for the largest grain radius now.
   void refresh_mesh_speed_bounds();

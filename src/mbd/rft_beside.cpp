@@ -129,10 +129,7 @@ RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicl
     s.axis_body = m.axis_body;
     s.axis_point_body = m.axis_point_body;
     s.start_pose = mb.initial_pose;
-    for (const Vec3& v : mb.mesh->vertices) {
-      const Vec3 d = v - m.axis_point_body;
-      s.envelope_radius = std::max(s.envelope_radius, (d - d.dot(m.axis_body) * m.axis_body).norm());
-    }
+    s.envelope_radius = m.envelope_radius(*mb.mesh);
     in.screws.push_back(std::move(s));
   }
   // One medium with an RFT zeta (RFT has none for mixtures or media it was not measured in).

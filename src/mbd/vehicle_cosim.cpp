@@ -98,12 +98,7 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
   }
   for (const MotorSpec& mo : spec_.motors) {
     dof_.push_back(system_.hinge_dof(mo.joint));
-    double r = 0;
-    for (const Vec3& v : setup.model.mesh_bodies[mo.mesh_body].mesh->vertices) {
-      const Vec3 d = v - mo.axis_point_body;
-      r = std::max(r, (d - d.dot(mo.axis_body) * mo.axis_body).norm());
-    }
-    envelope_radius_.push_back(r);
+    envelope_radius_.push_back(mo.envelope_radius(*setup.model.mesh_bodies[mo.mesh_body].mesh));
   }
   const std::size_t n = spec_.motors.size();
   integral_.assign(n, 0.0);

@@ -24,6 +24,15 @@ Vec3 BoxMass::inertia() const {
   return mass / 12.0 * Vec3(s2.y() + s2.z(), s2.x() + s2.z(), s2.x() + s2.y());
 }
 
+double MotorSpec::envelope_radius(const TriangleMesh& mesh) const {
+  double r = 0;
+  for (const Vec3& v : mesh.vertices) {
+    const Vec3 d = v - axis_point_body;
+    r = std::max(r, (d - d.dot(axis_body) * axis_body).norm());
+  }
+  return r;
+}
+
 double CraftSpec::craft_mass() const {
   double m = chassis.mass + (weight_box ? weight_box->mass : 0.0);
   for (const auto& mo : motors) m += mo.mass.mass;

@@ -11,6 +11,7 @@
 #include "dem/setup.hpp"
 #include "analysis/steady_state.hpp"
 #include "geometry/mass_properties.hpp"
+#include "geometry/mesh.hpp"
 
 namespace helica {
 
@@ -30,6 +31,9 @@ struct MotorSpec {
   Vec3 axis_point_body = Vec3::Zero();   // a point of the joint axis in the body frame, m
 
   double omega() const { return rpm * 2.0 * kPi / 60.0; }
+  // Radius of the part's envelope of revolution about the joint axis: the farthest vertex of
+  // its mesh (body frame) from the axis, m (the sinkage's lowest point).
+  double envelope_radius(const TriangleMesh& mesh) const;
   // Set speed (rad/s) t seconds after the run started.
   double set_speed(double t) const;
 };
