@@ -218,6 +218,39 @@ int sweep(const SweepArgs& a) {
                mean("axis_torque", "mean_N_m"), mean("power", "mean_W"), b["steady"].get<bool>() ? "yes" : "NO",
                run.value("wall_seconds", 0.0));
   }
+  // RFT beside the DEM: the same body at its start pose and speed (docs/s1.md).
+  bool rft_header = false;
+  for (const auto& run : result["runs"]) {
+    if (!run.contains("body")) continue;
+    const nlohmann::json rft = run["body"].value("rft", nlohmann::json::object());
+    const auto num = [&](const nlohmann::json& j, const char* key) {
+      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+    };
+    if (rft.value("status", "") != "ok") {
+      fmt::print("  RFT beside at {:g} rpm: skipped ({})\n", run["rpm"].get<double>(),
+                 rft.value("reason", std::string("no RFT entry in the run's summary")));
+      continue;
+    }
+    if (!rft_header) {
+      fmt::print("  RFT beside ({}, zeta {:.4g} N/m^3, the body at its start pose; DEM / RFT in brackets):\n",
+                 rft.value("medium", std::string("?")), num(rft, "zeta_N_m3"));
+      fmt::print("  {:>8} {:>18} {:>18} {:>20} {:>18}\n", "rpm", "thrust N", "vertical N", "torque N m", "power W");
+      rft_header = true;
+    }
+    const auto& b = run["body"];
+    const auto dem = [&](const char* q, const char* key) {
+      const auto& j = b[q];
+      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
+    };
+    const auto cell = [](double rft_value, double dem_value) {
+      return fmt::format("{:.4g} ({:.2f})", rft_value, dem_value / rft_value);
+    };
+    fmt::print("  {:>8g} {:>18} {:>18} {:>20} {:>18}\n", run["rpm"].get<double>(),
+               cell(num(rft, "thrust_N"), dem("thrust", "mean_N")),
+               cell(num(rft, "vertical_force_N"), dem("vertical_force", "mean_N")),
+               cell(num(rft, "axis_torque_N_m"), dem("axis_torque", "mean_N_m")),
+               cell(num(rft, "power_W"), dem("power", "mean_W")));
+  }
   const auto failed = result["failed_runs"].get<std::size_t>();
   if (failed > 0) {
     throw Error(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", failed, result["runs"].size(),
@@ -460,7 +493,9 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
         "sweep", "run a config once per speed of its mesh body on one shared bed, into rpm_<speed>/ folders");
     sub->footer(
         "Writes <output>/sweep.csv (rpm, thrust_N, thrust_sd_N, vertical_force_N, torque_N_m, power_W, steady:\n"
-        "steady-state means of the body's loads, steady = 1 when all four settled) and sweep.json (docs/s1.md).");
+        "steady-state means of the body's loads, steady = 1 when all four settled; rft_thrust_N, rft_vertical_N,\n"
+        "rft_torque_N_m, rft_power_W: RFT on the same body at its start pose and speed, nan where RFT does not\n"
+        "apply) and sweep.json (docs/s1.md).");
     add_common(sub, a->dem);
     sub->add_option("--rpm", a->rpm, "speeds, comma-separated (default: [sweep] rpm of the config)")->delimiter(',');
     sub->add_option("--body", a->body, "the [[bodies]] name whose rpm is swept (default: [sweep] body, or the only body)");

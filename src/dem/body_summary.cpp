@@ -181,6 +181,17 @@ std::string format_body_load_summary(const nlohmann::json& b, const std::string&
     text += fmt::format("{}  axial force per slice (N, body axis {:.4g} -> {:.4g} m):{}\n", indent,
                         number_or_nan(sl, "axial_min_m"), number_or_nan(sl, "axial_max_m"), values);
   }
+  if (b.contains("rft") && b["rft"].is_object()) {
+    const auto& r = b["rft"];
+    if (r.value("status", "") == "ok") {
+      text += fmt::format("{}  RFT beside (at the start pose): thrust {:.4g} N, vertical {:.4g} N, axis torque {:.4g} N m, "
+                          "power {:.4g} W\n",
+                          indent, number_or_nan(r, "thrust_N"), number_or_nan(r, "vertical_force_N"),
+                          number_or_nan(r, "axis_torque_N_m"), number_or_nan(r, "power_W"));
+    } else {
+      text += fmt::format("{}  RFT beside: skipped ({})\n", indent, r.value("reason", std::string("?")));
+    }
+  }
   return text;
 }
 

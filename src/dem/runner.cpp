@@ -13,6 +13,7 @@
 #include "core/error.hpp"
 #include "dem/body_summary.hpp"
 #include "dem/checkpoint.hpp"
+#include "dem/rft_beside_body.hpp"
 #include "io/csv.hpp"
 #include "io/hash.hpp"
 #include "io/summary.hpp"
@@ -433,6 +434,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   nlohmann::json meta;
   std::string coupling_state;
   std::vector<double> body_lift(setup.model.mesh_bodies.size(), 0.0);  // [[bodies]] top_below_surface
+  double bed_surface_z = std::nan("");  // the settled bed's mean surface height, m
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
     world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state);
@@ -443,10 +445,14 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
     }
     t_end = meta.value("t_end", 0.0);
     if (meta.contains("body_lift_m")) body_lift = meta["body_lift_m"].get<std::vector<double>>();
+    if (meta.contains("bed_surface_z_m") && meta["bed_surface_z_m"].is_number()) {
+      bed_surface_z = meta["bed_surface_z_m"].get<double>();
+    }
     shift_bodies(setup, body_lift);
     restarted = true;
   } else {
     bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet);
+    bed_surface_z = bed.surface_mean;
     body_lift = place_bodies_below_surface(setup, bed.surface_mean);
     for (std::size_t b = 0; b < body_lift.size() && !options.quiet; ++b) {
       if (b >= setup.body_top_below_surface.size() || std::isnan(setup.body_top_below_surface[b])) continue;
@@ -538,7 +544,8 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
                                       {"t_end", t_end},
                                       {"motion_start", motion_start},
                                       {"origin_step", origin_step},
-                                      {"body_lift_m", body_lift}}
+                                      {"body_lift_m", body_lift},
+                                      {"bed_surface_z_m", bed_surface_z}}
                            .dump();
     if (cosim) cp.coupling_state = cosim->save_state();
     save_checkpoint(ckpt, cp);
@@ -631,6 +638,14 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
     summary["last_good_checkpoint_time_s"] = last_good_checkpoint;
   }
   add_body_load_summary(summary, series_path, setup.model.mesh_bodies, setup.steady);
+  summary["bed_surface_z_m"] = bed_surface_z;
+  if (summary["results"].contains("bodies")) {
+    // RFT beside each prescribed body (vehicle parts get theirs in the vehicle summary).
+    for (const MeshBodySpec& b : setup.model.mesh_bodies) {
+      auto& entry = summary["results"]["bodies"][b.name];
+      if (entry.is_object() && !b.coupled) entry["rft"] = rft_beside_body(setup, b, bed_surface_z);
+    }
+  }
   write_json_atomic((out / "summary.json").string(), summary);
   if (!failure.empty()) {
     throw Error(fmt::format("{}\nthe last good checkpoint ({}) is at t = {:.6g} s; outputs up to the failure are in {}",

@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 
 const std::vector<std::string>& sweep_columns() {
   static const std::vector<std::string> columns = {
-      "rpm", "thrust_N", "thrust_sd_N", "vertical_force_N", "torque_N_m", "power_W", "steady"};
+      "rpm",           "thrust_N",       "thrust_sd_N",     "vertical_force_N", "torque_N_m", "power_W", "steady",
+      "rft_thrust_N",  "rft_vertical_N", "rft_torque_N_m",  "rft_power_W"};
   return columns;
 }
 
@@ -83,7 +84,15 @@ std::string sweep_table(const nlohmann::json& sweep) {
                              mean_of(b, "axis_torque", "mean_N_m"),
                              mean_of(b, "power", "mean_W")};
     for (double v : values) text += fmt::format("{},", v);  // shortest round-trip form
-    text += b.value("steady", false) ? "1\n" : "0\n";
+    text += b.value("steady", false) ? "1" : "0";
+    // RFT beside the run (nan where it does not apply: see sweep.json's runs[].body.rft.reason).
+    const nlohmann::json rft = b.value("rft", nlohmann::json::object());
+    const bool rft_ok = rft.value("status", "") == "ok";
+    for (const char* key : {"thrust_N", "vertical_force_N", "axis_torque_N_m", "power_W"}) {
+      text += fmt::format(",{}", rft_ok && rft.contains(key) && rft[key].is_number() ? rft[key].get<double>()
+                                                                                     : std::nan(""));
+    }
+    text += '\n';
   }
   return text;
 }

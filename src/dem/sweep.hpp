@@ -18,7 +18,8 @@ struct SweepOptions {
 };
 
 // The columns of sweep.csv, in order. `steady` is 1 when thrust, vertical force, axis torque
-// and power all passed the steady-state test, else 0.
+// and power all passed the steady-state test, else 0. The rft_* columns are RFT's loads on the
+// body at its start pose and speed (rft_beside_body; nan where RFT does not apply).
 const std::vector<std::string>& sweep_columns();
 
 // Folder of the run at `rpm` under the sweep folder: "rpm_<rpm>" ("rpm_30", "rpm_-45", "rpm_7.5").

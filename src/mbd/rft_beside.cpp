@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "dem/rft_beside_body.hpp"
 #include "rft/analysis.hpp"
 #include "rft/coefficients.hpp"
 #include "rft/surface.hpp"
@@ -61,24 +62,11 @@ RftCraftLoads RftCraft::loads(const RftCraftState& state) const {
         surface_z_ - state.sinkage[i] + s.envelope_radius * std::sqrt(std::max(0.0, 1.0 - axis.z() * axis.z()));
     pose.position.z() += target_z - axis_point.z();
     axis_point.z() = target_z;
-    const Vec3 omega = state.omega[i] * axis;
     const RftEvaluator evaluator(bodies_[i], settings_);
-    Vec3 force = Vec3::Zero();
-    double axial_torque = 0;
-    for (int k = 0; k < roll_steps_; ++k) {
-      const Quat roll(Eigen::AngleAxisd(2.0 * kPi * k / roll_steps_, axis));
-      Pose p;
-      p.orientation = (roll * pose.orientation).normalized();
-      p.position = axis_point + roll * (pose.position - axis_point);
-      // Velocity of the body origin: the craft's travel plus the spin about the axis point.
-      const Vec3 v_origin = state.velocity * forward_ + omega.cross(p.position - axis_point);
-      const RftLoad load = evaluator.evaluate(p, v_origin, omega, surface);
-      force += load.force;
-      // Torque about the axis point (the evaluator gives it about the body origin).
-      axial_torque += (load.torque + (p.position - axis_point).cross(load.force)).dot(axis);
-    }
-    force /= roll_steps_;
-    axial_torque /= roll_steps_;
+    const SpinRollAverage turn = spin_roll_average(evaluator, pose, axis, axis_point, state.omega[i],
+                                                   state.velocity * forward_, surface, roll_steps_);
+    const Vec3 force = turn.force;
+    const double axial_torque = turn.axial_torque;
     const double power = -axial_torque * state.omega[i];
     out.screw_forward_force.push_back(force.dot(forward_));
     out.screw_power.push_back(power);
@@ -133,23 +121,16 @@ RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicl
     in.screws.push_back(std::move(s));
   }
   // One medium with an RFT zeta (RFT has none for mixtures or media it was not measured in).
-  std::set<std::string> media;
-  for (const GrainComponent& c : setup.medium.components) media.insert(setup.model.materials.at(c.material).name);
+  const RftMedium medium = rft_medium_of(setup);
   if (in.screws.empty()) {
     in.skip_reason = "no motor turns a screw";
   } else if (in.screws.size() != vehicle.motors.size()) {
     in.skip_reason = "not every motor turns a screw";
-  } else if (media.size() != 1) {
-    in.skip_reason = "the medium mixes several grain materials; RFT has one zeta per medium";
-  } else if (!(in.gravity > 0)) {
-    in.skip_reason = "no gravity";
+  } else if (!medium.skip_reason.empty()) {
+    in.skip_reason = medium.skip_reason;
   } else {
-    in.medium = *media.begin();
-    if (const std::optional<double> zeta = rft_zeta_preset(in.medium)) {
-      in.zeta = *zeta * in.gravity / kEarthGravity;
-    } else {
-      in.skip_reason = fmt::format("no RFT zeta for the medium '{}'", in.medium);
-    }
+    in.medium = medium.medium;
+    in.zeta = medium.zeta;
   }
   return in;
 }

@@ -132,6 +132,29 @@ ScrewCurve screw_roll_sweep(const ScrewSweepInput& in) {
   return c;
 }
 
+SpinRollAverage spin_roll_average(const RftEvaluator& evaluator, const Pose& pose, const Vec3& axis,
+                                  const Vec3& axis_point, double omega, const Vec3& velocity,
+                                  const FreeSurface& surface, int roll_steps) {
+  if (roll_steps < 1) throw Error(fmt::format("RFT spin average: roll_steps must be >= 1, got {}", roll_steps));
+  const Vec3 spin = omega * axis;
+  SpinRollAverage out;
+  for (int k = 0; k < roll_steps; ++k) {
+    const Quat roll(Eigen::AngleAxisd(2.0 * kPi * k / roll_steps, axis));
+    Pose p;
+    p.orientation = (roll * pose.orientation).normalized();
+    p.position = axis_point + roll * (pose.position - axis_point);
+    // Velocity of the body origin: the line's travel plus the spin about the line.
+    const Vec3 v_origin = velocity + spin.cross(p.position - axis_point);
+    const RftLoad load = evaluator.evaluate(p, v_origin, spin, surface);
+    out.force += load.force;
+    // About the spin line (the evaluator gives the torque about the body origin).
+    out.axial_torque += (load.torque + (p.position - axis_point).cross(load.force)).dot(axis);
+  }
+  out.force /= roll_steps;
+  out.axial_torque /= roll_steps;
+  return out;
+}
+
 std::vector<double> half_turn_shifted_sum(const std::vector<double>& curve) {
   const std::size_t n = curve.size();
   if (n % 2 != 0) throw Error(fmt::format("half-turn shift needs an even number of roll steps, got {}", n));

@@ -85,6 +85,18 @@ ScrewCurve screw_roll_sweep(const ScrewSweepInput& in);
 // f(roll) + f(roll + pi) on a sweep with an even step count: the shifted N1 + N1 sum.
 std::vector<double> half_turn_shifted_sum(const std::vector<double>& curve);
 
+// Turn average of a body spinning at omega (rad/s, right hand about `axis`, unit) about the
+// world line through axis_point while that line moves at `velocity`: the body at `pose` turned
+// about the line by 2 pi k / roll_steps, k = 0 .. roll_steps - 1, each pose's plate sum added
+// and the sum divided by roll_steps. What a screw driven at a constant speed feels over a turn.
+struct SpinRollAverage {
+  Vec3 force = Vec3::Zero();  // N, world
+  double axial_torque = 0.0;  // N m, the medium's torque about the spin line (M . a)
+};
+SpinRollAverage spin_roll_average(const RftEvaluator& evaluator, const Pose& pose, const Vec3& axis,
+                                  const Vec3& axis_point, double omega, const Vec3& velocity,
+                                  const FreeSurface& surface, int roll_steps);
+
 // Steady rolling wheel. The axle is the spin axis a; it travels along d = sign(omega) a x z
 // at V = (1 - slip) |omega| R (R = rim radius). Sinkage is the depth of the rim's lowest
 // point below the surface at the wheel's (x, y): centre z = h(x, y) + R - sinkage. Loads are

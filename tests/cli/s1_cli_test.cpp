@@ -14,7 +14,13 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/types.hpp"
+#include "dem/setup.hpp"
+#include "io/config.hpp"
 #include "io/csv.hpp"
+#include "rft/analysis.hpp"
+#include "rft/coefficients.hpp"
+#include "rft/plates.hpp"
+#include "rft/surface.hpp"
 
 namespace helica::cli {
 namespace {
@@ -62,7 +68,8 @@ TEST(S1Cli, ShortSweepWritesTheTableWithFiniteValues) {
   std::vector<std::string> columns;
   const auto rows = read_time_series((out / "sweep.csv").string(), &columns);
   EXPECT_EQ(columns, (std::vector<std::string>{"rpm", "thrust_N", "thrust_sd_N", "vertical_force_N",
-                                               "torque_N_m", "power_W", "steady"}));
+                                               "torque_N_m", "power_W", "steady", "rft_thrust_N",
+                                               "rft_vertical_N", "rft_torque_N_m", "rft_power_W"}));
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0][0], 30.0);
   EXPECT_EQ(rows[1][0], 90.0);
@@ -89,6 +96,42 @@ TEST(S1Cli, ShortSweepWritesTheTableWithFiniteValues) {
     EXPECT_EQ(body["rpm"].get<double>(), rows[i][0]);
     EXPECT_EQ(body["thrust"]["mean_N"].get<double>(), rows[i][1]);
     EXPECT_EQ(body["slices"]["mean_axial_N"].size(), 5u);
+  }
+  // RFT beside the runs: quasi-static, so the same loads at 30 and 90 rpm and a power that
+  // scales with the speed, and equal to the RFT module's own roll sweep of the screw at the
+  // pose the run placed it in (its axis point from the summary, the bed's surface height).
+  for (std::size_t c = 7; c <= 9; ++c) EXPECT_NEAR(rows[1][c], rows[0][c], 1e-9 * std::abs(rows[0][c]));
+  EXPECT_NEAR(rows[1][10], 3.0 * rows[0][10], 1e-9 * std::abs(rows[1][10]));
+  EXPECT_GT(rows[0][10], 0.0);  // the medium resists the spin
+  {
+    const DemSetup setup = read_dem_setup(ConfigDocument::from_file(cfg));
+    const MeshBodySpec& body = setup.model.mesh_bodies.at(0);
+    const nlohmann::json summary = read_json(fs::path(sweep["runs"][0]["folder"].get<std::string>()) / "summary.json");
+    const auto& placed = summary["results"]["bodies"]["screw"]["axis_point_m"];
+    const Vec3 axis_point(placed[0].get<double>(), placed[1].get<double>(), placed[2].get<double>());
+    ASSERT_TRUE((body.initial_pose.position - body.motion.axis_point).isZero(1e-15));  // origin on the axis
+    const RftBody plates(*body.mesh);
+    ScrewSweepInput in;
+    in.full_body = &plates;
+    in.pose = body.initial_pose;
+    in.pose.position = axis_point;
+    in.motion.axis = body.motion.axis_world.normalized();
+    in.motion.omega = 30 * 2 * kPi / 60;
+    in.surface = FreeSurface::plane(summary["bed_surface_z_m"].get<double>());
+    in.settings.coefficients = li2013_generic();
+    in.settings.medium = "glass_beads";
+    in.settings.zeta = *rft_zeta_preset("glass_beads");  // Earth gravity
+    in.roll_steps = 24;
+    const AxisLoad ref = screw_roll_sweep(in).full_mean;
+    ASSERT_GT(std::abs(ref.axial_force), 1e-3) << "the screw must be loaded for the check to mean anything";
+    EXPECT_NEAR(rows[0][7], ref.axial_force, 1e-9 * ref.force.norm());
+    EXPECT_NEAR(rows[0][8], ref.force.z(), 1e-9 * ref.force.norm());
+    EXPECT_NEAR(rows[0][9], ref.axial_torque, 1e-9 * std::abs(ref.axial_torque));
+    EXPECT_NEAR(rows[0][10], ref.spin_power, 1e-9 * std::abs(ref.spin_power));
+    // The body summary names what it was computed from.
+    const auto& rft = summary["results"]["bodies"]["screw"]["rft"];
+    EXPECT_EQ(rft["status"], "ok");
+    EXPECT_EQ(rft["medium"], "glass_beads");
   }
   // Speeds come from --rpm or [sweep]; a repeated one is refused (the runs would share a folder).
   EXPECT_THROW(run_cli({"sweep", cfg, "--rpm", "30,30", "--output", out.string(), "--quiet"}),
