@@ -16,6 +16,9 @@
 
 namespace helica {
 
+// The vectorised drift and finish loops read the Vec3 arrays as plain coordinates.
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+
 namespace {
 
 // R I^-1 R^T v for a body with principal moments `inertia` and rotation r.
@@ -1727,24 +1730,53 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
   const bool listed = frozen_ > 0;
   const std::uint32_t k_begin = listed ? chunk_loaded_[chunk] : b_begin;
   const std::uint32_t k_end = listed ? chunk_loaded_[chunk + 1] : b_end;
-  for (std::uint32_t k = k_begin; k < k_end; ++k) {
-    const std::uint32_t b = listed ? loaded_bodies_[k] : k;
-    if (listed && !body_active_[b]) {
-      st.body_force[b].setZero();
-      st.body_torque[b].setZero();
-      continue;
+  if (!listed && !(drag > 0)) {
+    // The same operations as below, on the coordinates, so that the loop vectorises (the
+    // divisions of the kick dominated it one grain at a time). Clumps' spins follow in blocks.
+    double* const f = st.body_force.data()->data();
+    double* const v = st.body_v.data()->data();
+    double* const w = st.body_w.data()->data();
+    const double* const t = st.body_torque.data()->data();
+    const double* const inertia = st.body_inertia.data()->data();
+    const double* const m = st.body_mass.data();
+    const double gx = g.x(), gy = g.y(), gz = g.z();
+    const bool spin = kick && all_spheres_;
+    const bool linear = kick;
+#pragma omp simd
+    for (std::uint32_t b = b_begin; b < b_end; ++b) {
+      const std::size_t c = 3 * static_cast<std::size_t>(b);
+      const double mb = m[b];
+      const double fx = f[c] + mb * gx, fy = f[c + 1] + mb * gy, fz = f[c + 2] + mb * gz;
+      f[c] = fx, f[c + 1] = fy, f[c + 2] = fz;
+      if (linear) {
+        const double hm = half / mb;
+        v[c] += hm * fx, v[c + 1] += hm * fy, v[c + 2] += hm * fz;
+      }
+      if (spin) {
+        const double hi = half / inertia[c];
+        w[c] += hi * t[c], w[c + 1] += hi * t[c + 1], w[c + 2] += hi * t[c + 2];
+      }
     }
-    st.body_force[b] += st.body_mass[b] * g;
-    if (drag > 0) {
-      st.body_force[b] -= (drag * st.body_mass[b]) * st.body_v[b];
-      const Vec3 wb = st.body_q[b].conjugate() * st.body_w[b];
-      st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
-    }
-    if (kick) {
-      if (all_spheres_) {
-        second_kick(b);
-      } else {
-        st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];  // the spins in blocks below
+  } else {
+    for (std::uint32_t k = k_begin; k < k_end; ++k) {
+      const std::uint32_t b = listed ? loaded_bodies_[k] : k;
+      if (listed && !body_active_[b]) {
+        st.body_force[b].setZero();
+        st.body_torque[b].setZero();
+        continue;
+      }
+      st.body_force[b] += st.body_mass[b] * g;
+      if (drag > 0) {
+        st.body_force[b] -= (drag * st.body_mass[b]) * st.body_v[b];
+        const Vec3 wb = st.body_q[b].conjugate() * st.body_w[b];
+        st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
+      }
+      if (kick) {
+        if (all_spheres_) {
+          second_kick(b);
+        } else {
+          st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];  // the spins in blocks below
+        }
       }
     }
   }
@@ -2116,7 +2148,35 @@ void DemWorld::step() {
   const bool any_frozen = frozen_ > 0;
   const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
-  if (all_spheres_) {
+  if (all_spheres_ && !any_frozen) {
+    // The same operations as first_kick_and_drift, on the coordinates, so that the loop
+    // vectorises (the two divisions per grain dominated it one grain at a time).
+    const double dt = model_.settings.time_step;
+    const double half = 0.5 * dt;
+    double* const x = st.body_x.data()->data();
+    double* const v = st.body_v.data()->data();
+    double* const w = st.body_w.data()->data();
+    double* const sx = st.sphere_x.data()->data();
+    const double* const f = st.body_force.data()->data();
+    const double* const t = st.body_torque.data()->data();
+    const double* const inertia = st.body_inertia.data()->data();
+    const double* const m = st.body_mass.data();
+    const double* const r = ref->data();
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
+    for (long b = 0; b < nb; ++b) {
+      const long c = 3 * b;
+      const double hm = half / m[b];
+      const double vx = v[c] + hm * f[c], vy = v[c + 1] + hm * f[c + 1], vz = v[c + 2] + hm * f[c + 2];
+      v[c] = vx, v[c + 1] = vy, v[c + 2] = vz;
+      const double px = x[c] + dt * vx, py = x[c + 1] + dt * vy, pz = x[c + 2] + dt * vz;
+      x[c] = px, x[c + 1] = py, x[c + 2] = pz;
+      sx[c] = px, sx[c + 1] = py, sx[c + 2] = pz;
+      const double hi = half / inertia[c];
+      w[c] += hi * t[c], w[c + 1] += hi * t[c + 1], w[c + 2] += hi * t[c + 2];
+      const double dx = px - r[c], dy = py - r[c + 1], dz = pz - r[c + 2];
+      moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+    }
+  } else if (all_spheres_) {
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
     for (long b = 0; b < nb; ++b) {
       // A frozen grain has no velocity and no load: the drift would leave it, and its sphere,
