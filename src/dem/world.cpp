@@ -18,6 +18,7 @@ namespace helica {
 
 // The vectorised drift and finish loops read the Vec3 arrays as plain coordinates.
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat must be four packed doubles");
 
 namespace {
 
@@ -2070,6 +2071,23 @@ void DemWorld::first_kick_and_drift(std::uint32_t b) {
 void DemWorld::load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const {
   const auto& st = state_;
   block.size = n;
+  if (n > 0 && bodies[n - 1] - bodies[0] == n - 1) {
+    // Consecutive bodies (every list passed here ascends): strided copies of the coordinates,
+    // which vectorise. Eigen stores a quaternion as x, y, z, w.
+    const std::size_t b0 = bodies[0];
+    const double* const q = st.body_q.data()->coeffs().data() + 4 * b0;
+    const double* const w = st.body_w.data()->data() + 3 * b0;
+    const double* const t = st.body_torque.data()->data() + 3 * b0;
+    const double* const in = st.body_inertia.data()->data() + 3 * b0;
+#pragma omp simd
+    for (std::size_t k = 0; k < n; ++k) {
+      block.qw[k] = q[4 * k + 3], block.qx[k] = q[4 * k], block.qy[k] = q[4 * k + 1], block.qz[k] = q[4 * k + 2];
+      block.wx[k] = w[3 * k], block.wy[k] = w[3 * k + 1], block.wz[k] = w[3 * k + 2];
+      block.tx[k] = t[3 * k], block.ty[k] = t[3 * k + 1], block.tz[k] = t[3 * k + 2];
+      block.ix[k] = in[3 * k], block.iy[k] = in[3 * k + 1], block.iz[k] = in[3 * k + 2];
+    }
+    return;
+  }
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t b = bodies[k];
     const Quat& q = st.body_q[b];

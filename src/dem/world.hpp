@@ -145,10 +145,10 @@ class DemWorld {
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
   void finish_chunk(std::size_t chunk, bool kick);
   void first_kick_and_drift(std::uint32_t body);  // velocity Verlet of a one-sphere grain
-  // The same for the clumps bodies[0..n) (n at most kClumpBlock), their rotations and spheres;
+  // The same for the clumps bodies[0..n) (ascending, n at most kClumpBlock), their rotations and spheres;
   // returns the largest squared displacement of their spheres since the last rebuild.
   double drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block);
-  // Orientation, spin, torque and principal moments of bodies[0..n) into the block.
+  // Orientation, spin, torque and principal moments of bodies[0..n) (ascending) into the block.
   void load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
