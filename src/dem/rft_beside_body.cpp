@@ -30,6 +30,7 @@ RftMedium rft_medium_of(const DemSetup& setup) {
     m.medium = *media.begin();
     if (const std::optional<double> zeta = rft_zeta_preset(m.medium)) {
       m.zeta = *zeta * m.gravity / kEarthGravity;
+      m.zeta_note = fmt::format("preset {} x g / {} (RFT stresses scale with gravity)", m.medium, kEarthGravity);
     } else {
       m.skip_reason = fmt::format("no RFT zeta for the medium '{}'", m.medium);
     }
@@ -62,7 +63,7 @@ nlohmann::json rft_beside_body(const DemSetup& setup, const MeshBodySpec& body, 
           {"model", "treers2021"},
           {"medium", medium.medium},
           {"zeta_N_m3", settings.zeta},
-          {"zeta_note", fmt::format("preset {} x g / {} (RFT stresses scale with gravity)", medium.medium, kEarthGravity)},
+          {"zeta_note", medium.zeta_note},
           {"roll_steps", kRollSteps},
           {"surface_z_m", surface_z},
           {"rpm", motion.rpm},

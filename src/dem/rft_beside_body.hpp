@@ -18,6 +18,7 @@ struct RftMedium {
   std::string medium;
   double zeta = 0;     // N/m^3 at this gravity
   double gravity = 0;  // m/s^2
+  std::string zeta_note;  // how zeta was made, for the summaries
   std::string skip_reason;
 };
 RftMedium rft_medium_of(const DemSetup& setup);

@@ -1,7 +1,6 @@
 #include "mbd/rft_beside.hpp"
 
 #include <cmath>
-#include <set>
 
 #include <fmt/format.h>
 
@@ -14,8 +13,6 @@
 namespace helica {
 
 namespace {
-
-constexpr double kEarthGravity = 9.81;  // m/s^2: the gravity RFT's zeta presets were measured in
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
   return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
@@ -131,6 +128,7 @@ RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicl
   } else {
     in.medium = medium.medium;
     in.zeta = medium.zeta;
+    in.zeta_note = medium.zeta_note;
   }
   return in;
 }
@@ -175,8 +173,7 @@ nlohmann::json rft_beside_vehicle_run(const RftBesideInputs& in, const nlohmann:
                    {"model", "treers2021"},
                    {"medium", in.medium},
                    {"zeta_N_m3", settings.zeta},
-                   {"zeta_note", fmt::format("preset {} x g / {} (RFT stresses scale with gravity)", in.medium,
-                                             kEarthGravity)},
+                   {"zeta_note", in.zeta_note},
                    {"roll_steps", roll_steps},
                    {"sinkage_m", state.sinkage},
                    {"pitch_deg", state.pitch_rad * 180.0 / kPi},

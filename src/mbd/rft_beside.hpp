@@ -73,6 +73,7 @@ struct RftBesideInputs {
   Vec3 forward = Vec3::UnitX();
   std::string medium;
   double zeta = 0;     // N/m^3 at this gravity: the medium's Earth value x g / 9.81
+  std::string zeta_note;
   double gravity = 0;  // m/s^2
   std::string skip_reason;
 };
