@@ -409,6 +409,7 @@ int bench(const BenchArgs& a) {
   const double rebuild0 = w.rebuild_wall_seconds();
   const DemWorld::PhaseSeconds phases0 = w.phase_seconds();
   const std::int64_t mesh_rebuilds0 = w.mesh_only_rebuilds();
+  const std::int64_t ahead0 = w.drifts_ahead();
   const auto t1 = std::chrono::steady_clock::now();
   w.run(a.steps);
   const double loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -427,6 +428,8 @@ int bench(const BenchArgs& a) {
   const DemWorld::PhaseSeconds& phases = w.phase_seconds();
   std::printf("drift_seconds = %.3f\nforce_seconds = %.3f\nfinish_seconds = %.3f\n", phases.drift - phases0.drift,
               phases.forces - phases0.forces, phases.finish - phases0.finish);
+  // Steps whose first kick and drift the step before made in its finish (their time is there).
+  std::printf("drifts_in_finish = %ld\n", static_cast<long>(w.drifts_ahead() - ahead0));
   std::string busy;
   for (std::size_t c = 0; c < phases.chunk_forces.size(); ++c) {
     const double before = c < phases0.chunk_forces.size() ? phases0.chunk_forces[c] : 0.0;

@@ -569,7 +569,13 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   try {
     while (world.state().step < stop_step) {
       if (cosim) cosim->before_step(world);
-      world.step();
+      // Nothing reads the grains until the next step (no output after this one, no vehicle,
+      // whose checks may stop the run between steps): the next step's drift rides on this one.
+      const std::int64_t k_after = world.state().step + 1 - origin_step;
+      const bool next_follows = !cosim && world.state().step + 1 < stop_step &&
+                                !(series_every && k_after % series_every == 0) &&
+                                !(vtk_every && k_after % vtk_every == 0) && !(ckpt_every && k_after % ckpt_every == 0);
+      world.step(next_follows);
       if (cosim) cosim->after_step(world);
       const std::int64_t k = world.state().step - origin_step;
       if (series_every && k % series_every == 0) record();

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <numeric>
+#include <stdexcept>
 
 #include <fmt/format.h>
 #include <omp.h>
@@ -274,6 +275,7 @@ double DemWorld::mesh_travel_bound() const {
 }
 
 void DemWorld::set_state(DemState state) {
+  require_finished_state("set_state");
   state_ = std::move(state);
   frozen_since_build_.clear();  // how long its frozen grains have rested is not in the state
   init_coupled_state();
@@ -325,6 +327,7 @@ void DemWorld::set_state(DemState state) {
 
 std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int material, const Vec3& x,
                                  const Quat& q, const Vec3& v, const Vec3& w) {
+  require_finished_state("add_body");
   if (shape_index >= model_.shapes.size()) throw Error("add_body: unknown shape index");
   if (material < 0 || material >= static_cast<int>(model_.materials.size())) {
     throw Error("add_body: unknown material index");
@@ -364,6 +367,7 @@ std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int ma
 }
 
 void DemWorld::remove_bodies(const std::vector<bool>& keep) {
+  require_finished_state("remove_bodies");
   auto& st = state_;
   if (keep.size() != st.body_count()) throw Error("remove_bodies: mask size mismatch");
   DemState out;
@@ -1712,7 +1716,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   flush_walls();
 }
 
-void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
+double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   auto& st = state_;
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
@@ -1741,6 +1745,35 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
     const double* const inertia = st.body_inertia.data()->data();
     const double* const m = st.body_mass.data();
     const double gx = g.x(), gy = g.y(), gz = g.z();
+    if (drift_next) {
+      // The finish of this step (below) and the next step's first kick and drift (step()),
+      // written as there, in one walk: the arrays are read and written once instead of twice.
+      const double dt = model_.settings.time_step;
+      double* const x = st.body_x.data()->data();
+      double* const sx = st.sphere_x.data()->data();
+      const double* const r = st.neighbours.position_at_build.data()->data();
+      double moved2 = 0;
+#pragma omp simd reduction(max : moved2)
+      for (std::uint32_t b = b_begin; b < b_end; ++b) {
+        const std::size_t c = 3 * static_cast<std::size_t>(b);
+        const double mb = m[b];
+        const double fx = f[c] + mb * gx, fy = f[c + 1] + mb * gy, fz = f[c + 2] + mb * gz;
+        f[c] = fx, f[c + 1] = fy, f[c + 2] = fz;
+        const double hm = half / mb;
+        const double ux = v[c] + hm * fx, uy = v[c + 1] + hm * fy, uz = v[c + 2] + hm * fz;
+        const double hi = half / inertia[c];
+        const double sx0 = w[c] + hi * t[c], sy0 = w[c + 1] + hi * t[c + 1], sz0 = w[c + 2] + hi * t[c + 2];
+        const double vx = ux + hm * fx, vy = uy + hm * fy, vz = uz + hm * fz;
+        v[c] = vx, v[c + 1] = vy, v[c + 2] = vz;
+        const double px = x[c] + dt * vx, py = x[c + 1] + dt * vy, pz = x[c + 2] + dt * vz;
+        x[c] = px, x[c + 1] = py, x[c + 2] = pz;
+        sx[c] = px, sx[c + 1] = py, sx[c + 2] = pz;
+        w[c] = sx0 + hi * t[c], w[c + 1] = sy0 + hi * t[c + 1], w[c + 2] = sz0 + hi * t[c + 2];
+        const double dx = px - r[c], dy = py - r[c + 1], dz = pz - r[c + 2];
+        moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
+      }
+      return moved2;
+    }
     const bool spin = kick && all_spheres_;
     const bool linear = kick;
 #pragma omp simd
@@ -1781,7 +1814,7 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
       }
     }
   }
-  if (!kick || all_spheres_) return;
+  if (!kick || all_spheres_) return 0;
   // Clumps' angular velocities in vectorised blocks of the chunk's active bodies (a frozen
   // grain has no spin and no torque: nothing to kick).
   ClumpBlock block;
@@ -1798,6 +1831,7 @@ void DemWorld::finish_chunk(std::size_t chunk, bool kick) {
     kick_clumps(block, half);
     for (std::size_t k = 0; k < n; ++k) st.body_w[ids[k]] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
   }
+  return 0;
 }
 
 void DemWorld::check_scan(const ForceScan& scan) const {
@@ -1820,7 +1854,12 @@ void DemWorld::check_scan(const ForceScan& scan) const {
   }
 }
 
-void DemWorld::compute_forces(bool kick) {
+bool DemWorld::can_drift_ahead() const {
+  // The drift's and the finish's plain walks (step(), finish_chunk): spheres, none frozen, no drag.
+  return all_spheres_ && frozen_ == 0 && !(drag_rate_ > 0) && model_.settings.kernel != ForceKernel::reference;
+}
+
+void DemWorld::compute_forces(bool kick, bool drift_next) {
   auto& st = state_;
   if (!model_.mesh_bodies.empty()) {
     mesh_kin_.resize(model_.mesh_bodies.size());
@@ -1856,12 +1895,24 @@ void DemWorld::compute_forces(bool kick) {
     phase_seconds_.chunk_forces[c] += seconds_since(chunk_started);
   };
   Clock::time_point finish_started;
+  drift_next = drift_next && kick && can_drift_ahead();
+  // A step that will stop on its scan (check_scan) does not drift ahead: the state it stops
+  // with is the finished one, as without drift_next.
+  auto scan_passes = [&]() {
+    for (const ForceScan& s : chunk_scan_) {
+      if (s.crowded >= 0 || s.worst > model_.settings.max_overlap_ratio) return false;
+    }
+    return true;
+  };
+  double moved2 = 0;
+  bool drifted = false;
   if (team == 1) {
     for (std::size_t c = 0; c < chunks; ++c) run_chunk(c);
     finish_started = Clock::now();
-    for (std::size_t c = 0; c < chunks; ++c) finish_chunk(c, kick);
+    drifted = drift_next && scan_passes();
+    for (std::size_t c = 0; c < chunks; ++c) moved2 = std::max(moved2, finish_chunk(c, kick, drifted));
   } else {
-#pragma omp parallel num_threads(team)
+#pragma omp parallel num_threads(team) reduction(max : moved2)
     {
       // Chunks are fixed by the settings; which thread runs one does not change its sums. Each
       // thread takes a contiguous run of chunks (the bodies it drifted, about).
@@ -1872,8 +1923,16 @@ void DemWorld::compute_forces(bool kick) {
 #pragma omp barrier
 #pragma omp master
       finish_started = Clock::now();
-      for (std::size_t c = c_first; c < c_last; ++c) finish_chunk(c, kick);
+      const bool drift = drift_next && scan_passes();  // the same answer on every thread
+#pragma omp master
+      drifted = drift;
+      for (std::size_t c = c_first; c < c_last; ++c) moved2 = std::max(moved2, finish_chunk(c, kick, drift));
     }
+  }
+  if (drifted) {
+    drifted_ahead_ = true;
+    moved2_ahead_ = moved2;
+    ++drifts_ahead_;
   }
   phase_seconds_.forces += std::chrono::duration<double>(finish_started - forces_started).count();
   phase_seconds_.finish += seconds_since(finish_started);
@@ -2151,7 +2210,7 @@ void DemWorld::second_kick(std::uint32_t b) {
   st.body_w[b] += apply_inverse_inertia(st.body_q[b].toRotationMatrix(), st.body_inertia[b], half * st.body_torque[b]);
 }
 
-void DemWorld::step() {
+void DemWorld::step(bool next_step_follows) {
   const int team = team_size();
   auto& st = state_;
   const long nb = static_cast<long>(st.body_count());
@@ -2166,7 +2225,11 @@ void DemWorld::step() {
   const bool any_frozen = frozen_ > 0;
   const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
-  if (all_spheres_ && !any_frozen) {
+  if (drifted_ahead_) {
+    // Done by the last step's finish (step(true)).
+    moved2 = moved2_ahead_;
+    drifted_ahead_ = false;
+  } else if (all_spheres_ && !any_frozen) {
     // The same operations as first_kick_and_drift, on the coordinates, so that the loop
     // vectorises (the two divisions per grain dominated it one grain at a time).
     const double dt = model_.settings.time_step;
@@ -2240,15 +2303,26 @@ void DemWorld::step() {
   } else if (!model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) {
     rebuild_mesh_entries();
   }
-  compute_forces(true);  // with the second half kick
-  if (model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0) check_state();
+  // With the second half kick, and the next step's drift unless this step's state is checked.
+  const bool check = model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0;
+  compute_forces(true, next_step_follows && !check);
+  if (check) check_state();
 }
 
 void DemWorld::run(std::int64_t steps) {
-  for (std::int64_t i = 0; i < steps; ++i) step();
+  for (std::int64_t i = 0; i < steps; ++i) step(i + 1 < steps);
+}
+
+void DemWorld::require_finished_state(const char* what) const {
+  if (drifted_ahead_) {
+    throw std::logic_error(fmt::format("DemWorld::{} between step(true) and the next step(): the grains' state "
+                                       "is a half step ahead",
+                                       what));
+  }
 }
 
 DemStats DemWorld::stats() const {
+  require_finished_state("stats");
   const auto& st = state_;
   DemStats s;
   double v2sum = 0;

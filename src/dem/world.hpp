@@ -65,12 +65,23 @@ class DemWorld {
   void remove_bodies(const std::vector<bool>& keep);
   void set_rng_state(std::string s) { state_.rng_state = std::move(s); }
 
-  void step();
-  void run(std::int64_t steps);
+  // One step. With next_step_follows the caller promises to call step() again before it reads
+  // any grain's position or velocity (moving coupled meshes and reading body loads in between
+  // is fine): where it can, this step's closing walk over the grains then also makes the next
+  // step's first half kick and drift, one walk instead of two (same operations, same bits).
+  // The grains' state is complete after a step() without it; drifted_ahead() says otherwise.
+  void step(bool next_step_follows = false);
+  void run(std::int64_t steps);  // steps in a row, each followed by the next but the last
+  bool drifted_ahead() const { return drifted_ahead_; }
+  // Steps whose drift was made by the step before (not state; for tests and benchmarks).
+  std::int64_t drifts_ahead() const { return drifts_ahead_; }
 
   DemStats stats() const;  // deterministic, sequential sums
   // Forces the neighbour list to be rebuilt at the next step (after external edits).
-  void invalidate_neighbours() { state_.neighbours.valid = false; }
+  void invalidate_neighbours() {
+    require_finished_state("invalidate_neighbours");
+    state_.neighbours.valid = false;
+  }
   // Settling aid (see DemSettings::drag_rate); the bed builder switches it on and off.
   void set_drag_rate(double rate) { drag_rate_ = rate; }
   // One per DemModel::mesh_bodies, updated by every force evaluation (deterministic: summed
@@ -125,7 +136,10 @@ class DemWorld {
   void update_spheres();
   // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
   // second half kick of the step, fused into the same pass over the bodies.
-  void compute_forces(bool kick);
+  // drift_next: the next step's first kick and drift ride on the finish (can_drift_ahead()).
+  void compute_forces(bool kick, bool drift_next = false);
+  bool can_drift_ahead() const;
+  void require_finished_state(const char* what) const;  // throws std::logic_error after step(true)
   void compute_forces_reference();  // per-pair result buffers, then a gather per sphere
   // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
   struct ForceScan {
@@ -143,7 +157,8 @@ class DemWorld {
   template <bool Spheres, RollingModel Rolling>
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
-  void finish_chunk(std::size_t chunk, bool kick);
+  // Returns the largest squared displacement from the build positions when it drifts too.
+  double finish_chunk(std::size_t chunk, bool kick, bool drift_next);
   void first_kick_and_drift(std::uint32_t body);  // velocity Verlet of a one-sphere grain
   // The same for the clumps bodies[0..n) (ascending, n at most kClumpBlock), their rotations and spheres;
   // returns the largest squared displacement of their spheres since the last rebuild.
@@ -186,6 +201,11 @@ class DemWorld {
   DemModel model_;
   DemState state_;
   double drag_rate_ = 0;
+  // The next step's first kick and drift are done (step(true)); moved2_ahead_ is their largest
+  // squared displacement from the build positions.
+  bool drifted_ahead_ = false;
+  double moved2_ahead_ = 0;
+  std::int64_t drifts_ahead_ = 0;
   bool all_spheres_ = true;
   std::vector<std::uint8_t> body_active_, sphere_active_;  // all 1 without an active region
   // Frozen spheres whose listed pairs all have frozen partners and that have no mesh entries:

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <stdexcept>
 
 #include "core/error.hpp"
 #include "dem/bed.hpp"
@@ -25,14 +26,13 @@ std::string scratch(const std::string& name) {
   return p.string();
 }
 
-// A small, fast bed config: 2 mm bispheres in a 1.6 cm box (about 300 grains).
-std::string small_config(int threads = 1, const std::string& extra_sim = "") {
+// A small, fast bed config: 2 mm bispheres (or spheres) in a 1.6 cm box (about 300 grains).
+std::string small_config(int threads = 1, const std::string& extra_sim = "", const std::string& shape = "bisphere") {
   return R"(
 [medium]
 material = "glass_beads"
-shape = "bisphere"
+shape = ")" + shape + "\"\n" + (shape == "bisphere" ? "aspect_ratio = 1.1\n" : "") + R"(
 diameter = 0.002
-aspect_ratio = 1.1
 size_sd = 0.0001
 [container]
 type = "box"
@@ -47,8 +47,8 @@ threads = )" + std::to_string(threads) + "\n" + extra_sim + "\n";
 }
 
 // Poured, not settled: 300 grains falling onto the floor for a few thousand steps.
-DemWorld poured_world(int threads) {
-  ConfigDocument doc = ConfigDocument::from_string(small_config(threads), "small.toml");
+DemWorld poured_world(int threads, const std::string& shape = "bisphere") {
+  ConfigDocument doc = ConfigDocument::from_string(small_config(threads, "", shape), "small.toml");
   DemSetup s = read_dem_setup(doc);
   DemWorld w(s.model);
   DemSetup quick = s;
@@ -91,6 +91,43 @@ TEST(Determinism, ThreadsProvidedDoNotChangeTheResult) {
   team.run(1500);
   EXPECT_EQ(serialize_state(serial.state()), serialize_state(team.state()));
   EXPECT_GT(serial.stats().contacts, 100);
+}
+
+TEST(Determinism, StepsInARowEqualStepsOneByOne) {
+  // run() lets each step's finish make the next step's first kick and drift (step(true)); one
+  // step() at a time makes them in their own walk. Spheres (the walks that merge), a pour with
+  // rebuilds, one and two threads: the same bits.
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE(threads);
+    DemWorld in_a_row = poured_world(threads, "sphere");
+    DemWorld one_by_one = twin_with(in_a_row, [](DemSettings&) {});
+    const std::int64_t builds0 = in_a_row.state().neighbours.builds;
+    // Every step but the last drifts the next one, except the steps that check the state.
+    const std::int64_t s0 = in_a_row.state().step;
+    const int every = in_a_row.model().settings.check_interval;
+    const std::int64_t checked = (s0 + 1499) / every - s0 / every;
+    const std::int64_t drifts0 = in_a_row.drifts_ahead();  // the pour's own
+    in_a_row.run(1500);
+    for (int k = 0; k < 1500; ++k) one_by_one.step();
+    EXPECT_FALSE(in_a_row.drifted_ahead());
+    EXPECT_EQ(in_a_row.drifts_ahead() - drifts0, 1499 - checked);
+    EXPECT_GT(checked, 10);
+    EXPECT_EQ(one_by_one.drifts_ahead(), 0);
+    EXPECT_GT(in_a_row.state().neighbours.builds, builds0 + 1);
+    EXPECT_GT(in_a_row.stats().contacts, 100);
+    EXPECT_EQ(serialize_state(in_a_row.state()), serialize_state(one_by_one.state()));
+    // Between step(true) and the next step the grains are half a step ahead: reading or
+    // editing them is refused; the next step() completes the state.
+    in_a_row.step(true);
+    EXPECT_TRUE(in_a_row.drifted_ahead());
+    EXPECT_THROW(in_a_row.stats(), std::logic_error);
+    EXPECT_THROW(in_a_row.invalidate_neighbours(), std::logic_error);
+    in_a_row.step();
+    one_by_one.step();
+    one_by_one.step();
+    EXPECT_FALSE(in_a_row.drifted_ahead());
+    EXPECT_EQ(serialize_state(in_a_row.state()), serialize_state(one_by_one.state()));
+  }
 }
 
 TEST(Determinism, ThreadCountChangesOnlyRoundOff) {
