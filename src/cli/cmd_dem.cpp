@@ -177,6 +177,7 @@ int run(const DemArgs& a) {
   if (summary["status"] == "stopped") {
     fmt::print("  stopped early (--stop-after); continue with --restart\n");
   }
+  if (summary.contains("end_reason")) fmt::print("  ended early, complete: {}\n", summary["end_reason"].get<std::string>());
   fmt::print("  outputs in {}\n", s.output.directory);
   return 0;
 }

@@ -119,6 +119,9 @@ void print_results(const nlohmann::json& result) {
                number_or_nan(v, "lateral_velocity_m_s"), number_or_nan(v, "sinkage_m"),
                number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
                number_or_nan(run, "wall_seconds"), run.value("bed_seed", std::uint64_t{0}));
+    if (run.contains("end_reason")) {
+      fmt::print("    ended after {:.3g} s: {}\n", number_or_nan(run, "simulated_s"), run["end_reason"].get<std::string>());
+    }
   }
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
   // when it applies to none for one reason (a wheeled craft's study).

@@ -23,6 +23,9 @@ class CoSimulator {
   // Around each DEM step: before_step may move the bodies, after_step reads their loads.
   virtual void before_step(DemWorld& world) = 0;
   virtual void after_step(const DemWorld& world) = 0;
+  // After after_step: a reason to end the run here as complete (the vehicle reached the end of
+  // its bed); empty to go on.
+  virtual std::string end_reason(const DemWorld&) const { return {}; }
   // Extra series.csv columns (names with units) and their values now.
   virtual std::vector<std::string> series_columns() const = 0;
   virtual void append_series(const DemWorld& world, std::vector<double>& row) const = 0;

@@ -505,8 +505,11 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   const std::int64_t origin_step = restarted ? meta.value("origin_step", first_step) : first_step;
   // --stop-after ends this invocation early, as an interruption would: the checkpoint keeps
   // the run's end time and --restart continues to it.
+  // A run that ended at the end of its bed (CoSimulator::end_reason) stays ended on restart.
+  std::string end_reason = restarted ? meta.value("end_reason", std::string()) : std::string();
   const std::int64_t stop_step =
-      options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, std::llround(options.stop_after / dt)))
+      !end_reason.empty() ? first_step
+      : options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, std::llround(options.stop_after / dt)))
                              : last_step;
 
   auto record = [&] {
@@ -545,7 +548,8 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
                                       {"motion_start", motion_start},
                                       {"origin_step", origin_step},
                                       {"body_lift_m", body_lift},
-                                      {"bed_surface_z_m", bed_surface_z}}
+                                      {"bed_surface_z_m", bed_surface_z},
+                                      {"end_reason", end_reason}}
                            .dump();
     if (cosim) cp.coupling_state = cosim->save_state();
     save_checkpoint(ckpt, cp);
@@ -585,6 +589,10 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
         last_good_checkpoint = world.state().time;
       }
       progress.update(world.state().time, world.state().step, t_end);
+      if (cosim) {
+        end_reason = cosim->end_reason(world);
+        if (!end_reason.empty()) break;
+      }
     }
   } catch (const SimulationError& e) {
     failure = e.what();
@@ -592,7 +600,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   const double loop_seconds = seconds_since(t_loop0);
   const std::int64_t steps_done = world.state().step - first_step;
   const std::int64_t steps_since_origin = world.state().step - origin_step;
-  const bool stopped_early = failure.empty() && world.state().step < last_step;
+  const bool stopped_early = failure.empty() && end_reason.empty() && world.state().step < last_step;
   if (failure.empty()) {
     // Final row and frame, unless the loop just wrote them (times must increase).
     if (!stopped_early && steps_done > 0) {
@@ -639,6 +647,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
       summary[cosim->name()] = {{"error", e.what()}};
     }
   }
+  if (!end_reason.empty()) summary["end_reason"] = end_reason;
   if (!failure.empty()) {
     summary["error"] = failure;
     summary["last_good_checkpoint_time_s"] = last_good_checkpoint;

@@ -1166,6 +1166,8 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
       if (summary["status"] == "completed" && vehicle.contains("velocity_m_s")) {
         entry["status"] = "ok";
         entry["vehicle"] = vehicle;
+        // Ended at the end of its bed: complete, over a shorter drive (simulated_s says how long).
+        if (summary.contains("end_reason")) entry["end_reason"] = summary["end_reason"];
         if (vehicle.contains("rft")) entry["rft"] = vehicle["rft"];  // RFT at the run's operating point
       } else {
         entry["status"] = "failed";

@@ -126,32 +126,35 @@ void VehicleCoSimulator::hand_poses(DemWorld& world) {
   }
 }
 
+std::optional<double> VehicleCoSimulator::depth_past_wall(std::size_t i, const BodyKinematics& k, const Wall& w,
+                                                          double slack) const {
+  const Mat3 rot = k.orientation.toRotationMatrix();
+  const double reach = bound_radius_[i] + slack;
+  if (w.kind == Wall::Kind::plane) {
+    const double centre = (k.position - w.point).dot(w.normal);
+    if (centre > reach) return std::nullopt;
+    const Vec3 n_body = rot.transpose() * w.normal;
+    double lowest = 1e300;
+    for (const Vec3& v : part_mesh_[i]->vertices) lowest = std::min(lowest, v.dot(n_body));
+    return -(centre + lowest);
+  }
+  const Vec3 d0 = k.position - w.point;
+  if ((d0 - d0.dot(w.axis) * w.axis).norm() + reach < w.radius) return std::nullopt;
+  double farthest = 0;
+  for (const Vec3& v : part_mesh_[i]->vertices) {
+    const Vec3 d = d0 + rot * v;
+    farthest = std::max(farthest, (d - d.dot(w.axis) * w.axis).norm());
+  }
+  return farthest - w.radius;
+}
+
 void VehicleCoSimulator::check_container(const DemWorld& world, bool starting) const {
   if (!spec_.container_guard) return;
   for (std::size_t i = 0; i < body_.size(); ++i) {
     const BodyKinematics k = system_.body_kinematics(body_[i]);
-    const Mat3 rot = k.orientation.toRotationMatrix();
-    const double reach = bound_radius_[i];
     for (const Wall& w : world.model().walls) {
       // Depth of the part's farthest point past the wall (> 0: crossed).
-      double depth = 0;
-      if (w.kind == Wall::Kind::plane) {
-        const double centre = (k.position - w.point).dot(w.normal);
-        if (centre > reach) continue;
-        const Vec3 n_body = rot.transpose() * w.normal;
-        double lowest = 1e300;
-        for (const Vec3& v : part_mesh_[i]->vertices) lowest = std::min(lowest, v.dot(n_body));
-        depth = -(centre + lowest);
-      } else {
-        const Vec3 d0 = k.position - w.point;
-        if ((d0 - d0.dot(w.axis) * w.axis).norm() + reach < w.radius) continue;
-        double farthest = 0;
-        for (const Vec3& v : part_mesh_[i]->vertices) {
-          const Vec3 d = d0 + rot * v;
-          farthest = std::max(farthest, (d - d.dot(w.axis) * w.axis).norm());
-        }
-        depth = farthest - w.radius;
-      }
+      const double depth = depth_past_wall(i, k, w, 0.0).value_or(0.0);
       if (depth > 0) {
         const MeshBodySpec& mb = world.model().mesh_bodies[part_mesh_body_[i]];
         if (starting) {
@@ -170,6 +173,27 @@ void VehicleCoSimulator::check_container(const DemWorld& world, bool starting) c
       }
     }
   }
+}
+
+std::string VehicleCoSimulator::end_reason(const DemWorld& world) const {
+  const double margin = spec_.end_of_bed_margin;
+  if (!(margin > 0)) return {};
+  const Vec3 g = world.model().settings.gravity;
+  const Vec3 down = g.norm() > 0 ? Vec3(g.normalized()) : Vec3(-Vec3::UnitZ());
+  for (std::size_t i = 0; i < body_.size(); ++i) {
+    const BodyKinematics k = system_.body_kinematics(body_[i]);
+    for (const Wall& w : world.model().walls) {
+      // The ends and sides of the bed: plane walls across the ground, not its floor or lid.
+      if (w.kind != Wall::Kind::plane || std::abs(w.normal.dot(down)) >= 0.5) continue;
+      const std::optional<double> depth = depth_past_wall(i, k, w, margin);
+      if (!depth || *depth <= -margin) continue;
+      return fmt::format("vehicle body '{}' came within {:.3g} mm of the container wall '{}' (end_of_bed_margin "
+                         "{:.3g} mm) at t = {:.6g} s, after {:.6g} s of driving: the end of the bed",
+                         world.model().mesh_bodies[part_mesh_body_[i]].name, std::max(0.0, -1e3 * *depth), w.name,
+                         1e3 * margin, world.state().time, world.state().time - start_time_);
+    }
+  }
+  return {};
 }
 
 void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
@@ -219,6 +243,12 @@ void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
   accumulated_ = 0;
   hand_poses(world);
   check_container(world, true);
+  const std::string at_end = end_reason(world);
+  if (!at_end.empty()) {
+    throw Error(fmt::format("the craft starts at the end of its bed: {}; move it, enlarge the [container] or lower "
+                            "[vehicle] end_of_bed_margin",
+                            at_end));
+  }
 }
 
 void VehicleCoSimulator::before_step(DemWorld& world) {

@@ -2,6 +2,7 @@
 // servos and the grains' loads, and hands the motors' bodies their poses every coupling step.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,7 @@ class VehicleCoSimulator final : public CoSimulator {
   std::string save_state() const override;
   void before_step(DemWorld& world) override;
   void after_step(const DemWorld& world) override;
+  std::string end_reason(const DemWorld& world) const override;  // CraftSpec::end_of_bed_margin
   std::vector<std::string> series_columns() const override;
   void append_series(const DemWorld& world, std::vector<double>& row) const override;
   nlohmann::json summary(const std::string& series_path) const override;
@@ -51,6 +53,9 @@ class VehicleCoSimulator final : public CoSimulator {
   // with a SimulationError naming the part, the wall and the time; a part across a wall at the
   // start is a configuration error (helica::Error).
   void check_container(const DemWorld& world, bool starting) const;
+  // How far part i's farthest point lies past wall w at pose k (> 0: crossed; < 0: the gap), or
+  // nothing when its bounding sphere keeps more than `slack` from the wall.
+  std::optional<double> depth_past_wall(std::size_t i, const BodyKinematics& k, const Wall& w, double slack) const;
   void servo_and_integrate();
 
   CraftSpec spec_;

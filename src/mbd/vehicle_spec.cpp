@@ -94,6 +94,10 @@ CraftSpec read_vehicle(const ConfigTable& vt, DemSetup& setup, const std::string
   v.chassis_body = vt.get_string("chassis_body", "chassis");
   v.fixed = vt.get_bool("fixed", false);
   v.container_guard = vt.get_bool("container_guard", true);
+  v.end_of_bed_margin = vt.get_in_range("end_of_bed_margin", 0.0, 0.0, 10.0, false, false);
+  if (v.end_of_bed_margin > 0 && !v.container_guard) {
+    vt.fail("end_of_bed_margin", "needs container_guard = true (it measures the parts against the container walls)");
+  }
   if (v.fixed && vt.has("mjcf")) vt.fail("fixed", "applies to the generated vehicle only (fix the chassis in the MJCF)");
   v.steady.window_s = vt.get_positive("steady_window", 1.0);
   v.steady.tolerance = vt.get_positive("steady_tolerance", 0.01);

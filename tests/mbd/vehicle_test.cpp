@@ -466,6 +466,162 @@ rpm = 30
   }
 }
 
+// end_of_bed_margin: a part coming within the margin of a side wall ends the run, complete.
+// No grains, gravity tilted 22 degrees toward -x: the screw (its axis along x, so its turning
+// does not move its x extent) falls toward the box's x_min wall while it falls to the floor, and
+// the reason comes at the step at which free fall takes its lowest-x vertex within the margin.
+TEST(Vehicle, EndOfBedMarginEndsTheRunAtTheSideWall) {
+  const std::string craft = R"(
+[[bodies]]
+name = "screw"
+[bodies.screw]
+pitch = 0.02
+outer_radius = 0.008
+length = 0.03
+segments_per_turn = 24
+[bodies.pose]
+position = [0.0185, 0.02, 0.03]
+axis = [1, 0, 0]
+[vehicle]
+mass = 0.2
+end_of_bed_margin = 0.002
+[vehicle.chassis]
+size = [0.03, 0.02, 0.01]
+position = [0.025, 0.02, 0.05]
+[[vehicle.motors]]
+body = "screw"
+rpm = 30
+)";
+  for (const bool on : {true, false}) {
+    std::string text = bed_config("earth", on ? craft : std::string(craft).replace(craft.find("end_of_bed_margin = 0.002"), 25, ""),
+                                  scratch_dir("end_of_bed"));
+    text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
+    Loaded l = load(text);
+    DemWorld world(l.setup.model);
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    cosim.start(world, 0.0);
+    double gap = 1e300;
+    for (const Vec3& v : l.setup.model.mesh_bodies[0].mesh->vertices) {
+      gap = std::min(gap, l.setup.model.mesh_bodies[0].initial_pose.to_world(v).x());
+    }
+    ASSERT_GT(gap, 0.003);
+    ASSERT_LT(gap, 0.004);
+    // Semi-implicit Euler from rest: after k + 1 multibody steps the craft has moved
+    // a h^2 (k + 1)(k + 2) / 2 toward the wall; the floor is farther (2.2 cm at g).
+    const double a = 4.0, h = l.setup.model.settings.time_step, margin = 0.002;
+    const double n = (-1 + std::sqrt(1 + 8 * (gap - margin) / (a * h * h))) / 2;  // steps k + 1
+    const int expected = static_cast<int>(std::ceil(n)) - 1;
+    int ended_at = -1;
+    std::string reason;
+    for (int k = 0; k < expected + 50 && ended_at < 0; ++k) {
+      cosim.before_step(world);
+      world.step();
+      cosim.after_step(world);
+      reason = cosim.end_reason(world);
+      if (!reason.empty()) ended_at = k;
+    }
+    if (!on) {
+      EXPECT_EQ(ended_at, -1) << reason;
+      continue;
+    }
+    ASSERT_GE(ended_at, 0) << "the screw passed the margin unnoticed";
+    EXPECT_NEAR(ended_at, expected, 2) << reason;
+    EXPECT_NE(reason.find("'screw'"), std::string::npos) << reason;
+    EXPECT_NE(reason.find("box_x_min"), std::string::npos) << reason;
+    EXPECT_NE(reason.find("end of the bed"), std::string::npos) << reason;
+  }
+  // A craft already within the margin is a configuration error, found before any step.
+  {
+    std::string text = craft;
+    text.replace(text.find("end_of_bed_margin = 0.002"), 25, "end_of_bed_margin = 0.005");
+    text = bed_config("earth", text, scratch_dir("end_of_bed"));
+    text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
+    Loaded l = load(text);
+    DemWorld world(l.setup.model);
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    try {
+      cosim.start(world, 0.0);
+      ADD_FAILURE() << "a screw 3.5 mm from the wall with a 5 mm margin was accepted";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("starts at the end of its bed"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("box_x_min"), std::string::npos) << e.what();
+    }
+  }
+  // The margin measures against the walls the guard watches: without the guard it is refused.
+  std::string unguarded = craft;
+  unguarded.replace(unguarded.find("mass = 0.2"), 10, "mass = 0.2\ncontainer_guard = false");
+  try {
+    load(bed_config("earth", unguarded, scratch_dir("end_of_bed")));
+    ADD_FAILURE() << "end_of_bed_margin without the container guard was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("end_of_bed_margin"), std::string::npos) << e.what();
+  }
+}
+
+// The runner ends a run whose craft reaches the margin as complete: status completed, the reason
+// in summary.json, the last row at the end, the vehicle summary over the drive so far; a restart
+// adds no step. The screw craft of the test above, in the tilted gravity, 7 cm above the tiny bed
+// (settled in that gravity): it reaches the margin of the x_min wall in free fall, 27 ms in.
+TEST(Vehicle, RunEndedAtTheEndOfTheBedIsCompleteAndStaysEnded) {
+  const std::string out = scratch_dir("end_of_bed_run");
+  const std::string craft = R"(
+[[bodies]]
+name = "screw"
+[bodies.screw]
+pitch = 0.02
+outer_radius = 0.008
+length = 0.03
+segments_per_turn = 24
+[bodies.pose]
+position = [0.0185, 0.02, 0.1]
+axis = [1, 0, 0]
+[vehicle]
+mass = 0.2
+end_of_bed_margin = 0.002
+steady_window = 0.005
+average_last = 0.01
+[vehicle.chassis]
+size = [0.03, 0.02, 0.01]
+position = [0.025, 0.02, 0.12]
+[[vehicle.motors]]
+body = "screw"
+rpm = 30
+)";
+  std::string text = bed_config("earth", craft, out);
+  text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
+  text.replace(text.find("bed_earth.ckpt"), 14, "bed_tilted.ckpt");
+  Loaded l = load(text);
+  RunOptions o;
+  o.quiet = true;
+  o.duration_override = 0.1;
+  nlohmann::json summary;
+  {
+    VehicleCoSimulator cosim(l.vehicle, l.setup);
+    summary = run_dem(l.setup, o, &cosim);
+  }
+  ASSERT_EQ(summary["status"], "completed");
+  ASSERT_TRUE(summary.contains("end_reason")) << summary.dump();
+  const std::string reason = summary["end_reason"];
+  EXPECT_NE(reason.find("'screw'"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("box_x_min"), std::string::npos) << reason;
+  EXPECT_NE(reason.find("end of the bed"), std::string::npos) << reason;
+  const double start = summary["time"]["start_s"].get<double>(), end = summary["time"]["end_s"].get<double>();
+  // Free fall from 1.5 mm outside the margin at 4 m/s^2 along -x: 27.4 ms.
+  EXPECT_NEAR(end - start, std::sqrt(2 * 0.0015 / 4.0), 0.004);
+  EXPECT_LT(end, summary["time"]["target_end_s"].get<double>() - 0.05);
+  ASSERT_TRUE(summary["vehicle"].contains("velocity_m_s")) << summary["vehicle"].dump();
+  const auto rows = series(out);
+  EXPECT_NEAR(rows.back()[0], end, 1e-12);  // the record stops where the run ended
+  RunOptions again = o;
+  again.restart = true;
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  const nlohmann::json resumed = run_dem(l.setup, again, &cosim);
+  EXPECT_EQ(resumed["status"], "completed");
+  EXPECT_EQ(resumed["time"]["steps"], 0);
+  EXPECT_EQ(resumed["time"]["end_s"].get<double>(), end);
+  EXPECT_EQ(resumed.value("end_reason", std::string()), reason);
+}
+
 TEST(Vehicle, RepeatedRunsInOneProcessAreIdentical) {
   // Determinism across runs sharing a process (a study runs many): nothing leaks between them.
   const std::string a = scratch_dir("rep_a"), b = scratch_dir("rep_b");
