@@ -178,13 +178,18 @@ void VehicleCoSimulator::check_container(const DemWorld& world, bool starting) c
 std::string VehicleCoSimulator::end_reason(const DemWorld& world) const {
   const double margin = spec_.end_of_bed_margin;
   if (!(margin > 0)) return {};
-  const Vec3 g = world.model().settings.gravity;
-  const Vec3 down = g.norm() > 0 ? Vec3(g.normalized()) : Vec3(-Vec3::UnitZ());
+  // The end ahead: the plane walls that face the craft in the direction it has moved since the
+  // start along its forward direction (normals point into the container). Not the wall behind
+  // it (a craft starts near it to have the most bed), the sides, the floor or a lid. The
+  // direction counts once the craft has travelled the margin itself: the first steps' settling
+  // may go either way.
+  const double moved = (system_.subtree_com(chassis_) - start_com_).dot(start_forward_);
+  if (!(std::abs(moved) >= margin)) return {};
+  const Vec3 ahead = moved > 0 ? start_forward_ : Vec3(-start_forward_);
   for (std::size_t i = 0; i < body_.size(); ++i) {
     const BodyKinematics k = system_.body_kinematics(body_[i]);
     for (const Wall& w : world.model().walls) {
-      // The ends and sides of the bed: plane walls across the ground, not its floor or lid.
-      if (w.kind != Wall::Kind::plane || std::abs(w.normal.dot(down)) >= 0.5) continue;
+      if (w.kind != Wall::Kind::plane || !(w.normal.dot(ahead) < -0.5)) continue;
       const std::optional<double> depth = depth_past_wall(i, k, w, margin);
       if (!depth || *depth <= -margin) continue;
       return fmt::format("vehicle body '{}' came within {:.3g} mm of the container wall '{}' (end_of_bed_margin "
@@ -243,12 +248,6 @@ void VehicleCoSimulator::start(DemWorld& world, double bed_surface_z) {
   accumulated_ = 0;
   hand_poses(world);
   check_container(world, true);
-  const std::string at_end = end_reason(world);
-  if (!at_end.empty()) {
-    throw Error(fmt::format("the craft starts at the end of its bed: {}; move it, enlarge the [container] or lower "
-                            "[vehicle] end_of_bed_margin",
-                            at_end));
-  }
 }
 
 void VehicleCoSimulator::before_step(DemWorld& world) {

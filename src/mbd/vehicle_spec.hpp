@@ -64,8 +64,8 @@ struct CraftSpec {
   Vec3 forward = Vec3::UnitX(); // travel direction in the chassis frame (speed, slip)
   bool fixed = false;           // chassis held in place (a test stand): no free joint
   bool container_guard = true;  // stop the run when a part reaches past a container wall
-  // > 0: the run ends, complete, when a part comes within this distance (m) of a side wall (a
-  // plane wall across the ground): the craft has reached the end of its bed. 0: off.
+  // > 0: the run ends, complete, when a part comes within this distance (m) of the plane wall
+  // ahead of the craft (in the direction it has travelled): the end of its bed. 0: off.
   double end_of_bed_margin = 0;
   int coupling_interval = 1;    // DEM steps per multibody step
   double servo_time_constant = 0.01;  // s, closed-loop time constant of the speed servos

@@ -466,11 +466,14 @@ rpm = 30
   }
 }
 
-// end_of_bed_margin: a part coming within the margin of a side wall ends the run, complete.
+// end_of_bed_margin: a part coming within the margin of the wall ahead ends the run, complete.
 // No grains, gravity tilted 22 degrees toward -x: the screw (its axis along x, so its turning
-// does not move its x extent) falls toward the box's x_min wall while it falls to the floor, and
-// the reason comes at the step at which free fall takes its lowest-x vertex within the margin.
-TEST(Vehicle, EndOfBedMarginEndsTheRunAtTheSideWall) {
+// does not move its x extent) falls backwards (the craft's forward is +x) toward the box's x_min
+// wall while it falls to the floor. The reason comes at the step at which free fall has taken the
+// craft the margin (the direction counts from then on) and its lowest-x vertex within the margin
+// of x_min. Started 3.5 mm from x_max with a 5 mm margin, it ends at x_min, 1.2 cm away: the wall
+// behind its travel does not count.
+TEST(Vehicle, EndOfBedMarginEndsTheRunAtTheWallAhead) {
   const std::string craft = R"(
 [[bodies]]
 name = "screw"
@@ -480,47 +483,63 @@ outer_radius = 0.008
 length = 0.03
 segments_per_turn = 24
 [bodies.pose]
-position = [0.0185, 0.02, 0.03]
+position = [0.0185, 0.02, 0.1]
 axis = [1, 0, 0]
 [vehicle]
 mass = 0.2
 end_of_bed_margin = 0.002
 [vehicle.chassis]
 size = [0.03, 0.02, 0.01]
-position = [0.025, 0.02, 0.05]
+position = [0.025, 0.02, 0.12]
+)" + std::string(R"(
 [[vehicle.motors]]
 body = "screw"
 rpm = 30
-)";
-  for (const bool on : {true, false}) {
-    std::string text = bed_config("earth", on ? craft : std::string(craft).replace(craft.find("end_of_bed_margin = 0.002"), 25, ""),
-                                  scratch_dir("end_of_bed"));
+)");
+  struct Case {
+    std::string margin, x;  // config values
+    double m;
+  };
+  for (const Case& c : {Case{"0.002", "0.0185", 0.002}, Case{"0", "0.0185", 0.0}, Case{"0.005", "0.0315", 0.005}}) {
+    SCOPED_TRACE(c.margin + " at x " + c.x);
+    std::string text = craft;
+    text.replace(text.find("end_of_bed_margin = 0.002"), 25, "end_of_bed_margin = " + c.margin);
+    text.replace(text.find("position = [0.0185,"), 19, "position = [" + c.x + ",");
+    text = bed_config("earth", text, scratch_dir("end_of_bed"));
     text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
     Loaded l = load(text);
     DemWorld world(l.setup.model);
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     cosim.start(world, 0.0);
-    double gap = 1e300;
+    double gap = 1e300, behind = 1e300;
     for (const Vec3& v : l.setup.model.mesh_bodies[0].mesh->vertices) {
-      gap = std::min(gap, l.setup.model.mesh_bodies[0].initial_pose.to_world(v).x());
+      const double x = l.setup.model.mesh_bodies[0].initial_pose.to_world(v).x();
+      gap = std::min(gap, x);
+      behind = std::min(behind, 0.05 - x);
     }
-    ASSERT_GT(gap, 0.003);
-    ASSERT_LT(gap, 0.004);
+    if (c.m == 0.005) {
+      ASSERT_LT(behind, c.m);  // x_max within the margin from the start
+    } else {
+      ASSERT_NEAR(gap, 0.0035, 0.0005);
+    }
     // Semi-implicit Euler from rest: after k + 1 multibody steps the craft has moved
-    // a h^2 (k + 1)(k + 2) / 2 toward the wall; the floor is farther (2.2 cm at g).
-    const double a = 4.0, h = l.setup.model.settings.time_step, margin = 0.002;
-    const double n = (-1 + std::sqrt(1 + 8 * (gap - margin) / (a * h * h))) / 2;  // steps k + 1
+    // a h^2 (k + 1)(k + 2) / 2 toward x_min; the floor is farther (9 cm at g).
+    const double a = 4.0, h = l.setup.model.settings.time_step;
+    const double travel = std::max(c.m, gap - c.m);
+    const double n = (-1 + std::sqrt(1 + 8 * travel / (a * h * h))) / 2;  // steps k + 1
     const int expected = static_cast<int>(std::ceil(n)) - 1;
     int ended_at = -1;
     std::string reason;
-    for (int k = 0; k < expected + 50 && ended_at < 0; ++k) {
+    // Off: up to a few steps before the screw would reach the wall (the guard's error).
+    const int last = c.m == 0 ? expected - 3 : expected + 50;
+    for (int k = 0; k < last && ended_at < 0; ++k) {
       cosim.before_step(world);
       world.step();
       cosim.after_step(world);
       reason = cosim.end_reason(world);
       if (!reason.empty()) ended_at = k;
     }
-    if (!on) {
+    if (c.m == 0) {
       EXPECT_EQ(ended_at, -1) << reason;
       continue;
     }
@@ -529,23 +548,6 @@ rpm = 30
     EXPECT_NE(reason.find("'screw'"), std::string::npos) << reason;
     EXPECT_NE(reason.find("box_x_min"), std::string::npos) << reason;
     EXPECT_NE(reason.find("end of the bed"), std::string::npos) << reason;
-  }
-  // A craft already within the margin is a configuration error, found before any step.
-  {
-    std::string text = craft;
-    text.replace(text.find("end_of_bed_margin = 0.002"), 25, "end_of_bed_margin = 0.005");
-    text = bed_config("earth", text, scratch_dir("end_of_bed"));
-    text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
-    Loaded l = load(text);
-    DemWorld world(l.setup.model);
-    VehicleCoSimulator cosim(l.vehicle, l.setup);
-    try {
-      cosim.start(world, 0.0);
-      ADD_FAILURE() << "a screw 3.5 mm from the wall with a 5 mm margin was accepted";
-    } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("starts at the end of its bed"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("box_x_min"), std::string::npos) << e.what();
-    }
   }
   // The margin measures against the walls the guard watches: without the guard it is refused.
   std::string unguarded = craft;
@@ -561,7 +563,7 @@ rpm = 30
 // The runner ends a run whose craft reaches the margin as complete: status completed, the reason
 // in summary.json, the last row at the end, the vehicle summary over the drive so far; a restart
 // adds no step. The screw craft of the test above, in the tilted gravity, 7 cm above the tiny bed
-// (settled in that gravity): it reaches the margin of the x_min wall in free fall, 27 ms in.
+// (settled in that gravity): it ends at the x_min wall in free fall, 32 ms in.
 TEST(Vehicle, RunEndedAtTheEndOfTheBedIsCompleteAndStaysEnded) {
   const std::string out = scratch_dir("end_of_bed_run");
   const std::string craft = R"(
@@ -606,8 +608,9 @@ rpm = 30
   EXPECT_NE(reason.find("box_x_min"), std::string::npos) << reason;
   EXPECT_NE(reason.find("end of the bed"), std::string::npos) << reason;
   const double start = summary["time"]["start_s"].get<double>(), end = summary["time"]["end_s"].get<double>();
-  // Free fall from 1.5 mm outside the margin at 4 m/s^2 along -x: 27.4 ms.
-  EXPECT_NEAR(end - start, std::sqrt(2 * 0.0015 / 4.0), 0.004);
+  // Free fall at 4 m/s^2 along -x over the 2 mm margin (the screw starts 3.5 mm from the wall,
+  // and the direction counts after a margin's travel): 31.6 ms.
+  EXPECT_NEAR(end - start, std::sqrt(2 * 0.002 / 4.0), 0.003);
   EXPECT_LT(end, summary["time"]["target_end_s"].get<double>() - 0.05);
   ASSERT_TRUE(summary["vehicle"].contains("velocity_m_s")) << summary["vehicle"].dump();
   const auto rows = series(out);
