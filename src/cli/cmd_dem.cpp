@@ -285,6 +285,7 @@ struct BenchArgs {
   double skin = 2e-4, dt = 5e-6;
   std::string rolling = "constant_torque";
   std::string kernel = "fast";
+  std::string prefetch = "auto";
   std::string shape = "sphere";
   double screw_rpm = 0;  // > 0: a spinning P6 screw mesh in the bed (issue 7's mesh cost)
   // A bed relaxed once and reused (the bisphere bed needs ~10^4 steps to come to rest):
@@ -317,6 +318,9 @@ int bench(const BenchArgs& a) {
     m.settings.threads = a.threads;
     m.settings.rolling = a.rolling == "none" ? RollingModel::none : RollingModel::constant_torque;
     m.settings.kernel = a.kernel == "reference" ? ForceKernel::reference : ForceKernel::fast;
+    m.settings.prefetch = a.prefetch == "on"    ? PartnerPrefetch::on
+                          : a.prefetch == "off" ? PartnerPrefetch::off
+                                                : PartnerPrefetch::automatic;
     m.settings.domain_lo = d.box_lo - Vec3::Constant(0.1);
     m.settings.domain_hi = d.box_hi + Vec3::Constant(1.0);
     ContainerSpec box;
@@ -523,6 +527,8 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
         ->check(CLI::IsMember({"constant_torque", "none"}));
     sub->add_option("--kernel", a->kernel, "force kernel: fast (default) or reference (the per-pair-buffer path)")
         ->check(CLI::IsMember({"fast", "reference"}));
+    sub->add_option("--prefetch", a->prefetch, "partner prefetch in the force pass: auto (default: from 150,000 spheres), on, off")
+        ->check(CLI::IsMember({"auto", "on", "off"}));
     sub->add_option("--screw-rpm", a->screw_rpm, "add a spinning P6 screw mesh (5 x 7 cm) in the bed at this speed")
         ->check(CLI::PositiveNumber);
     sub->add_option("--shape", a->shape, "grains: sphere (default) or bisphere (aspect 1.1, inscribed in each grain)")

@@ -22,6 +22,12 @@ namespace helica {
 // the plain per-pair-buffer path kept to verify it (same physics, differs only by round-off).
 enum class ForceKernel { fast, reference };
 
+// Whether the force pass prefetches each candidate partner's data a few pairs ahead. It pays
+// once the grains' arrays outgrow the caches and costs instructions below that (BENCHMARKS.md,
+// stop 16); `automatic` decides by the sphere count (kPrefetchFromSpheres). Results do not
+// depend on it.
+enum class PartnerPrefetch { automatic, on, off };
+
 struct DemSettings {
   Vec3 gravity = Vec3(0, 0, -9.81);
   double time_step = 0;       // s
@@ -29,6 +35,7 @@ struct DemSettings {
   RollingModel rolling = RollingModel::constant_torque;
   int threads = 1;
   ForceKernel kernel = ForceKernel::fast;
+  PartnerPrefetch prefetch = PartnerPrefetch::automatic;
   // Below this many grains per thread a run uses one thread (same results, no team
   // synchronisation, which costs more than the work on a few hundred grains and collapses
   // when other jobs share the cores). Tests set 0 to exercise the threaded path.

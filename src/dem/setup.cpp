@@ -485,6 +485,16 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   } else {
     sim.fail("force_kernel", fmt::format("unknown force kernel '{}' (fast, reference)", kernel));
   }
+  const std::string prefetch = sim.get_string("prefetch", "auto");
+  if (prefetch == "auto") {
+    set.prefetch = PartnerPrefetch::automatic;
+  } else if (prefetch == "on") {
+    set.prefetch = PartnerPrefetch::on;
+  } else if (prefetch == "off") {
+    set.prefetch = PartnerPrefetch::off;
+  } else {
+    sim.fail("prefetch", fmt::format("unknown prefetch setting '{}' (auto, on, off)", prefetch));
+  }
   set.max_overlap_ratio = sim.get_in_range("max_overlap_ratio", 0.2, 0.0, 1.0, true, false);
   set.check_interval = static_cast<int>(sim.get_int("check_interval", 100));
   if (set.check_interval < 1) sim.fail("check_interval", "must be >= 1");

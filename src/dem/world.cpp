@@ -62,6 +62,11 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
 // How far ahead in a neighbour list the force pass prefetches the partner grain (16: best of
 // 16 / 24 / 32 at 200k grains on the 2-core bench VM).
 constexpr std::uint32_t kPrefetchPairsAhead = 16;
+// PartnerPrefetch::automatic prefetches from this many spheres on. On the Zen 5 bench VM the
+// 50k sphere bed ran 6.6 % faster without, the 50k bisphere bed (100k spheres) 3.2 %, and the
+// 200k sphere bed the same within 1 %; on the Zen 3 VM the prefetch paid at 200k (BENCHMARKS.md,
+// stops 8 and 16).
+constexpr std::size_t kPrefetchFromSpheres = 150000;
 
 // Force chunks per thread (with more than one thread), each thread running a contiguous run of
 // them. With one chunk per thread on the 50k bed, the upper chunk ran ~25 % slower than the
@@ -1404,7 +1409,16 @@ void DemWorld::partition_chunks() {
   }
 }
 
-template <bool Spheres, RollingModel Rolling>
+bool DemWorld::prefetch_partners() const {
+  switch (model_.settings.prefetch) {
+    case PartnerPrefetch::on: return true;
+    case PartnerPrefetch::off: return false;
+    case PartnerPrefetch::automatic: break;
+  }
+  return state_.sphere_count() >= kPrefetchFromSpheres;
+}
+
+template <bool Spheres, RollingModel Rolling, bool Prefetch>
 void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan) {
   auto& st = state_;
   auto& nl = st.neighbours;
@@ -1596,7 +1610,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         std::uint32_t n_touching = 0;
         for (std::uint32_t p = p_block; p < p_stop; ++p) {
           const std::uint32_t j = pair_j[p];
-          {
+          if constexpr (Prefetch) {
             // The candidate a few pairs ahead (as for spheres, below).
             const std::uint32_t ja = pair_j[std::min(p + kPrefetchPairsAhead, p_last)];
             __builtin_prefetch(sx + ja);
@@ -1623,7 +1637,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     } else {
       for (std::uint32_t p = pair_start[i]; p < p_end; ++p) {
         const std::uint32_t j = pair_j[p];
-        {
+        if constexpr (Prefetch) {
           // The partner a few pairs ahead: its lines in the six arrays the pair reads and the
           // two its loads go to. Beyond the caches (200k grains and up) each of those is a miss
           // that the loop otherwise waits for (BENCHMARKS.md, stop 8).
@@ -1879,18 +1893,32 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   const std::size_t chunks = chunk_body_.size() - 1;
   const bool spheres = all_spheres_;
   const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
+  const bool prefetch = prefetch_partners();
   using Clock = std::chrono::steady_clock;
   const auto forces_started = Clock::now();
   if (phase_seconds_.chunk_forces.size() < chunks) phase_seconds_.chunk_forces.resize(chunks, 0.0);
   auto run_chunk = [&](std::size_t c) {
     const auto chunk_started = Clock::now();
     chunk_scan_[c] = ForceScan{};
-    if (spheres) {
-      if (rolling) force_chunk<true, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
-      else force_chunk<true, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
+    auto& contacts = chunk_contacts_[c];
+    auto& scan = chunk_scan_[c];
+    constexpr RollingModel kTorque = RollingModel::constant_torque, kNone = RollingModel::none;
+    if (prefetch) {
+      if (spheres) {
+        if (rolling) force_chunk<true, kTorque, true>(c, contacts, scan);
+        else force_chunk<true, kNone, true>(c, contacts, scan);
+      } else {
+        if (rolling) force_chunk<false, kTorque, true>(c, contacts, scan);
+        else force_chunk<false, kNone, true>(c, contacts, scan);
+      }
     } else {
-      if (rolling) force_chunk<false, RollingModel::constant_torque>(c, chunk_contacts_[c], chunk_scan_[c]);
-      else force_chunk<false, RollingModel::none>(c, chunk_contacts_[c], chunk_scan_[c]);
+      if (spheres) {
+        if (rolling) force_chunk<true, kTorque, false>(c, contacts, scan);
+        else force_chunk<true, kNone, false>(c, contacts, scan);
+      } else {
+        if (rolling) force_chunk<false, kTorque, false>(c, contacts, scan);
+        else force_chunk<false, kNone, false>(c, contacts, scan);
+      }
     }
     phase_seconds_.chunk_forces[c] += seconds_since(chunk_started);
   };

@@ -154,8 +154,9 @@ class DemWorld {
       }
     }
   };
-  template <bool Spheres, RollingModel Rolling>
+  template <bool Spheres, RollingModel Rolling, bool Prefetch>
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
+  bool prefetch_partners() const;  // DemSettings::prefetch resolved for the current grains
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
   // Returns the largest squared displacement from the build positions when it drifts too.
   double finish_chunk(std::size_t chunk, bool kick, bool drift_next);

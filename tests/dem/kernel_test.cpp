@@ -214,6 +214,27 @@ TEST(ForceKernel, FastKernelIsDeterministicForEachThreadCount) {
   }
 }
 
+TEST(ForceKernel, PartnerPrefetchChangesNoBit) {
+  // Prefetching is a hint to the memory system: on and off give the same state, spheres and
+  // clumps, one and two threads.
+  for (Grains grains : {Grains::spheres, Grains::clumps}) {
+    for (int threads : {1, 2}) {
+      DemWorld on = random_pack(grains, ForceKernel::fast, threads, 13);
+      DemWorld off = random_pack(grains, ForceKernel::fast, threads, 13);
+      DemModel on_model = on.model(), off_model = off.model();
+      on_model.settings.prefetch = PartnerPrefetch::on;
+      off_model.settings.prefetch = PartnerPrefetch::off;
+      DemWorld a(on_model), b(off_model);
+      a.set_state(on.state());
+      b.set_state(off.state());
+      a.run(100);
+      b.run(100);
+      EXPECT_GE(a.state().neighbours.builds, 1);
+      EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));
+    }
+  }
+}
+
 // Two runs of the same grains whose memory order may differ: positions agree to 1e-12 m and
 // spins to 1e-9 of the largest, grain by persistent id.
 void expect_same_grains_by_id(const DemState& a, const DemState& b) {
