@@ -1550,11 +1550,13 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     const PairParams* const params_i = pair_table + static_cast<std::size_t>(mi) * n_materials;
     const std::uint32_t p_end = pair_start[i + 1];
     // Batch slot k for pair p (sphere j of body bj at xj, d = xj - x_i) with tangential history h.
-    auto fill_slot = [&](std::size_t k, std::uint32_t p, std::uint32_t j, std::uint32_t bj, const Vec3& xj,
-                         const Vec3& d, double dist2, const Vec3& h) {
-      batch.dx[k] = d.x();
-      batch.dy[k] = d.y();
-      batch.dz[k] = d.z();
+    // Scalars, not Vec3 references: a reference made GCC keep the partner's position on the
+    // stack and read it back, a store-to-load round trip on the way to the contact test.
+    auto fill_slot = [&](std::size_t k, std::uint32_t p, std::uint32_t j, std::uint32_t bj, double dx, double dy,
+                         double dz, double dist2, const Vec3& h) {
+      batch.dx[k] = dx;
+      batch.dy[k] = dy;
+      batch.dz[k] = dz;
       batch.dist2[k] = dist2;
       batch.ri[k] = ri;
       batch.rj[k] = sr[j];
@@ -1573,15 +1575,6 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.wjx[k] = wj.x();
       batch.wjy[k] = wj.y();
       batch.wjz[k] = wj.z();
-      if constexpr (!Spheres) {
-        const Vec3 oj = xj - bx[bj];
-        batch.oix[k] = oi.x();
-        batch.oiy[k] = oi.y();
-        batch.oiz[k] = oi.z();
-        batch.ojx[k] = oj.x();
-        batch.ojy[k] = oj.y();
-        batch.ojz[k] = oj.z();
-      }
       batch.hx[k] = h.x();
       batch.hy[k] = h.y();
       batch.hz[k] = h.z();
@@ -1630,7 +1623,15 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           const std::uint32_t j = pair_j[p];
           const Vec3 xj = sx[j];
           const Vec3 d = xj - xi;
-          fill_slot(nk, p, j, sphere_body[j], xj, d, d.squaredNorm(), touching_history[t]);
+          const std::uint32_t bj = sphere_body[j];
+          fill_slot(nk, p, j, bj, d.x(), d.y(), d.z(), d.squaredNorm(), touching_history[t]);
+          const Vec3 oj = xj - bx[bj];  // the lever arms
+          batch.oix[nk] = oi.x();
+          batch.oiy[nk] = oi.y();
+          batch.oiz[nk] = oi.z();
+          batch.ojx[nk] = oj.x();
+          batch.ojy[nk] = oj.y();
+          batch.ojz[nk] = oj.z();
           if (++nk == kContactBatch) flush();
         }
       }
@@ -1652,11 +1653,10 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           __builtin_prefetch(ja < b_end ? torque + ja : spill_t + (ja - b_end), 1);
         }
         if (i_frozen && !active[j]) continue;  // neither moves: history kept, no load
-        const Vec3 xj = sx[j];
-        const Vec3 d = xj - xi;
+        const Vec3 d = sx[j] - xi;
         const double dist2 = d.squaredNorm();
         const double rs = ri + sr[j];
-        fill_slot(nk, p, j, j, xj, d, dist2, history[p].tangential);
+        fill_slot(nk, p, j, j, d.x(), d.y(), d.z(), dist2, history[p].tangential);
         // A pair out of touch has no history; a touching one gets its new history at the flush.
         history[p].tangential = Vec3::Zero();
         // Only touching pairs stay in the batch (the slot is reused otherwise): a branch-free
