@@ -166,6 +166,7 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
     for (const char* key : {"forward_force_N", "vertical_force_N", "weight_N", "power_W", "free_velocity_m_s", "free_slip"}) {
       cells.push_back(number_cell(number_at(rft, key)));
     }
+    cells.push_back(ok ? (run.contains("end_reason") ? "1" : "0") : "");
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -676,6 +677,8 @@ std::vector<std::string> study_columns(std::size_t motors) {
   // RFT beside the run (rft_beside.hpp): empty where it does not apply.
   c.insert(c.end(), {"rft_forward_N", "rft_vertical_N", "weight_N", "rft_power_W", "rft_free_velocity_m_s",
                      "rft_free_slip"});
+  // 1: the run ended at the end of its bed (end_of_bed_margin), over a shorter drive (simulated_s).
+  c.push_back("ended_at_bed_end");
   return c;
 }
 

@@ -343,6 +343,7 @@ scale_speed_with_gravity = true
     EXPECT_EQ(cells[0], "craft");
     EXPECT_EQ(cells[1], i < 2 ? "earth" : "moon");
     EXPECT_EQ(cells[5], "ok");
+    EXPECT_EQ(cells.back(), "0");  // ended_at_bed_end: no margin set, every run drove its whole time
     EXPECT_NEAR(std::stod(cells[4]), expected_rpm[i], 1e-9);
     // Every number is there and finite (a wheel has a no-slip speed and a slip), except RFT's
     // columns, empty for a wheel (RFT beside a run is for screw crafts).
