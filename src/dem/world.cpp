@@ -1848,6 +1848,24 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   return 0;
 }
 
+DemWorld::ForceScan DemWorld::merged_chunk_scans() const {
+  ForceScan all;
+  for (const ForceScan& s : chunk_scan_) {
+    // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
+    // sphere are those of the lowest chunk, as in a serial scan.
+    if (s.worst > all.worst) {
+      all.worst = s.worst;
+      all.worst_sphere = s.worst_sphere;
+    }
+    if (all.crowded < 0) all.crowded = s.crowded;
+  }
+  return all;
+}
+
+bool DemWorld::scan_stops(const ForceScan& scan) const {
+  return scan.crowded >= 0 || scan.worst > model_.settings.max_overlap_ratio;
+}
+
 void DemWorld::check_scan(const ForceScan& scan) const {
   const auto& st = state_;
   if (scan.crowded >= 0) {
@@ -1926,12 +1944,7 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   drift_next = drift_next && kick && can_drift_ahead();
   // A step that will stop on its scan (check_scan) does not drift ahead: the state it stops
   // with is the finished one, as without drift_next.
-  auto scan_passes = [&]() {
-    for (const ForceScan& s : chunk_scan_) {
-      if (s.crowded >= 0 || s.worst > model_.settings.max_overlap_ratio) return false;
-    }
-    return true;
-  };
+  auto scan_passes = [&]() { return !scan_stops(merged_chunk_scans()); };
   double moved2 = 0;
   bool drifted = false;
   if (team == 1) {
@@ -1964,16 +1977,7 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   }
   phase_seconds_.forces += std::chrono::duration<double>(finish_started - forces_started).count();
   phase_seconds_.finish += seconds_since(finish_started);
-  ForceScan all;
-  for (const ForceScan& s : chunk_scan_) {
-    // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
-    // sphere are those of the lowest chunk, as in a serial scan.
-    if (s.worst > all.worst) {
-      all.worst = s.worst;
-      all.worst_sphere = s.worst_sphere;
-    }
-    if (all.crowded < 0) all.crowded = s.crowded;
-  }
+  const ForceScan all = merged_chunk_scans();
   check_scan(all);
   max_overlap_seen_ = all.worst;
   max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);

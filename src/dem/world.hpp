@@ -168,6 +168,8 @@ class DemWorld {
   void load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
+  bool scan_stops(const ForceScan& scan) const;   // whether check_scan would throw
+  ForceScan merged_chunk_scans() const;           // the force chunks' scans as one serial scan's
   // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
   // returns the force and torque on the grain about its body's centre of mass.
   void mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts, ForceScan& scan,

@@ -310,6 +310,10 @@ TEST(Config, BadInputsGiveClearErrors) {
   e = err(base + "force_kernel = \"quick\"\n");
   EXPECT_NE(e.find("unknown force kernel 'quick' (fast, reference)"), std::string::npos) << e;
   EXPECT_EQ(err(base + "force_kernel = \"reference\"\n"), "");
+  // Partner prefetch settings.
+  e = err(base + "prefetch = \"always\"\n");
+  EXPECT_NE(e.find("unknown prefetch setting 'always' (auto, on, off)"), std::string::npos) << e;
+  EXPECT_EQ(err(base + "prefetch = \"off\"\n"), "");
   // Out-of-range material values.
   e = err("[materials.x]\ndensity = 1000.0\nyoungs_modulus = 1e7\npoisson_ratio = 0.6\n" + base);
   EXPECT_NE(e.find("poisson_ratio"), std::string::npos) << e;

@@ -391,8 +391,11 @@ TEST(Vehicle, WheelsRollingOnARigidPlaneMoveAtOmegaR) {
 
 // A one-screw craft inside the tiny box, no grains: it falls freely until the screw's lowest
 // vertex passes the floor, and the run stops there, naming the part, the wall and the time.
-TEST(Vehicle, APartReachingPastTheContainerFloorStopsTheRun) {
-  const std::string craft = R"(
+// A one-screw craft (2 cm pitch, 8 mm radius, 3 cm long, axis along x, 0.2 kg) with the screw and
+// chassis centres where given and `vehicle_keys` added to [vehicle]: no grains needed.
+std::string one_screw_craft(const std::string& screw_at, const std::string& chassis_at,
+                            const std::string& vehicle_keys = "") {
+  return R"(
 [[bodies]]
 name = "screw"
 [bodies.screw]
@@ -401,17 +404,21 @@ outer_radius = 0.008
 length = 0.03
 segments_per_turn = 24
 [bodies.pose]
-position = [0.025, 0.02, 0.012]
+position = [)" + screw_at + R"(]
 axis = [1, 0, 0]
 [vehicle]
 mass = 0.2
-[vehicle.chassis]
+)" + vehicle_keys + R"([vehicle.chassis]
 size = [0.03, 0.02, 0.01]
-position = [0.025, 0.02, 0.03]
+position = [)" + chassis_at + R"(]
 [[vehicle.motors]]
 body = "screw"
 rpm = 30
 )";
+}
+
+TEST(Vehicle, APartReachingPastTheContainerFloorStopsTheRun) {
+  const std::string craft = one_screw_craft("0.025, 0.02, 0.012", "0.025, 0.02, 0.03");
   for (const bool guard : {true, false}) {
     std::string text = craft;
     if (!guard) text.replace(text.find("mass = 0.2"), 10, "mass = 0.2\ncontainer_guard = false");
@@ -474,28 +481,8 @@ rpm = 30
 // of x_min. Started 3.5 mm from x_max with a 5 mm margin, it ends at x_min, 1.2 cm away: the wall
 // behind its travel does not count.
 TEST(Vehicle, EndOfBedMarginEndsTheRunAtTheWallAhead) {
-  const std::string craft = R"(
-[[bodies]]
-name = "screw"
-[bodies.screw]
-pitch = 0.02
-outer_radius = 0.008
-length = 0.03
-segments_per_turn = 24
-[bodies.pose]
-position = [0.0185, 0.02, 0.1]
-axis = [1, 0, 0]
-[vehicle]
-mass = 0.2
-end_of_bed_margin = 0.002
-[vehicle.chassis]
-size = [0.03, 0.02, 0.01]
-position = [0.025, 0.02, 0.12]
-)" + std::string(R"(
-[[vehicle.motors]]
-body = "screw"
-rpm = 30
-)");
+  const std::string craft =
+      one_screw_craft("0.0185, 0.02, 0.1", "0.025, 0.02, 0.12", "end_of_bed_margin = 0.002\n");
   struct Case {
     std::string margin, x;  // config values
     double m;
@@ -566,29 +553,8 @@ rpm = 30
 // (settled in that gravity): it ends at the x_min wall in free fall, 32 ms in.
 TEST(Vehicle, RunEndedAtTheEndOfTheBedIsCompleteAndStaysEnded) {
   const std::string out = scratch_dir("end_of_bed_run");
-  const std::string craft = R"(
-[[bodies]]
-name = "screw"
-[bodies.screw]
-pitch = 0.02
-outer_radius = 0.008
-length = 0.03
-segments_per_turn = 24
-[bodies.pose]
-position = [0.0185, 0.02, 0.1]
-axis = [1, 0, 0]
-[vehicle]
-mass = 0.2
-end_of_bed_margin = 0.002
-steady_window = 0.005
-average_last = 0.01
-[vehicle.chassis]
-size = [0.03, 0.02, 0.01]
-position = [0.025, 0.02, 0.12]
-[[vehicle.motors]]
-body = "screw"
-rpm = 30
-)";
+  const std::string craft = one_screw_craft("0.0185, 0.02, 0.1", "0.025, 0.02, 0.12",
+                                             "end_of_bed_margin = 0.002\nsteady_window = 0.005\naverage_last = 0.01\n");
   std::string text = bed_config("earth", craft, out);
   text.replace(text.find("gravity = \"earth\""), 17, "gravity = [-4.0, 0.0, -9.81]");
   text.replace(text.find("bed_earth.ckpt"), 14, "bed_tilted.ckpt");
@@ -755,6 +721,11 @@ TEST(Vehicle, BadVehicleConfigsAreRefusedWithTheKey) {
   const std::string low_cap =
       error_of(with_vehicle_keys("steady_noise_sigmas = 2\nsteady_max_tolerance = 0.005\n"));
   EXPECT_NE(low_cap.find("below steady_tolerance"), std::string::npos) << low_cap;
+  // The end-of-bed margin is a distance: negative or absurd values are refused by name.
+  for (const char* margin : {"end_of_bed_margin = -0.01\n", "end_of_bed_margin = 20.0\n"}) {
+    const std::string bad_margin = error_of(with_vehicle_keys(margin));
+    EXPECT_NE(bad_margin.find("end_of_bed_margin"), std::string::npos) << margin << bad_margin;
+  }
   const Loaded scaled = load(bed_config("earth", with_vehicle_keys("steady_noise_sigmas = 2\n"), dir));
   EXPECT_EQ(scaled.vehicle.steady.noise_sigmas, 2.0);
   EXPECT_EQ(scaled.vehicle.steady.max_tolerance, 0.05);
