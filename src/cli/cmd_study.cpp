@@ -122,6 +122,10 @@ void print_results(const nlohmann::json& result) {
     if (run.contains("end_reason")) {
       fmt::print("    ended after {:.3g} s: {}\n", number_or_nan(run, "simulated_s"), run["end_reason"].get<std::string>());
     }
+    if (v.value("motor_saturated_fraction", 0.0) > 0) {
+      fmt::print("    a motor at max_motor_torque {:.3g} % of the averaged span: speed not held there\n",
+                 100 * v["motor_saturated_fraction"].get<double>());
+    }
   }
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
   // when it applies to none for one reason (a wheeled craft's study).

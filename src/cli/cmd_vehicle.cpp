@@ -48,6 +48,11 @@ void print_vehicle_results(const nlohmann::json& v) {
     fmt::print("    {:<14} speed {:.4g} rad/s (set {:.4g}), torque {:.4g} N m, power {:.4g} W, sinkage {:.4g} m\n",
                m["body"].get<std::string>(), m["speed_rad_s"].get<double>(), m["set_speed_rad_s"].get<double>(),
                m["torque_N_m"].get<double>(), m["power_W"].get<double>(), m["sinkage_m"].get<double>());
+    if (m.value("saturated_s", 0.0) > 0) {
+      const double fraction = m["saturated_fraction"].get<double>();
+      fmt::print("      at max_motor_torque for {:.4g} s in all, {:.3g} % of the averaged span{}\n",
+                 m["saturated_s"].get<double>(), 100 * fraction, fraction > 0 ? ": the speed was not held there" : "");
+    }
   }
   fmt::print("    {}\n", v["note"].get<std::string>());
   if (v.contains("rft")) {

@@ -167,6 +167,7 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
       cells.push_back(number_cell(number_at(rft, key)));
     }
     cells.push_back(ok ? (run.contains("end_reason") ? "1" : "0") : "");
+    cells.push_back(number_cell(number_at(v, "motor_saturated_fraction")));
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -679,6 +680,8 @@ std::vector<std::string> study_columns(std::size_t motors) {
                      "rft_free_slip"});
   // 1: the run ended at the end of its bed (end_of_bed_margin), over a shorter drive (simulated_s).
   c.push_back("ended_at_bed_end");
+  // Largest motor's fraction of the averaged span at max_motor_torque (0: the speed was held).
+  c.push_back("motor_saturated_fraction");
   return c;
 }
 

@@ -103,6 +103,7 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
   const std::size_t n = spec_.motors.size();
   integral_.assign(n, 0.0);
   torque_.assign(n, 0.0);
+  saturated_s_.assign(n, 0.0);
   sum_force_.assign(body_.size(), Vec3::Zero());
   sum_torque_.assign(body_.size(), Vec3::Zero());
   summary_info_.reserve(n);
@@ -285,6 +286,7 @@ void VehicleCoSimulator::servo_and_integrate() {
     const double limit = spec_.max_motor_torque;
     if (limit > 0 && std::abs(tq) > limit) {
       tq = std::copysign(limit, tq);  // saturated: hold the integral (no wind-up)
+      saturated_s_[i] += h;
     } else {
       integral_[i] = next_integral;
     }
@@ -295,7 +297,10 @@ void VehicleCoSimulator::servo_and_integrate() {
 }
 
 namespace {
-constexpr double kStateTag = 20261213.0;  // first value of a saved vehicle state
+// First value of a saved vehicle state: five values per motor; the older tag, four (no
+// saturated time), is still read.
+constexpr double kStateTag = 20261224.0;
+constexpr double kStateTagFourPerMotor = 20261213.0;
 }
 
 std::string VehicleCoSimulator::save_state() const {
@@ -306,7 +311,9 @@ std::string VehicleCoSimulator::save_state() const {
     s.insert(s.end(), {sum_force_[i].x(), sum_force_[i].y(), sum_force_[i].z(), sum_torque_[i].x(),
                        sum_torque_[i].y(), sum_torque_[i].z()});
   }
-  for (std::size_t i = 0; i < dof_.size(); ++i) s.insert(s.end(), {integral_[i], torque_[i], kp_[i], ki_[i]});
+  for (std::size_t i = 0; i < dof_.size(); ++i) {
+    s.insert(s.end(), {integral_[i], torque_[i], kp_[i], ki_[i], saturated_s_[i]});
+  }
   const std::vector<double> mj = system_.save_state();
   s.insert(s.end(), mj.begin(), mj.end());
   return std::string(reinterpret_cast<const char*>(s.data()), s.size() * sizeof(double));
@@ -314,13 +321,15 @@ std::string VehicleCoSimulator::save_state() const {
 
 void VehicleCoSimulator::restore(DemWorld& world, const std::string& bytes) {
   const std::size_t n = dof_.size(), parts = body_.size();
-  const std::size_t head = 5 + 9 + 6 * parts + 4 * n;
-  if (bytes.size() % sizeof(double) != 0 || bytes.size() < head * sizeof(double)) {
+  if (bytes.size() % sizeof(double) != 0 || bytes.size() < 14 * sizeof(double)) {
     throw Error("checkpoint holds no vehicle state (was it written by a run without [vehicle]?)");
   }
   std::vector<double> s(bytes.size() / sizeof(double));
   std::memcpy(s.data(), bytes.data(), bytes.size());
-  if (s[0] != kStateTag || s[1] != static_cast<double>(parts)) {
+  const std::size_t per_motor = s[0] == kStateTagFourPerMotor ? 4 : 5;
+  const std::size_t head = 5 + 9 + 6 * parts + per_motor * n;
+  if ((s[0] != kStateTag && s[0] != kStateTagFourPerMotor) || s[1] != static_cast<double>(parts) ||
+      s.size() < head) {
     throw Error("checkpoint's vehicle state does not match this vehicle (different motors)");
   }
   accumulated_ = static_cast<int>(s[2]);
@@ -337,11 +346,12 @@ void VehicleCoSimulator::restore(DemWorld& world, const std::string& bytes) {
     sum_torque_[i] = Vec3(p[3], p[4], p[5]);
   }
   for (std::size_t i = 0; i < n; ++i) {
-    const double* p = s.data() + 14 + 6 * parts + 4 * i;
+    const double* p = s.data() + 14 + 6 * parts + per_motor * i;
     integral_[i] = p[0];
     torque_[i] = p[1];
     kp_[i] = p[2];
     ki_[i] = p[3];
+    saturated_s_[i] = per_motor > 4 ? p[4] : 0.0;
   }
   system_.restore_state(std::vector<double>(s.begin() + static_cast<long>(head), s.end()));
   // Mid-interval the derived quantities of step1 are needed again; they follow from the state.
@@ -355,7 +365,8 @@ std::vector<std::string> VehicleCoSimulator::series_columns() const {
                                 "vehicle_v_lateral_m_s", "vehicle_v_vertical_m_s", "vehicle_pitch_deg",
                                 "vehicle_roll_deg",    "vehicle_sinkage_m"};
   for (const auto& info : summary_info_) {
-    for (const char* q : {"speed_rad_s", "set_speed_rad_s", "motor_torque_Nm", "motor_power_W", "sinkage_m"}) {
+    for (const char* q :
+         {"speed_rad_s", "set_speed_rad_s", "motor_torque_Nm", "motor_power_W", "sinkage_m", "motor_saturated_s"}) {
       c.push_back(fmt::format("{}_{}", info.body, q));
     }
   }
@@ -402,7 +413,7 @@ void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double
   const double t = system_.time();
   for (std::size_t i = 0; i < dof_.size(); ++i) {
     const double w = system_.dof_velocity(dof_[i]);
-    row.insert(row.end(), {w, spec_.motors[i].set_speed(t), torque_[i], torque_[i] * w, sink[i]});
+    row.insert(row.end(), {w, spec_.motors[i].set_speed(t), torque_[i], torque_[i] * w, sink[i], saturated_s_[i]});
   }
   for (std::size_t i = dof_.size(); i < body_.size(); ++i) row.push_back(sink[i]);
 }

@@ -43,6 +43,8 @@ class VehicleCoSimulator final : public CoSimulator {
   const MujocoSystem& system() const { return system_; }
   // Per motor, the servo torque applied over the last multibody step, N m (on the body).
   const std::vector<double>& motor_torques() const { return torque_; }
+  // Per motor, the time its servo spent at max_motor_torque since the start, s (speed not held).
+  const std::vector<double>& motor_saturated_seconds() const { return saturated_s_; }
   double motor_speed(std::size_t motor) const;  // joint speed relative to the chassis, rad/s
   double multibody_time() const;                // s since the run started
 
@@ -80,6 +82,7 @@ class VehicleCoSimulator final : public CoSimulator {
   Vec3 start_forward_ = Vec3::UnitX(), start_lateral_ = Vec3::UnitY();  // world, at the start
   std::vector<double> integral_;  // servo speed-error integrals, rad
   std::vector<double> torque_;    // last servo torques, N m
+  std::vector<double> saturated_s_;  // multibody time each servo spent at max_motor_torque, s
   std::vector<Vec3> sum_force_, sum_torque_;
   int accumulated_ = 0;           // DEM steps summed in this interval
 };

@@ -25,7 +25,21 @@ struct Series {
     for (const auto& r : rows) out.push_back(r[c]);
     return out;
   }
+  bool has(const std::string& name) const { return std::find(names.begin(), names.end(), name) != names.end(); }
 };
+
+// Change of a cumulative column over the rows with t0 <= t <= t1, and the time it spans.
+std::pair<double, double> cumulative_change(const std::vector<double>& t, const std::vector<double>& y, double t0,
+                                            double t1) {
+  std::size_t first = t.size(), last = 0;
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (t[i] < t0 || t[i] > t1) continue;
+    first = std::min(first, i);
+    last = i;
+  }
+  if (first >= last) return {0.0, 0.0};
+  return {y[last] - y[first], t[last] - t[first]};
+}
 
 // Mean and sample standard deviation of y over t0 <= t <= t1.
 std::pair<double, double> mean_sd(const std::vector<double>& t, const std::vector<double>& y, double t0, double t1) {
@@ -74,6 +88,8 @@ nlohmann::json vehicle_summary(const std::string& path, const std::vector<MotorS
   nlohmann::json motors_json = nlohmann::json::array();
   double no_slip = 0;
   int with_advance = 0;
+  double saturated_most = 0;  // the largest motor's fraction of the window at its torque limit
+  std::string saturated_words;
   for (const auto& m : motors) {
     const auto [w, w_sd] = mean_sd(t, s.column(path, m.body + "_speed_rad_s"), t0, t_end);
     const auto [tq, tq_sd] = mean_sd(t, s.column(path, m.body + "_motor_torque_Nm"), t0, t_end);
@@ -82,6 +98,18 @@ nlohmann::json vehicle_summary(const std::string& path, const std::vector<MotorS
     nlohmann::json mj{{"body", m.body}, {"kind", m.kind}, {"set_speed_rad_s", m.set_speed},
                       {"speed_rad_s", w},   {"speed_sd_rad_s", w_sd}, {"torque_N_m", tq}, {"torque_sd_N_m", tq_sd},
                       {"power_W", p},       {"power_sd_W", p_sd},     {"sinkage_m", z}, {"sinkage_sd_m", z_sd}};
+    // Series written before the saturated time was recorded lack the column.
+    if (s.has(m.body + "_motor_saturated_s")) {
+      const auto sat = s.column(path, m.body + "_motor_saturated_s");
+      const auto [in_window, span] = cumulative_change(t, sat, t0, t_end);
+      const double fraction = span > 0 ? std::clamp(in_window / span, 0.0, 1.0) : 0.0;
+      mj["saturated_fraction"] = fraction;
+      mj["saturated_s"] = sat.back();
+      saturated_most = std::max(saturated_most, fraction);
+      if (fraction > 0) {
+        saturated_words += fmt::format("{}{} {:.3g} %", saturated_words.empty() ? "" : ", ", m.body, 100 * fraction);
+      }
+    }
     if (m.advance_per_radian > 0) {
       const double vns = m.advance_per_radian * std::abs(w);
       mj["no_slip_velocity_m_s"] = vns;
@@ -133,6 +161,13 @@ nlohmann::json vehicle_summary(const std::string& path, const std::vector<MotorS
                         : fmt::format("NOT steady (speed or power still change by more than {} per {:.3g} s "
                                       "window); averages over the record's last {:.3g} s for information only",
                                       tolerance_words, steady.window_s, t_end - t0);
+  j["motor_saturated_fraction"] = saturated_most;
+  if (!saturated_words.empty()) {
+    j["note"] = j["note"].get<std::string>() +
+                fmt::format("; motors at max_motor_torque for part of the averaged span ({}): the speed was not "
+                            "held there",
+                            saturated_words);
+  }
   (void)pitch_sd;
   (void)roll_sd;
   return j;

@@ -215,6 +215,53 @@ TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
   // RFT beside the run is for screw crafts: a wheel gets the reason instead.
   EXPECT_EQ(v["rft"]["status"], "skipped");
   EXPECT_EQ(v["rft"]["reason"], "no motor turns a screw");
+  // No torque limit: never saturated.
+  EXPECT_EQ(v["motors"][0]["saturated_fraction"].get<double>(), 0.0);
+  EXPECT_EQ(v["motors"][0]["saturated_s"].get<double>(), 0.0);
+  EXPECT_EQ(v["motor_saturated_fraction"].get<double>(), 0.0);
+  EXPECT_EQ(v["note"].get<std::string>().find("max_motor_torque"), std::string::npos);
+}
+
+TEST(Vehicle, MotorAtItsTorqueLimitIsReportedAsSaturated) {
+  // The stand of the test above needs ~3e-6 N m; a third of that stalls the servo from the
+  // first step (it starts at rest), so the whole drive is at the limit.
+  const std::string out = scratch_dir("servo_saturated");
+  std::string stand = kWheelOnBed;
+  for (int i = 0; i < 2; ++i) stand.replace(stand.find("0.031]"), 6, "0.025]");
+  stand.replace(stand.find("mass = 0.3"), 10, "mass = 0.3\nfixed = true\nmax_motor_torque = 1e-6");
+  Loaded l = load(bed_config("earth", stand, out));
+  VehicleCoSimulator cosim(l.vehicle, l.setup);
+  RunOptions o;
+  o.quiet = true;
+  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  ASSERT_EQ(summary["status"], "completed");
+  const auto& m = summary["vehicle"]["motors"][0];
+  EXPECT_EQ(m["saturated_fraction"].get<double>(), 1.0);
+  EXPECT_EQ(summary["vehicle"]["motor_saturated_fraction"].get<double>(), 1.0);
+  // Every servo update of the drive was at the limit: its whole duration but the first step
+  // (whose torque the servo sets only after it).
+  const double drive = summary["time"]["end_s"].get<double>() - summary["time"]["start_s"].get<double>();
+  const double h = l.setup.time_step.time_step;
+  EXPECT_NEAR(m["saturated_s"].get<double>(), drive - h, 1e-6 * h);
+  EXPECT_EQ(cosim.motor_saturated_seconds()[0], m["saturated_s"].get<double>());
+  EXPECT_NEAR(m["torque_N_m"].get<double>(), 1e-6, 1e-18);
+  EXPECT_LT(m["speed_rad_s"].get<double>(), 0.5 * m["set_speed_rad_s"].get<double>());  // not held
+  EXPECT_NE(summary["vehicle"]["note"].get<std::string>().find("max_motor_torque"), std::string::npos);
+  // The saturated time is in the checkpoint: stopped mid-way and restarted, the same.
+  const std::string out_b = scratch_dir("servo_saturated_restart");
+  double restarted = -1;
+  for (int pass = 0; pass < 2; ++pass) {
+    Loaded lb = load(bed_config("earth", stand, out_b));
+    VehicleCoSimulator cb(lb.vehicle, lb.setup);
+    RunOptions ob = o;
+    if (pass == 0) ob.stop_after = 0.061;
+    ob.restart = pass == 1;
+    const nlohmann::json sb = run_dem(lb.setup, ob, &cb);
+    EXPECT_EQ(sb["status"], pass == 0 ? "stopped" : "completed");
+    if (pass == 0) EXPECT_LT(cb.motor_saturated_seconds()[0], 0.5 * m["saturated_s"].get<double>());
+    if (pass == 1) restarted = sb["vehicle"]["motors"][0]["saturated_s"].get<double>();
+  }
+  EXPECT_EQ(restarted, m["saturated_s"].get<double>());
 }
 
 // The example 2 cm ABS cube (STL) as a part fixed to the chassis, its centre at z.
