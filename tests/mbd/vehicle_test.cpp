@@ -258,8 +258,11 @@ TEST(Vehicle, MotorAtItsTorqueLimitIsReportedAsSaturated) {
     ob.restart = pass == 1;
     const nlohmann::json sb = run_dem(lb.setup, ob, &cb);
     EXPECT_EQ(sb["status"], pass == 0 ? "stopped" : "completed");
-    if (pass == 0) EXPECT_LT(cb.motor_saturated_seconds()[0], 0.5 * m["saturated_s"].get<double>());
-    if (pass == 1) restarted = sb["vehicle"]["motors"][0]["saturated_s"].get<double>();
+    if (pass == 0) {
+      EXPECT_LT(cb.motor_saturated_seconds()[0], 0.5 * m["saturated_s"].get<double>());
+    } else {
+      restarted = sb["vehicle"]["motors"][0]["saturated_s"].get<double>();
+    }
   }
   EXPECT_EQ(restarted, m["saturated_s"].get<double>());
 }
