@@ -463,8 +463,10 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   }
   auto& set = s.model.settings;
   set.time_step = ts.time_step;
-  set.skin = sim.get_positive("skin", 0.1 * s.medium.mean_size);
   set.active_distance = sim.get_in_range("active_distance", 0.0, 0.0, 1e3, false, false);
+  // With an active region a rebuild walks every grain while only the active ones have
+  // candidates to evaluate, so fewer rebuilds for a few more candidates pay (docs/dem.md).
+  set.skin = sim.get_positive("skin", (set.active_distance > 0 ? kActiveRegionSkin : kDefaultSkin) * s.medium.mean_size);
   set.active_rest_speed = sim.get_in_range(
       "active_rest_speed", default_active_rest_speed(set.gravity.norm(), s.medium.mean_size), 0.0, 1e3, false, false);
   set.threads = static_cast<int>(sim.get_int("threads", 1));

@@ -104,6 +104,10 @@ double default_settle_speed(double gravity, double mean_grain_size);
 // The speed under which a grain beyond the active region freezes when [simulation]
 // active_rest_speed is not given: 0.1 sqrt(g d), the bed's own limit on its fastest grain.
 double default_active_rest_speed(double gravity, double mean_grain_size);
+// The Verlet skin when [simulation] skin is not given, as a fraction of the mean grain size:
+// 0.1 without an active region, 0.3 with one (fewer rebuilds of the whole bed; docs/dem.md).
+inline constexpr double kDefaultSkin = 0.1;
+inline constexpr double kActiveRegionSkin = 0.3;
 
 // Builds everything; throws helica::Error naming file, line and key on any bad input,
 // including a time step above the safe bound (unless allow_unsafe_time_step = true).
