@@ -187,17 +187,31 @@ double column_mean(const std::vector<std::vector<double>>& rows, const std::vect
   return s / n;
 }
 
-TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
-  // On a fixed stand with the wheel 5 mm deep the load is steady, so averages mean something.
-  const std::string out = scratch_dir("servo");
+// The wheel of kWheelOnBed on a fixed stand, 5 mm deep (a steady load), with `vehicle_keys`
+// added to its [vehicle], run into `out` with options `o` (quiet).
+struct StandRun {
+  nlohmann::json summary;
+  double time_step = 0;
+  std::vector<double> saturated_s;  // VehicleCoSimulator::motor_saturated_seconds() at the end
+};
+StandRun run_wheel_stand(const std::string& out, const std::string& vehicle_keys, RunOptions o = {}) {
   std::string stand = kWheelOnBed;
   for (int i = 0; i < 2; ++i) stand.replace(stand.find("0.031]"), 6, "0.025]");
-  stand.replace(stand.find("mass = 0.3"), 10, "mass = 0.3\nfixed = true");
+  stand.replace(stand.find("mass = 0.3"), 10, "mass = 0.3\nfixed = true" + vehicle_keys);
   Loaded l = load(bed_config("earth", stand, out));
   VehicleCoSimulator cosim(l.vehicle, l.setup);
-  RunOptions o;
   o.quiet = true;
-  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  StandRun r;
+  r.summary = run_dem(l.setup, o, &cosim);
+  r.time_step = l.setup.time_step.time_step;
+  r.saturated_s = cosim.motor_saturated_seconds();
+  return r;
+}
+
+TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
+  // On the fixed stand the load is steady, so averages mean something.
+  const std::string out = scratch_dir("servo");
+  const nlohmann::json summary = run_wheel_stand(out, "").summary;
   ASSERT_EQ(summary["status"], "completed");
   std::vector<std::string> names;
   const auto rows = series(out, &names);
@@ -225,15 +239,9 @@ TEST(Vehicle, ServoHoldsSpeedUnderLoadAndBalancesTheDemTorque) {
 TEST(Vehicle, MotorAtItsTorqueLimitIsReportedAsSaturated) {
   // The stand of the test above needs ~3e-6 N m; a third of that stalls the servo from the
   // first step (it starts at rest), so the whole drive is at the limit.
-  const std::string out = scratch_dir("servo_saturated");
-  std::string stand = kWheelOnBed;
-  for (int i = 0; i < 2; ++i) stand.replace(stand.find("0.031]"), 6, "0.025]");
-  stand.replace(stand.find("mass = 0.3"), 10, "mass = 0.3\nfixed = true\nmax_motor_torque = 1e-6");
-  Loaded l = load(bed_config("earth", stand, out));
-  VehicleCoSimulator cosim(l.vehicle, l.setup);
-  RunOptions o;
-  o.quiet = true;
-  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  const std::string limit = "\nmax_motor_torque = 1e-6";
+  const StandRun run = run_wheel_stand(scratch_dir("servo_saturated"), limit);
+  const nlohmann::json& summary = run.summary;
   ASSERT_EQ(summary["status"], "completed");
   const auto& m = summary["vehicle"]["motors"][0];
   EXPECT_EQ(m["saturated_fraction"].get<double>(), 1.0);
@@ -241,9 +249,9 @@ TEST(Vehicle, MotorAtItsTorqueLimitIsReportedAsSaturated) {
   // Every servo update of the drive was at the limit: its whole duration but the first step
   // (whose torque the servo sets only after it).
   const double drive = summary["time"]["end_s"].get<double>() - summary["time"]["start_s"].get<double>();
-  const double h = l.setup.time_step.time_step;
+  const double h = run.time_step;
   EXPECT_NEAR(m["saturated_s"].get<double>(), drive - h, 1e-6 * h);
-  EXPECT_EQ(cosim.motor_saturated_seconds()[0], m["saturated_s"].get<double>());
+  EXPECT_EQ(run.saturated_s[0], m["saturated_s"].get<double>());
   EXPECT_NEAR(m["torque_N_m"].get<double>(), 1e-6, 1e-18);
   EXPECT_LT(m["speed_rad_s"].get<double>(), 0.5 * m["set_speed_rad_s"].get<double>());  // not held
   EXPECT_NE(summary["vehicle"]["note"].get<std::string>().find("max_motor_torque"), std::string::npos);
@@ -251,15 +259,14 @@ TEST(Vehicle, MotorAtItsTorqueLimitIsReportedAsSaturated) {
   const std::string out_b = scratch_dir("servo_saturated_restart");
   double restarted = -1;
   for (int pass = 0; pass < 2; ++pass) {
-    Loaded lb = load(bed_config("earth", stand, out_b));
-    VehicleCoSimulator cb(lb.vehicle, lb.setup);
-    RunOptions ob = o;
+    RunOptions ob;
     if (pass == 0) ob.stop_after = 0.061;
     ob.restart = pass == 1;
-    const nlohmann::json sb = run_dem(lb.setup, ob, &cb);
+    const StandRun part = run_wheel_stand(out_b, limit, ob);
+    const nlohmann::json& sb = part.summary;
     EXPECT_EQ(sb["status"], pass == 0 ? "stopped" : "completed");
     if (pass == 0) {
-      EXPECT_LT(cb.motor_saturated_seconds()[0], 0.5 * m["saturated_s"].get<double>());
+      EXPECT_LT(part.saturated_s[0], 0.5 * m["saturated_s"].get<double>());
     } else {
       restarted = sb["vehicle"]["motors"][0]["saturated_s"].get<double>();
     }
