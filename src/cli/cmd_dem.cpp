@@ -399,14 +399,10 @@ int bench(const BenchArgs& a) {
   w.run(a.warmup);
   w.set_drag_rate(0);
   if (!a.save_state.empty()) {
-    CheckpointData c;
-    c.state = w.state();
-    c.shapes = w.model().shapes;
-    c.material_names = {"bench_glass"};
-    c.metadata_json = nlohmann::json{{"bench_data", a.data}, {"shape", a.shape},       {"warmup", a.warmup},
-                                     {"relax_drag", a.relax_drag}, {"skin", a.skin}, {"dt", a.dt}}
-                          .dump();
-    save_checkpoint(a.save_state, c);
+    const std::string metadata = nlohmann::json{{"bench_data", a.data}, {"shape", a.shape},       {"warmup", a.warmup},
+                                                {"relax_drag", a.relax_drag}, {"skin", a.skin}, {"dt", a.dt}}
+                                     .dump();
+    save_checkpoint(a.save_state, w.state(), w.model().shapes, {"bench_glass"}, metadata, "");
   }
   const std::int64_t builds0 = w.state().neighbours.builds;
   std::printf("BENCH-TIMED-RUN-BEGIN\n");

@@ -3,6 +3,7 @@
 #include <cstring>
 #include <fstream>
 #include <sstream>
+#include <stdexcept>
 #include <type_traits>
 
 #include <fmt/format.h>
@@ -50,27 +51,51 @@ std::vector<BodyKinematics> unpack_kinematics(const std::vector<double>& v) {
 
 constexpr char kMagic[8] = {'H', 'E', 'L', 'I', 'C', 'A', 'C', 'K'};
 
+// Serialises into bytes(), or only counts them (counting()), or streams them to a file with
+// their checksum (a checkpoint of a large bed is never held in memory a second time).
 class Writer {
  public:
+  Writer() = default;
+  explicit Writer(AtomicFileWriter& file) : file_(&file) {}
+  static Writer counting() {
+    Writer w;
+    w.counting_ = true;
+    return w;
+  }
   template <class T>
   void pod(const T& v) {
     static_assert(kByteCopyable<T>);
-    buf_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+    raw(&v, sizeof(T));
   }
   template <class T, class A>
   void vec(const std::vector<T, A>& v) {
     static_assert(kByteCopyable<T>);
     pod<std::uint64_t>(v.size());
-    buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    raw(v.data(), v.size() * sizeof(T));
   }
   void str(const std::string& s) {
     pod<std::uint64_t>(s.size());
-    buf_.append(s);
+    raw(s.data(), s.size());
   }
   std::string& bytes() { return buf_; }
+  std::uint64_t size() const { return size_; }
+  std::uint64_t checksum() const { return sum_; }  // of what went to the file
 
  private:
+  void raw(const void* data, std::size_t n) {
+    size_ += n;
+    if (file_ != nullptr) {
+      file_->write(data, n);
+      sum_ = fnv1a64(data, n, sum_);
+    } else if (!counting_) {
+      buf_.append(static_cast<const char*>(data), n);
+    }
+  }
   std::string buf_;
+  AtomicFileWriter* file_ = nullptr;
+  bool counting_ = false;
+  std::uint64_t size_ = 0;
+  std::uint64_t sum_ = fnv1a64(nullptr, 0);
 };
 
 class Reader {
@@ -258,40 +283,54 @@ std::string serialize_state(const DemState& state) {
 }
 
 void save_checkpoint(const std::string& path, const CheckpointData& data) {
-  Writer w;
-  w.pod<std::uint64_t>(data.shapes.size());
-  for (const auto& sh : data.shapes) {
-    w.str(sh.name);
-    w.vec(sh.spheres);
-    w.pod(sh.volume);
-    w.pod(sh.inertia_per_density);
-    w.pod(sh.bounding_radius);
-    w.pod(sh.min_sphere_radius);
-  }
-  w.pod<std::uint64_t>(data.material_names.size());
-  for (const auto& m : data.material_names) w.str(m);
-  w.str(data.metadata_json);
-  write_state(w, data.state);
-  w.str(data.coupling_state);
-  const std::string& payload = w.bytes();
-  std::string file;
-  file.append(kMagic, sizeof(kMagic));
+  save_checkpoint(path, data.state, data.shapes, data.material_names, data.metadata_json, data.coupling_state);
+}
+
+void save_checkpoint(const std::string& path, const DemState& state, const std::vector<ParticleShape>& shapes,
+                     const std::vector<std::string>& material_names, const std::string& metadata_json,
+                     const std::string& coupling_state) {
+  const auto payload = [&](Writer& w) {
+    w.pod<std::uint64_t>(shapes.size());
+    for (const auto& sh : shapes) {
+      w.str(sh.name);
+      w.vec(sh.spheres);
+      w.pod(sh.volume);
+      w.pod(sh.inertia_per_density);
+      w.pod(sh.bounding_radius);
+      w.pod(sh.min_sphere_radius);
+    }
+    w.pod<std::uint64_t>(material_names.size());
+    for (const auto& m : material_names) w.str(m);
+    w.str(metadata_json);
+    write_state(w, state);
+    w.str(coupling_state);
+  };
+  // The header holds the payload's size, so it is counted first; then the bytes are streamed.
+  Writer counted = Writer::counting();
+  payload(counted);
+  AtomicFileWriter file(path);
+  file.write(kMagic, sizeof(kMagic));
   const std::uint32_t version = kCheckpointVersion;
-  file.append(reinterpret_cast<const char*>(&version), sizeof(version));
-  const std::uint64_t size = payload.size();
-  file.append(reinterpret_cast<const char*>(&size), sizeof(size));
-  file.append(payload);
-  const std::uint64_t sum = fnv1a64(payload.data(), payload.size());
-  file.append(reinterpret_cast<const char*>(&sum), sizeof(sum));
-  write_file_atomic(path, file);
+  file.write(&version, sizeof(version));
+  const std::uint64_t size = counted.size();
+  file.write(&size, sizeof(size));
+  Writer w(file);
+  payload(w);
+  if (w.size() != size) throw std::logic_error("save_checkpoint: the payload changed between its count and its write");
+  const std::uint64_t sum = w.checksum();
+  file.write(&sum, sizeof(sum));
+  file.commit();
 }
 
 CheckpointData load_checkpoint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
   if (!in) throw Error(fmt::format("{}: cannot open checkpoint", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string file = ss.str();
+  // Read in one piece into a string of the file's size (a stream buffer copied it twice).
+  const std::streamoff length = in.tellg();
+  if (length < 0) throw Error(fmt::format("{}: cannot read checkpoint", path));
+  std::string file(static_cast<std::size_t>(length), '\0');
+  in.seekg(0);
+  if (!in.read(file.data(), length)) throw Error(fmt::format("{}: cannot read checkpoint", path));
   const std::size_t header = sizeof(kMagic) + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (file.size() < header + sizeof(std::uint64_t) || std::memcmp(file.data(), kMagic, sizeof(kMagic)) != 0) {
     throw Error(fmt::format("{}: not a Helica checkpoint (bad magic or too short)", path));

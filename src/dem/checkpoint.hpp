@@ -24,6 +24,10 @@ inline constexpr std::uint32_t kCheckpointVersion = 4;
 inline constexpr std::uint32_t kOldestCheckpointVersion = 2;  // read, never written
 
 void save_checkpoint(const std::string& path, const CheckpointData& data);
+// The same file from a state that is not copied first (a run's own state, while it runs).
+void save_checkpoint(const std::string& path, const DemState& state, const std::vector<ParticleShape>& shapes,
+                     const std::vector<std::string>& material_names, const std::string& metadata_json,
+                     const std::string& coupling_state);
 CheckpointData load_checkpoint(const std::string& path);
 
 // Serialised bytes of a state (for bit-identity tests and hashing).

@@ -353,20 +353,16 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
                    p.max_speed, setup.bed.settle_speed);
     }
   });
-  CheckpointData cp;
-  cp.state = world.state();
-  cp.shapes = world.model().shapes;
-  cp.material_names = material_names(world.model());
   const nlohmann::json inputs = bed_inputs_json(setup);
-  cp.metadata_json = nlohmann::json{{"kind", "bed"},
-                                    {"config", setup.config_path},
-                                    {"config_hash", setup.config_hash},
-                                    {"settled", rep.settled},
-                                    {"report", bed_report_json(rep)},
-                                    {"bed_inputs", inputs},
-                                    {"bed_inputs_hash", bed_inputs_hash(inputs)}}
-                         .dump();
-  save_checkpoint(setup.bed.file, cp);
+  const std::string metadata = nlohmann::json{{"kind", "bed"},
+                                              {"config", setup.config_path},
+                                              {"config_hash", setup.config_hash},
+                                              {"settled", rep.settled},
+                                              {"report", bed_report_json(rep)},
+                                              {"bed_inputs", inputs},
+                                              {"bed_inputs_hash", bed_inputs_hash(inputs)}}
+                                   .dump();
+  save_checkpoint(setup.bed.file, world.state(), world.model().shapes, material_names(world.model()), metadata, "");
   return rep;
 }
 
@@ -512,7 +508,12 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
       : options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, std::llround(options.stop_after / dt)))
                              : last_step;
 
+  // The step and end reason of the last checkpoint written, while nothing was recorded since:
+  // the run's last step may have written the one its end would write again.
+  std::int64_t checkpointed_step = -1;
+  std::string checkpointed_end;
   auto record = [&] {
+    checkpointed_step = -1;  // the co-simulator's state may take the row in
     const DemStats st = world.stats();
     std::vector<double> row = {world.state().time, st.kinetic_energy, st.translational_ke, st.rms_speed,
                                st.max_speed, static_cast<double>(st.contacts), static_cast<double>(st.wall_contacts),
@@ -537,22 +538,20 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
   };
   auto checkpoint = [&] {
     series.flush();
-    CheckpointData cp;
-    cp.state = world.state();
-    cp.shapes = world.model().shapes;
-    cp.material_names = material_names(world.model());
-    cp.metadata_json = nlohmann::json{{"kind", "run"},
-                                      {"config", setup.config_path},
-                                      {"config_hash", setup.config_hash},
-                                      {"t_end", t_end},
-                                      {"motion_start", motion_start},
-                                      {"origin_step", origin_step},
-                                      {"body_lift_m", body_lift},
-                                      {"bed_surface_z_m", bed_surface_z},
-                                      {"end_reason", end_reason}}
-                           .dump();
-    if (cosim) cp.coupling_state = cosim->save_state();
-    save_checkpoint(ckpt, cp);
+    const std::string metadata = nlohmann::json{{"kind", "run"},
+                                                {"config", setup.config_path},
+                                                {"config_hash", setup.config_hash},
+                                                {"t_end", t_end},
+                                                {"motion_start", motion_start},
+                                                {"origin_step", origin_step},
+                                                {"body_lift_m", body_lift},
+                                                {"bed_surface_z_m", bed_surface_z},
+                                                {"end_reason", end_reason}}
+                                     .dump();
+    save_checkpoint(ckpt, world.state(), world.model().shapes, material_names(world.model()), metadata,
+                    cosim ? cosim->save_state() : std::string());
+    checkpointed_step = world.state().step;
+    checkpointed_end = end_reason;
   };
   if (!restarted) {
     record();
@@ -607,7 +606,7 @@ nlohmann::json run_dem(const DemSetup& setup_in, const RunOptions& options, CoSi
       if (!series_every || steps_since_origin % series_every != 0) record();
       if (!vtk_every || steps_since_origin % vtk_every != 0) snapshot();
     }
-    checkpoint();
+    if (checkpointed_step != world.state().step || checkpointed_end != end_reason) checkpoint();
   } else {
     series.flush();
   }

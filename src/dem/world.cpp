@@ -429,12 +429,13 @@ void DemWorld::update_spheres() {
   }
 }
 
-std::vector<std::uint32_t> DemWorld::reorder_bodies() {
+void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   // Bodies (and their spheres) are sorted by the cell of their centre, so that neighbours in
   // space are neighbours in memory; ids keep their identity for history and outputs.
   auto& st = state_;
   const std::size_t nb = st.body_count();
-  if (nb < 2) return {};
+  sphere_order.clear();
+  if (nb < 2) return;
   Vec3 lo = st.body_x[0], hi = st.body_x[0];
   for (const auto& x : st.body_x) {
     lo = lo.cwiseMin(x);
@@ -443,7 +444,8 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
   const double h = 2.0 * max_radius_ + model_.settings.skin;
   const auto nx = static_cast<std::uint64_t>((hi.x() - lo.x()) / h) + 1;
   const auto ny = static_cast<std::uint64_t>((hi.y() - lo.y()) / h) + 1;
-  std::vector<std::uint64_t> key(nb);
+  std::vector<std::uint64_t>& key = rebuild_scratch_.key;
+  key.resize(nb);
   const long nbl = static_cast<long>(nb);
   const int team = team_size();
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
@@ -452,7 +454,8 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
     key[b] = (static_cast<std::uint64_t>(c.z()) * ny + static_cast<std::uint64_t>(c.y())) * nx +
              static_cast<std::uint64_t>(c.x());
   }
-  std::vector<std::uint32_t> order(nb);
+  std::vector<std::uint32_t>& order = rebuild_scratch_.order;
+  order.resize(nb);
   if (*std::max_element(key.begin(), key.end()) < (std::uint64_t(1) << 32)) {
     // Key and index in one word: a plain sort of those is the stable sort by key (ties in
     // index order), without the comparator's indirect loads.
@@ -465,9 +468,14 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
   }
   bool identity = true;
   for (std::size_t i = 0; i < nb && identity; ++i) identity = order[i] == i;
-  if (identity) return {};
+  if (identity) {
+    if (!keep_rebuild_buffers()) {
+      std::vector<std::uint64_t>().swap(key);
+      std::vector<std::uint32_t>().swap(order);
+    }
+    return;
+  }
   // Sphere order follows the new body order.
-  std::vector<std::uint32_t> sphere_order;
   sphere_order.reserve(st.sphere_count());
   for (std::uint32_t b : order) {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_order.push_back(st.body_first_sphere[b] + k);
@@ -506,7 +514,10 @@ std::vector<std::uint32_t> DemWorld::reorder_bodies() {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) st.sphere_body[s + k] = static_cast<std::uint32_t>(b);
     s += st.body_sphere_count[b];
   }
-  return sphere_order;
+  if (!keep_rebuild_buffers()) {  // not held through the rest of the rebuild (its memory peak)
+    std::vector<std::uint64_t>().swap(key);
+    std::vector<std::uint32_t>().swap(order);
+  }
 }
 
 void DemWorld::rebuild_neighbours() {
@@ -522,9 +533,13 @@ void DemWorld::rebuild_neighbours() {
   //    between the drift, their last reader, and the next force pass), build positions and
   //    the derived per-body scratch.
   const std::size_t nb_before = st.body_count();
+  // With grains frozen the working arrays and these capacities stay (RebuildScratch).
+  const bool keep = keep_rebuild_buffers();
+  RebuildScratch& scratch = rebuild_scratch_;
   // Spheres of grains at rest since the last build (old order): the pairs among those that
   // stay frozen are taken from the old list below instead of searched again.
-  std::vector<std::uint8_t> was_still;
+  std::vector<std::uint8_t>& was_still = scratch.was_still;
+  was_still.clear();
   if (nl.valid && frozen_ > 0 && frozen_since_build_.size() == nb_before &&
       std::find(frozen_since_build_.begin(), frozen_since_build_.end(), 1) != frozen_since_build_.end()) {
     was_still.assign(st.sphere_count(), 0);
@@ -533,10 +548,17 @@ void DemWorld::rebuild_neighbours() {
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) was_still[st.body_first_sphere[b] + k] = 1;
     }
   }
-  std::vector<Vec3>().swap(st.body_force);
-  std::vector<Vec3>().swap(st.body_torque);
-  std::vector<Vec3>().swap(nl.position_at_build);
-  std::vector<double>().swap(body_inv_inertia_);
+  if (keep) {
+    st.body_force.clear();
+    st.body_torque.clear();
+    nl.position_at_build.clear();
+    body_inv_inertia_.clear();
+  } else {
+    std::vector<Vec3>().swap(st.body_force);
+    std::vector<Vec3>().swap(st.body_torque);
+    std::vector<Vec3>().swap(nl.position_at_build);
+    std::vector<double>().swap(body_inv_inertia_);
+  }
 
   {  // the saved histories and the cell lists end with this block, before the arrays above come back
     // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
@@ -594,15 +616,16 @@ void DemWorld::rebuild_neighbours() {
     // histories (saved, and rewritten in full below) are freed first to keep the rebuild's
     // peak down. One thread keeps their storage: faulting it in again cost more than the single
     // search saved (50k bed with the screw: rebuilds 1.28 s kept, 1.49 s freed, per 2000 steps).
-    if (team > 1) decltype(nl.pair_history)().swap(nl.pair_history);
+    if (team > 1 && !keep) decltype(nl.pair_history)().swap(nl.pair_history);
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
-    std::vector<std::uint32_t> new_to_old;
+    std::vector<std::uint32_t>& new_to_old = scratch.new_to_old;
     {
-      new_to_old = reorder_bodies();
+      reorder_bodies(new_to_old);
       if (!new_to_old.empty() && !saved.empty()) {
-        std::vector<std::uint32_t> old_to_new(new_to_old.size());
+        std::vector<std::uint32_t>& old_to_new = scratch.old_to_new;
+        old_to_new.resize(new_to_old.size());
         for (std::size_t n = 0; n < new_to_old.size(); ++n) old_to_new[new_to_old[n]] = static_cast<std::uint32_t>(n);
         for (SavedPair& sp : saved) {
           sp.i = old_to_new[sp.i];
@@ -616,10 +639,15 @@ void DemWorld::rebuild_neighbours() {
         // each bucket, a few pairs, by j: linear where a comparison sort of all of them took
         // most of the history save.
         const std::size_t nsp = new_to_old.size();
-        std::vector<std::uint32_t> head(nsp + 1, 0);
+        std::vector<std::uint32_t>& head = scratch.bucket_head;
+        head.assign(nsp + 1, 0);
         for (const SavedPair& sp : saved) ++head[sp.i + 1];
         for (std::size_t n = 0; n < nsp; ++n) head[n + 1] += head[n];
-        std::vector<std::uint32_t> next(head.begin(), head.end() - 1);
+        std::vector<std::uint32_t>& next = scratch.bucket_next;
+        next.assign(head.begin(), head.end() - 1);
+        const auto release = [keep](std::vector<std::uint32_t>& v) {
+          if (!keep) std::vector<std::uint32_t>().swap(v);
+        };
         for (std::size_t n = 0; n < nsp; ++n) {
           while (next[n] < head[n + 1]) {
             SavedPair& sp = saved[next[n]];
@@ -630,7 +658,7 @@ void DemWorld::rebuild_neighbours() {
             }
           }
         }
-        std::vector<std::uint32_t>().swap(next);
+        release(next);
         for (std::size_t n = 0; n < nsp; ++n) {
           for (std::uint32_t a = head[n] + 1; a < head[n + 1]; ++a) {
             const SavedPair key = saved[a];
@@ -639,6 +667,8 @@ void DemWorld::rebuild_neighbours() {
             saved[b] = key;
           }
         }
+        release(head);
+        release(old_to_new);
       }
     }
     update_spheres();
@@ -649,22 +679,26 @@ void DemWorld::rebuild_neighbours() {
     //     spheres are where the old list was built from, so a pair of two of them is in the new
     //     list exactly when it was in the old one. Those pairs are carried (new indices, sorted
     //     by i then j), for the spheres whose whole stencil holds still spheres only (step 4).
-    std::vector<std::uint8_t> still;
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> carried;
+    std::vector<std::uint8_t>& still = scratch.still;
+    still.clear();
+    scratch.carried.resize(static_cast<std::size_t>(std::max(team, 1)));
+    for (auto& part : scratch.carried) part.clear();
+    std::vector<std::pair<std::uint32_t, std::uint32_t>>& carried = scratch.carried[0];
     if (!was_still.empty()) {
       std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
       for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
       std::vector<std::uint8_t> active_now;
       classify_bodies(st.sphere_x, kin, active_now);
       still.assign(ns, 0);
-      std::vector<std::uint32_t> old_to_new(ns);
+      std::vector<std::uint32_t>& old_to_new = scratch.old_to_new;
+      old_to_new.resize(ns);
       for (std::size_t n = 0; n < ns; ++n) {
         const std::uint32_t old = new_to_old.empty() ? static_cast<std::uint32_t>(n) : new_to_old[n];
         old_to_new[old] = static_cast<std::uint32_t>(n);
         still[n] = was_still[old] && !active_now[st.sphere_body[n]] ? 1 : 0;
       }
       // Old rows in thread ranges, joined in order (the serial walk's order).
-      std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> parts(static_cast<std::size_t>(std::max(team, 1)));
+      auto& parts = scratch.carried;
       const long old_rows = static_cast<long>(nl.pair_start.size()) - 1;
       const long carried_ranges = for_thread_ranges(team, old_rows, [&](long t, long first, long last) {
         auto& out = t == 0 ? carried : parts[static_cast<std::size_t>(t)];
@@ -680,7 +714,7 @@ void DemWorld::rebuild_neighbours() {
       });
       for (long t = 1; t < carried_ranges; ++t) {
         carried.insert(carried.end(), parts[t].begin(), parts[t].end());
-        decltype(parts)::value_type().swap(parts[t]);
+        parts[t].clear();
       }
       // The stable sort by cell keeps the order of grains that did not move unless the grid
       // itself moved (a grain left the bed's bounding box): then the pairs are ordered again.
@@ -717,9 +751,12 @@ void DemWorld::rebuild_neighbours() {
       nc = dims(h);
     }
     const long ncell = nc.x() * nc.y() * nc.z();
-    std::vector<std::uint32_t> cell_of(ns);
-    // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory).
-    std::vector<std::uint32_t> cell_start(static_cast<std::size_t>(ncell) + 1, 0);
+    std::vector<std::uint32_t>& cell_of = scratch.cell_of;
+    cell_of.resize(ns);
+    // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory),
+    // unless grains are frozen (RebuildScratch).
+    std::vector<std::uint32_t>& cell_start = scratch.cell_start;
+    cell_start.assign(static_cast<std::size_t>(ncell) + 1, 0);
     {
       const long nsl_cells = static_cast<long>(ns);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
@@ -733,10 +770,13 @@ void DemWorld::rebuild_neighbours() {
     }
     for (std::size_t s = 0; s < ns; ++s) ++cell_start[cell_of[s] + 1];
     for (long c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
-    std::vector<std::uint32_t> cell_spheres(ns);
+    std::vector<std::uint32_t>& cell_spheres = scratch.cell_spheres;
+    cell_spheres.resize(ns);
     {
-      std::vector<std::uint32_t> fill(cell_start.begin(), cell_start.end() - 1);
+      std::vector<std::uint32_t>& fill = scratch.cell_fill;
+      fill.assign(cell_start.begin(), cell_start.end() - 1);
       for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
+      if (!keep) std::vector<std::uint32_t>().swap(fill);
     }
 
     // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
@@ -777,7 +817,8 @@ void DemWorld::rebuild_neighbours() {
     // second searched everything twice.)
     // A still sphere whose 27 cells hold still spheres only takes its carried row: every
     // partner it could have is still, so the search would find that row again.
-    std::vector<std::uint8_t> cell_moving;
+    std::vector<std::uint8_t>& cell_moving = scratch.cell_moving;
+    cell_moving.clear();
     if (!still.empty()) {
       cell_moving.assign(static_cast<std::size_t>(ncell), 0);
       for (std::size_t s = 0; s < ns; ++s) {
@@ -799,8 +840,10 @@ void DemWorld::rebuild_neighbours() {
     };
     // Per sphere: takes its carried row; and the running cost of the rows (a searched row costs
     // ~10 carried ones), so that the threads' ranges are of equal work, not of equal length.
-    std::vector<std::uint8_t> carry_row;
-    std::vector<double> row_work;
+    std::vector<std::uint8_t>& carry_row = scratch.carry_row;
+    std::vector<double>& row_work = scratch.row_work;
+    carry_row.clear();
+    row_work.clear();
     if (!still.empty()) {
       carry_row.assign(ns, 0);
       row_work.assign(ns + 1, 0.0);
@@ -811,7 +854,9 @@ void DemWorld::rebuild_neighbours() {
     }
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
-    std::vector<std::vector<std::uint32_t>> lists(static_cast<std::size_t>(std::max(team, 1)));
+    std::vector<std::vector<std::uint32_t>>& lists = scratch.lists;
+    lists.resize(static_cast<std::size_t>(std::max(team, 1)));
+    for (auto& list : lists) list.clear();
     std::vector<std::int64_t> carried_here(lists.size(), 0);
     lists[0].swap(nl.pair_j);
     lists[0].clear();
@@ -850,7 +895,11 @@ void DemWorld::rebuild_neighbours() {
     for (long t = 1; t < ranges; ++t) {
       std::vector<std::uint32_t>& part = lists[static_cast<std::size_t>(t)];
       nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
-      std::vector<std::uint32_t>().swap(part);
+      if (keep) {
+        part.clear();
+      } else {
+        std::vector<std::uint32_t>().swap(part);
+      }
     }
     if (npairs > nl.pair_history.capacity()) {
       // Fresh storage (always, with several threads): faulted in as huge pages where it can
@@ -917,6 +966,7 @@ void DemWorld::rebuild_neighbours() {
 
     // 6. Mesh-body candidates from the positions now.
     build_mesh_entries(saved_mesh, st.sphere_x);
+    if (!keep) rebuild_scratch_ = RebuildScratch{};  // as the block's own arrays were
   }
 
   nl.position_at_build = st.sphere_x;
@@ -927,6 +977,7 @@ void DemWorld::rebuild_neighbours() {
   freeze_inactive();  // before the scratch: the force chunks weigh frozen grains by it
   frozen_since_build_.resize(body_active_.size());
   for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] = body_active_[b] ? 0 : 1;
+  if (!keep_rebuild_buffers()) rebuild_scratch_ = RebuildScratch{};
   prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }

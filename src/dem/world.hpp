@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dem/clump_rotation.hpp"
@@ -130,9 +131,9 @@ class DemWorld {
   // Scratch derived from the neighbour list; bodies_changed = false (a mesh-only rebuild: same
   // bodies, same order) keeps what depends on the bodies alone.
   void prepare_scratch(bool bodies_changed = true);
-  // Sorts bodies (and their spheres) by cell; returns the spheres' new-to-old index map, or
-  // an empty one when the order did not change.
-  std::vector<std::uint32_t> reorder_bodies();
+  // Sorts bodies (and their spheres) by cell; new_to_old becomes the spheres' new-to-old index
+  // map, or empty when the order did not change.
+  void reorder_bodies(std::vector<std::uint32_t>& new_to_old);
   void update_spheres();
   // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
   // second half kick of the step, fused into the same pass over the bodies.
@@ -234,6 +235,23 @@ class DemWorld {
   // them (rebuild_neighbours); all 0 after set_state, when nothing is known.
   std::vector<std::uint8_t> frozen_since_build_;
   std::int64_t carried_rows_ = 0;  // pair rows taken from the old list, for the timing report
+  // rebuild_neighbours' working arrays. While grains are frozen (an active region) they are
+  // kept from one rebuild to the next, and so are the capacities of the loads and build
+  // positions that a rebuild otherwise frees: such a rebuild walks the whole resting bed, and
+  // fresh pages, faulted in again at every rebuild, cost more than the walk (on the 1.35 m
+  // bed of bench/long_bed/, 2.5 of the 3.9 s of rebuilds). Without frozen grains they are
+  // released after each rebuild, which keeps the rebuild's memory peak where it was.
+  struct RebuildScratch {
+    std::vector<std::uint8_t> was_still, still, carry_row, cell_moving;
+    std::vector<std::uint32_t> new_to_old, old_to_new, bucket_head, bucket_next, order;
+    std::vector<std::uint32_t> cell_of, cell_start, cell_spheres, cell_fill;
+    std::vector<std::uint64_t> key;
+    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> carried;  // per thread range
+    std::vector<std::vector<std::uint32_t>> lists;                              // per thread range, the first unused
+    std::vector<double> row_work;
+  };
+  RebuildScratch rebuild_scratch_;
+  bool keep_rebuild_buffers() const { return frozen_ > 0; }
   double max_radius_ = 0;
 
   // Scratch, reused every step (no allocation inside step() except at rebuilds).

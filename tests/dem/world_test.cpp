@@ -162,6 +162,33 @@ TEST(Checkpoint, RoundTripContinuesBitIdentically) {
   EXPECT_GT(a.state().neighbours.builds, 1);
 }
 
+// A run's checkpoint is streamed to the file from its own state (no copy of the state, no
+// copy of the file in memory): the same bytes as the in-memory serialisation, verbatim.
+TEST(Checkpoint, StreamedFileHoldsTheInMemorySerialisation) {
+  DemWorld a = poured_world(2);
+  a.run(300);
+  const std::string copied = scratch("copied.ckpt"), streamed = scratch("streamed.ckpt");
+  save_checkpoint(copied, CheckpointData{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{\"k\":1}", "xyz"});
+  save_checkpoint(streamed, a.state(), a.model().shapes, {"glass_beads", "abs"}, "{\"k\":1}", "xyz");
+  auto bytes_of = [](const std::string& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string file = bytes_of(streamed);
+  EXPECT_TRUE(file == bytes_of(copied));
+  const std::string state = serialize_state(a.state());
+  ASSERT_GT(state.size(), 100000u);
+  // magic, version, size, payload (shapes, names, metadata, state, coupling), checksum
+  const std::size_t at = file.find(state);
+  ASSERT_NE(at, std::string::npos);
+  EXPECT_EQ(file.size(), at + state.size() + 8 + 3 + 8);  // the coupling string (size, "xyz"), the sum
+  EXPECT_EQ(file.compare(at + state.size() + 8, 3, "xyz"), 0);
+  const CheckpointData loaded = load_checkpoint(streamed);
+  EXPECT_TRUE(serialize_state(loaded.state) == state);
+  EXPECT_EQ(loaded.metadata_json, "{\"k\":1}");
+  EXPECT_EQ(loaded.coupling_state, "xyz");
+}
+
 std::string error_of(const std::function<void()>& f) {
   try {
     f();
