@@ -816,28 +816,32 @@ void DemWorld::rebuild_neighbours() {
     // and the other threads' lists are copied in after thread 0's. (Counting first and filling
     // second searched everything twice.)
     // A still sphere whose 27 cells hold still spheres only takes its carried row: every
-    // partner it could have is still, so the search would find that row again.
+    // partner it could have is still, so the search would find that row again. The cells with
+    // a moving sphere are marked, then their 27-cell neighbourhoods (near_moving): one look-up
+    // per sphere instead of 27.
     std::vector<std::uint8_t>& cell_moving = scratch.cell_moving;
+    std::vector<std::uint8_t>& near_moving = scratch.near_moving;
     cell_moving.clear();
+    near_moving.clear();
     if (!still.empty()) {
       cell_moving.assign(static_cast<std::size_t>(ncell), 0);
+      near_moving.assign(static_cast<std::size_t>(ncell), 0);
       for (std::size_t s = 0; s < ns; ++s) {
         if (!still[s]) cell_moving[cell_of[s]] = 1;
       }
-    }
-    auto stencil_still = [&](std::uint32_t i) {
-      if (!still[i]) return false;
-      const std::uint32_t ci = cell_of[i];
-      const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
-      for (long z = std::max(0L, cz - 1); z <= std::min(nc.z() - 1, cz + 1); ++z) {
-        for (long y = std::max(0L, cy - 1); y <= std::min(nc.y() - 1, cy + 1); ++y) {
-          for (long x = std::max(0L, cx - 1); x <= std::min(nc.x() - 1, cx + 1); ++x) {
-            if (cell_moving[static_cast<std::size_t>((z * nc.y() + y) * nc.x() + x)]) return false;
+      for (long c = 0; c < ncell; ++c) {
+        if (!cell_moving[static_cast<std::size_t>(c)]) continue;
+        const long cx = c % nc.x(), cy = (c / nc.x()) % nc.y(), cz = c / (nc.x() * nc.y());
+        for (long z = std::max(0L, cz - 1); z <= std::min(nc.z() - 1, cz + 1); ++z) {
+          for (long y = std::max(0L, cy - 1); y <= std::min(nc.y() - 1, cy + 1); ++y) {
+            for (long x = std::max(0L, cx - 1); x <= std::min(nc.x() - 1, cx + 1); ++x) {
+              near_moving[static_cast<std::size_t>((z * nc.y() + y) * nc.x() + x)] = 1;
+            }
           }
         }
       }
-      return true;
-    };
+    }
+    auto stencil_still = [&](std::uint32_t i) { return still[i] && !near_moving[cell_of[i]]; };
     // Per sphere: takes its carried row; and the running cost of the rows (a searched row costs
     // ~10 carried ones), so that the threads' ranges are of equal work, not of equal length.
     std::vector<std::uint8_t>& carry_row = scratch.carry_row;

@@ -242,7 +242,7 @@ class DemWorld {
   // bed of bench/long_bed/, 2.5 of the 3.9 s of rebuilds). Without frozen grains they are
   // released after each rebuild, which keeps the rebuild's memory peak where it was.
   struct RebuildScratch {
-    std::vector<std::uint8_t> was_still, still, carry_row, cell_moving;
+    std::vector<std::uint8_t> was_still, still, carry_row, cell_moving, near_moving;
     std::vector<std::uint32_t> new_to_old, old_to_new, bucket_head, bucket_next, order;
     std::vector<std::uint32_t> cell_of, cell_start, cell_spheres, cell_fill;
     std::vector<std::uint64_t> key;
