@@ -168,6 +168,7 @@ std::string study_table(const Study& study, const nlohmann::json& result) {
     }
     cells.push_back(ok ? (run.contains("end_reason") ? "1" : "0") : "");
     cells.push_back(number_cell(number_at(v, "motor_saturated_fraction")));
+    cells.push_back(number_cell(number_at(run, "driven_s")));
     text += fmt::format("{}\n", fmt::join(cells, ","));
   }
   return text;
@@ -682,6 +683,8 @@ std::vector<std::string> study_columns(std::size_t motors) {
   c.push_back("ended_at_bed_end");
   // Largest motor's fraction of the averaged span at max_motor_torque (0: the speed was held).
   c.push_back("motor_saturated_fraction");
+  // Simulated time since the last motor started (simulated_s less the settling start_time).
+  c.push_back("driven_s");
   return c;
 }
 
@@ -1165,7 +1168,12 @@ nlohmann::json run_study(const Study& study, const StudyOptions& options) {
           bodies[first_motor]["motion_start_s"].is_number()) {
         motion_start = bodies[first_motor]["motion_start_s"].get<double>();
       }
-      entry["simulated_s"] = summary["time"]["end_s"].get<double>() - motion_start;
+      const double simulated = summary["time"]["end_s"].get<double>() - motion_start;
+      entry["simulated_s"] = simulated;
+      // Driven: since the last motor started (a settling time before it, start_time, excluded).
+      double motors_from = 0;
+      for (const MotorSpec& m : in.vehicle.motors) motors_from = std::max(motors_from, m.start_time);
+      entry["driven_s"] = std::max(0.0, simulated - motors_from);
       entry["frozen_grains"] = summary["results"].value("frozen_grains", 0LL);
       if (summary.contains("bed")) entry["bed"] = summary["bed"];
       const nlohmann::json vehicle = summary.value("vehicle", nlohmann::json::object());

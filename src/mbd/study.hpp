@@ -151,7 +151,8 @@ StudyRunInputs study_run_inputs(const StudyDesign& design, const StudyGravity& g
 // Columns of study.csv when the designs have at most `motors` motors: design, gravity,
 // gravity_m_s2, earth_rpm, rpm, status, velocity_m_s, no_slip_velocity_m_s, slip,
 // lateral_velocity_m_s, sinkage_m, power_W, motor<i>_power_W, motor<i>_torque_N_m, steady,
-// simulated_s, wall_s, replicate, bed_seed.
+// simulated_s, wall_s, replicate, bed_seed, the RFT columns, ended_at_bed_end,
+// motor_saturated_fraction, driven_s.
 std::vector<std::string> study_columns(std::size_t motors);
 const std::vector<std::string>& scaling_comparison_columns();
 

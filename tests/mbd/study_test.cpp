@@ -343,7 +343,10 @@ scale_speed_with_gravity = true
     EXPECT_EQ(cells[0], "craft");
     EXPECT_EQ(cells[1], i < 2 ? "earth" : "moon");
     EXPECT_EQ(cells[5], "ok");
-    EXPECT_EQ(cells.back(), "0");  // ended_at_bed_end: no margin set, every run drove its whole time
+    const auto bed_end = std::find(table.header.begin(), table.header.end(), "ended_at_bed_end");
+    ASSERT_NE(bed_end, table.header.end());
+    // No margin set: every run drove its whole time.
+    EXPECT_EQ(cells[static_cast<std::size_t>(bed_end - table.header.begin())], "0");
     EXPECT_NEAR(std::stod(cells[4]), expected_rpm[i], 1e-9);
     // Every number is there and finite (a wheel has a no-slip speed and a slip), except RFT's
     // columns, empty for a wheel (RFT beside a run is for screw crafts).
@@ -420,6 +423,40 @@ scale_speed_with_gravity = true
     EXPECT_EQ(r["simulated_s"], runs[i]["simulated_s"]);
     EXPECT_EQ(r["vehicle"]["velocity_m_s"], runs[i]["vehicle"]["velocity_m_s"]);
     EXPECT_EQ(r["vehicle"]["total_power_W"], runs[i]["vehicle"]["total_power_W"]);
+  }
+}
+
+// A craft set down first and driven after start_time: simulated_s counts from the set-down,
+// driven_s from the motors' start, which the lunar run's time factor stretches like the rest.
+TEST(StudyRun, DrivenTimeLeavesOutTheSettlingBeforeTheMotorsStart) {
+  const std::string dir = scratch_dir("driven");
+  std::string text = craft_config("[study]\nrpm = [30]\ngravity = [\"earth\", \"moon\"]\nscale_speed_with_gravity = true\n"
+                                   "scale_time_with_gravity = true\n");
+  const std::string ramp = "ramp_time = 0.002\n";
+  ASSERT_NE(text.find(ramp), std::string::npos);
+  text.replace(text.find(ramp), ramp.size(), ramp + "start_time = 0.01\n");
+  const Study s = load_study(write_file(dir, "craft.toml", text));
+  StudyOptions o;
+  o.run.quiet = true;
+  o.run_figures = false;
+  const nlohmann::json result = run_study(s, o);
+  ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+  const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
+  ASSERT_EQ(table.rows.size(), 2u);
+  const auto column = [&](const std::string& name) {
+    const auto it = std::find(table.header.begin(), table.header.end(), name);
+    EXPECT_NE(it, table.header.end()) << name;
+    return static_cast<std::size_t>(it - table.header.begin());
+  };
+  const std::size_t simulated_col = column("simulated_s"), driven_col = column("driven_s");
+  for (std::size_t i = 0; i < 2; ++i) {
+    const auto& run = result["runs"][i];
+    const double time_factor = i == 0 ? 1.0 : std::sqrt(kStudyEarthGravity / kMoon);
+    const double simulated = run["simulated_s"].get<double>(), driven = run["driven_s"].get<double>();
+    EXPECT_NEAR(simulated, 0.03 * time_factor, 1e-4) << "the run's whole duration, set-down included";
+    EXPECT_NEAR(driven, simulated - 0.01 * time_factor, 1e-12);
+    EXPECT_NEAR(std::stod(table.rows[i].cells[driven_col]), driven, 1e-9);
+    EXPECT_NEAR(std::stod(table.rows[i].cells[simulated_col]), simulated, 1e-9);
   }
 }
 
