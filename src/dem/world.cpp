@@ -701,7 +701,8 @@ void DemWorld::rebuild_neighbours() {
       auto& parts = scratch.carried;
       const long old_rows = static_cast<long>(nl.pair_start.size()) - 1;
       const long carried_ranges = for_thread_ranges(team, old_rows, [&](long t, long first, long last) {
-        auto& out = t == 0 ? carried : parts[static_cast<std::size_t>(t)];
+        // Moved out and back, as the search's lists below (their headers share a cache line).
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> out = std::move(parts[static_cast<std::size_t>(t)]);
         out.reserve(nl.pair_start[last] - nl.pair_start[first]);
         for (long i = first; i < last; ++i) {
           const std::uint32_t in = old_to_new[i];
@@ -711,6 +712,7 @@ void DemWorld::rebuild_neighbours() {
             if (still[jn]) out.emplace_back(in, jn);
           }
         }
+        parts[static_cast<std::size_t>(t)] = std::move(out);
       });
       for (long t = 1; t < carried_ranges; ++t) {
         carried.insert(carried.end(), parts[t].begin(), parts[t].end());
@@ -865,7 +867,10 @@ void DemWorld::rebuild_neighbours() {
     lists[0].swap(nl.pair_j);
     lists[0].clear();
     const long ranges = for_thread_ranges(team, nsl, [&](long t, long first, long last) {
-      std::vector<std::uint32_t>& out = lists[static_cast<std::size_t>(t)];
+      // The thread's list is moved out and back: a vector in the shared array has its header
+      // (the end pointer every push writes) on one cache line with the other threads'.
+      std::vector<std::uint32_t> out = std::move(lists[static_cast<std::size_t>(t)]);
+      std::int64_t carried_rows = 0;
       auto push = [&](std::uint32_t j) {
         // Grown by an eighth, not doubled: thread 0's list becomes the pair list.
         if (out.size() == out.capacity()) out.reserve(out.size() + out.size() / 8 + 1024);
@@ -878,7 +883,7 @@ void DemWorld::rebuild_neighbours() {
         if (!carry_row.empty() && carry_row[ii]) {
           while (row != carried.end() && row->first < ii) ++row;
           for (; row != carried.end() && row->first == ii; ++row) push(row->second);
-          ++carried_here[static_cast<std::size_t>(t)];
+          ++carried_rows;
         } else {
           for_candidates(ii, push);
           // Sorted j gives a memory-friendly access order and makes the list canonical.
@@ -886,6 +891,8 @@ void DemWorld::rebuild_neighbours() {
         }
         nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
       }
+      lists[static_cast<std::size_t>(t)] = std::move(out);
+      carried_here[static_cast<std::size_t>(t)] = carried_rows;
     }, row_work.empty() ? nullptr : &row_work);
     for (const std::int64_t c : carried_here) carried_rows_ += c;
     for (std::size_t i = 0; i < ns; ++i) nl.pair_start[i + 1] += nl.pair_start[i];
