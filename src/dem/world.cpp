@@ -1503,8 +1503,20 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     std::fill(force + b_begin, force + b_end, Vec3::Zero());
     std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
   }
-  std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
-  std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
+  if (frozen_ > 0) {
+    // Only loaded bodies take loads from this chunk (loaded_bodies_): their spill entries are
+    // the only ones a step writes, so the only ones to clear (a long bed's spill spans
+    // thousands of frozen bodies). An entry left from before the loaded set last changed is
+    // never read (finish_chunk adds the loaded bodies' entries only).
+    const std::uint32_t last = b_end + static_cast<std::uint32_t>(spill_force_[chunk].size());
+    for (std::size_t k = chunk_loaded_[chunk + 1]; k < loaded_bodies_.size() && loaded_bodies_[k] < last; ++k) {
+      spill_f[loaded_bodies_[k] - b_end].setZero();
+      spill_t[loaded_bodies_[k] - b_end].setZero();
+    }
+  } else {
+    std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
+    std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
+  }
   const bool any_frozen = frozen_ > 0;
   const std::uint8_t* const active = sphere_active_.data();
   const Vec3* const sx = st.sphere_x.data();
@@ -1798,17 +1810,26 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   const double drag = drag_rate_;
   const double half = 0.5 * model_.settings.time_step;
   const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
+  // With frozen grains only the loaded bodies (the others' loads are zero and stay so).
+  const bool listed = frozen_ > 0;
   for (std::size_t u = 0; u < chunk; ++u) {
     // Earlier chunks' loads on this chunk's bodies, in chunk order.
     const std::uint32_t first = chunk_body_[u + 1];
     const std::uint32_t last = first + static_cast<std::uint32_t>(spill_force_[u].size());
+    if (listed) {  // the loaded ones only: no other entry was written (force_chunk)
+      for (std::uint32_t k = chunk_loaded_[chunk]; k < chunk_loaded_[chunk + 1]; ++k) {
+        const std::uint32_t b = loaded_bodies_[k];
+        if (b >= last) break;
+        st.body_force[b] += spill_force_[u][b - first];
+        st.body_torque[b] += spill_torque_[u][b - first];
+      }
+      continue;
+    }
     for (std::uint32_t b = std::max(first, b_begin); b < std::min(last, b_end); ++b) {
       st.body_force[b] += spill_force_[u][b - first];
       st.body_torque[b] += spill_torque_[u][b - first];
     }
   }
-  // With frozen grains only the loaded bodies (the others' loads are zero and stay so).
-  const bool listed = frozen_ > 0;
   const std::uint32_t k_begin = listed ? chunk_loaded_[chunk] : b_begin;
   const std::uint32_t k_end = listed ? chunk_loaded_[chunk + 1] : b_end;
   if (!listed && !(drag > 0)) {
