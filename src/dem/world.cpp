@@ -104,6 +104,17 @@ long for_thread_ranges(int team, long n, Body&& body, const std::vector<double>*
   return ranges;
 }
 
+// Empties a rebuild's working array: its storage stays for the next rebuild when `keep`
+// (DemWorld::RebuildScratch, grains frozen), else it is freed (the rebuild's memory peak).
+template <class V>
+void empty_array(V& v, bool keep) {
+  if (keep) {
+    v.clear();
+  } else {
+    V().swap(v);
+  }
+}
+
 // v[n] becomes the old v[new_to_old[n]], in place by following the permutation's cycles: no
 // second copy of the array (the rebuild's peak memory) and no fresh pages to fault in.
 template <class T>
@@ -468,11 +479,10 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   }
   bool identity = true;
   for (std::size_t i = 0; i < nb && identity; ++i) identity = order[i] == i;
+  const bool keep = keep_rebuild_buffers();
   if (identity) {
-    if (!keep_rebuild_buffers()) {
-      std::vector<std::uint64_t>().swap(key);
-      std::vector<std::uint32_t>().swap(order);
-    }
+    empty_array(key, keep);
+    empty_array(order, keep);
     return;
   }
   // Sphere order follows the new body order.
@@ -514,10 +524,8 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) st.sphere_body[s + k] = static_cast<std::uint32_t>(b);
     s += st.body_sphere_count[b];
   }
-  if (!keep_rebuild_buffers()) {  // not held through the rest of the rebuild (its memory peak)
-    std::vector<std::uint64_t>().swap(key);
-    std::vector<std::uint32_t>().swap(order);
-  }
+  empty_array(key, keep);  // not held through the rest of the rebuild
+  empty_array(order, keep);
 }
 
 void DemWorld::rebuild_neighbours() {
@@ -548,17 +556,10 @@ void DemWorld::rebuild_neighbours() {
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) was_still[st.body_first_sphere[b] + k] = 1;
     }
   }
-  if (keep) {
-    st.body_force.clear();
-    st.body_torque.clear();
-    nl.position_at_build.clear();
-    body_inv_inertia_.clear();
-  } else {
-    std::vector<Vec3>().swap(st.body_force);
-    std::vector<Vec3>().swap(st.body_torque);
-    std::vector<Vec3>().swap(nl.position_at_build);
-    std::vector<double>().swap(body_inv_inertia_);
-  }
+  empty_array(st.body_force, keep);
+  empty_array(st.body_torque, keep);
+  empty_array(nl.position_at_build, keep);
+  empty_array(body_inv_inertia_, keep);
 
   {  // the saved histories and the cell lists end with this block, before the arrays above come back
     // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
@@ -645,9 +646,6 @@ void DemWorld::rebuild_neighbours() {
         for (std::size_t n = 0; n < nsp; ++n) head[n + 1] += head[n];
         std::vector<std::uint32_t>& next = scratch.bucket_next;
         next.assign(head.begin(), head.end() - 1);
-        const auto release = [keep](std::vector<std::uint32_t>& v) {
-          if (!keep) std::vector<std::uint32_t>().swap(v);
-        };
         for (std::size_t n = 0; n < nsp; ++n) {
           while (next[n] < head[n + 1]) {
             SavedPair& sp = saved[next[n]];
@@ -658,7 +656,7 @@ void DemWorld::rebuild_neighbours() {
             }
           }
         }
-        release(next);
+        empty_array(next, keep);
         for (std::size_t n = 0; n < nsp; ++n) {
           for (std::uint32_t a = head[n] + 1; a < head[n + 1]; ++a) {
             const SavedPair key = saved[a];
@@ -667,8 +665,8 @@ void DemWorld::rebuild_neighbours() {
             saved[b] = key;
           }
         }
-        release(head);
-        release(old_to_new);
+        empty_array(head, keep);
+        empty_array(old_to_new, keep);
       }
     }
     update_spheres();
@@ -778,7 +776,7 @@ void DemWorld::rebuild_neighbours() {
       std::vector<std::uint32_t>& fill = scratch.cell_fill;
       fill.assign(cell_start.begin(), cell_start.end() - 1);
       for (std::size_t s = 0; s < ns; ++s) cell_spheres[fill[cell_of[s]]++] = static_cast<std::uint32_t>(s);
-      if (!keep) std::vector<std::uint32_t>().swap(fill);
+      empty_array(fill, keep);
     }
 
     // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
@@ -906,11 +904,7 @@ void DemWorld::rebuild_neighbours() {
     for (long t = 1; t < ranges; ++t) {
       std::vector<std::uint32_t>& part = lists[static_cast<std::size_t>(t)];
       nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
-      if (keep) {
-        part.clear();
-      } else {
-        std::vector<std::uint32_t>().swap(part);
-      }
+      empty_array(part, keep);
     }
     if (npairs > nl.pair_history.capacity()) {
       // Fresh storage (always, with several threads): faulted in as huge pages where it can
