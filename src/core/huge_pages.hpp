@@ -20,15 +20,16 @@ void unmap(void* p, std::size_t bytes);       // of a map_aligned block of `byte
 // so nothing past `bytes` becomes resident. A no-op where the system has no such advice.
 void advise_huge_pages(void* p, std::size_t bytes);
 
-// An allocator whose blocks of at least 4 MB start on a 2 MB boundary (smaller ones come from
-// std::allocator). On this project's 2-core VM a 4 KB page fault costs ~11 us and a 2 MB one
-// ~0.25 us per 4 KB, and an array that a rebuild frees and allocates again is faulted in anew
-// each time: advise_huge_pages on the part about to be written makes that ~40x cheaper, while
-// the untouched tail of a block stays out of memory as with any mapping.
+// An allocator whose blocks of at least 2 MB start on a 2 MB boundary (smaller ones, which
+// could hold no whole huge page, come from std::allocator). On this project's 2-core VM a
+// 4 KB page fault costs ~9-11 us and a 2 MB one ~0.25 us per 4 KB, and an array that a rebuild
+// frees and allocates again is faulted in anew each time: advise_huge_pages on the part about
+// to be written makes that ~35-40x cheaper, while the untouched tail of a block stays out of
+// memory as with any mapping.
 template <class T>
 struct HugePageAllocator {
   using value_type = T;
-  static constexpr std::size_t kMinBytes = 2 * kHugePageBytes;
+  static constexpr std::size_t kMinBytes = kHugePageBytes;
 
   HugePageAllocator() = default;
   template <class U>

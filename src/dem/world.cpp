@@ -784,6 +784,36 @@ void DemWorld::rebuild_neighbours() {
     //    leaves one-sphere grains), every sphere of a lower cell has a lower index, so only the
     //    cell itself and the 13 cells after it can hold partners j > i: half the stencil.
     const bool cells_ordered = std::is_sorted(cell_spheres.begin(), cell_spheres.end());
+    // Cells in order hold consecutive spheres (cell_spheres[k] = k), so the half stencil is five
+    // runs of consecutive sphere indices: i's own row from i + 1 to the cell after it, the next
+    // row of its layer, and three rows of the next layer, each three cells wide. Walked in that
+    // order the candidates come out ascending, as the sort below would leave them.
+    const Vec3* const sphere_x = st.sphere_x.data();
+    const double* const sphere_radius = st.sphere_radius.data();
+    const std::uint32_t* const sphere_body = st.sphere_body.data();
+    auto for_candidate_runs = [&](std::uint32_t i, auto&& visit) {
+      const std::uint32_t ci = cell_of[i];
+      const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
+      const Vec3 xi = sphere_x[i];
+      const double ri = sphere_radius[i];
+      const std::uint32_t bi = sphere_body[i];
+      auto run = [&](std::uint32_t first, std::uint32_t last) {
+        for (std::uint32_t j = first; j < last; ++j) {
+          if (sphere_body[j] == bi) continue;
+          const double cut = ri + sphere_radius[j] + skin;
+          if ((sphere_x[j] - xi).squaredNorm() < cut * cut) visit(j);
+        }
+      };
+      const long x_lo = std::max(cx - 1, 0L), x_hi = std::min(cx + 1, nc.x() - 1);
+      auto row = [&](long y, long z, long from_x) {
+        if (y < 0 || y >= nc.y() || z >= nc.z()) return;
+        const long base = (z * nc.y() + y) * nc.x();
+        run(cell_start[base + from_x], cell_start[base + x_hi + 1]);
+      };
+      run(i + 1, cell_start[(cz * nc.y() + cy) * nc.x() + x_hi + 1]);
+      row(cy + 1, cz, x_lo);
+      for (long dy = -1; dy <= 1; ++dy) row(cy + dy, cz + 1, x_lo);
+    };
     auto for_candidates = [&](std::uint32_t i, auto&& visit) {
       const std::uint32_t ci = cell_of[i];
       const long cx = ci % nc.x(), cy = (ci / nc.x()) % nc.y(), cz = ci / (nc.x() * nc.y());
@@ -856,6 +886,7 @@ void DemWorld::rebuild_neighbours() {
       for (long i = 0; i < nsl_still; ++i) carry_row[i] = stencil_still(static_cast<std::uint32_t>(i)) ? 1 : 0;
       for (std::size_t i = 0; i < ns; ++i) row_work[i + 1] = row_work[i] + (carry_row[i] ? 1.0 : 10.0);
     }
+    const std::size_t old_pairs = nl.pair_j.size();
     nl.pair_start.assign(ns + 1, 0);
     const long nsl = static_cast<long>(ns);
     std::vector<std::vector<std::uint32_t>>& lists = scratch.lists;
@@ -868,6 +899,12 @@ void DemWorld::rebuild_neighbours() {
       // The thread's list is moved out and back: a vector in the shared array has its header
       // (the end pointer every push writes) on one cache line with the other threads'.
       std::vector<std::uint32_t> out = std::move(lists[static_cast<std::size_t>(t)]);
+      if (t > 0) {
+        // Sized from the old list's pairs per sphere, a sixteenth over: grown an eighth at a
+        // time from nothing, it was copied (and faulted in) ~50 times per rebuild.
+        const std::size_t expected = old_pairs * static_cast<std::size_t>(last - first) / std::max<std::size_t>(ns, 1);
+        out.reserve(expected + expected / 16 + 1024);
+      }
       std::int64_t carried_rows = 0;
       auto push = [&](std::uint32_t j) {
         // Grown by an eighth, not doubled: thread 0's list becomes the pair list.
@@ -883,9 +920,13 @@ void DemWorld::rebuild_neighbours() {
           for (; row != carried.end() && row->first == ii; ++row) push(row->second);
           ++carried_rows;
         } else {
-          for_candidates(ii, push);
-          // Sorted j gives a memory-friendly access order and makes the list canonical.
-          std::sort(out.begin() + static_cast<long>(begin), out.end());
+          if (cells_ordered) {
+            for_candidate_runs(ii, push);
+          } else {
+            for_candidates(ii, push);
+            // Sorted j gives a memory-friendly access order and makes the list canonical.
+            std::sort(out.begin() + static_cast<long>(begin), out.end());
+          }
         }
         nl.pair_start[i + 1] = static_cast<std::uint32_t>(out.size() - begin);
       }
@@ -906,6 +947,13 @@ void DemWorld::rebuild_neighbours() {
       nl.pair_j.insert(nl.pair_j.end(), part.begin(), part.end());
       empty_array(part, keep);
     }
+    // The cells have served: released before the history comes back, the rebuild's peak (at
+    // 200,000 grains, ~13 B per grain less).
+    empty_array(cell_of, keep);
+    empty_array(cell_start, keep);
+    empty_array(cell_spheres, keep);
+    empty_array(cell_moving, keep);
+    empty_array(near_moving, keep);
     if (npairs > nl.pair_history.capacity()) {
       // Fresh storage (always, with several threads): faulted in as huge pages where it can
       // be, up to the pairs' end only (the headroom stays unmapped until used).
@@ -1412,7 +1460,8 @@ void DemWorld::partition_chunks() {
     // Per body on the team, summed in body order after (the same sums as one walk: every
     // term is a small multiple of 1/2, exact in double).
     const Vec3* const x_build = nl.position_at_build.data();
-    std::vector<double> cost(nb + 1, 0.0);
+    std::vector<double>& cost = rebuild_scratch_.chunk_cost;  // kept as the rebuild's arrays are
+    cost.assign(nb + 1, 0.0);
     const long nbl = static_cast<long>(nb);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
     for (long b = 0; b < nbl; ++b) {
@@ -1439,6 +1488,7 @@ void DemWorld::partition_chunks() {
       const auto it = std::lower_bound(cost.begin(), cost.end(), target);
       chunk_body_[c] = std::max(chunk_body_[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
     }
+    empty_array(cost, keep_rebuild_buffers());
   }
   spill_force_.resize(chunks);
   spill_torque_.resize(chunks);

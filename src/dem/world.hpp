@@ -239,8 +239,11 @@ class DemWorld {
   // kept from one rebuild to the next, and so are the capacities of the loads and build
   // positions that a rebuild otherwise frees: such a rebuild walks the whole resting bed, and
   // fresh pages, faulted in again at every rebuild, cost more than the walk (on the 1.35 m
-  // bed of bench/long_bed/, 2.5 of the 3.9 s of rebuilds). Without frozen grains they are
-  // released after each rebuild, which keeps the rebuild's memory peak where it was.
+  // bed of bench/long_bed/, 2.5 of the 3.9 s of rebuilds). They are kept as well while all of
+  // them together stay under kKeptRebuildBytes (a bed of up to ~60,000 one-sphere grains):
+  // too little memory to be worth ~900 fresh pages at every rebuild (a 50,000-grain rebuild
+  // spent 9 of its 45 ms faulting the loads and build positions back in). Otherwise they are
+  // released after each rebuild, which keeps the rebuild's memory peak per grain where it was.
   struct RebuildScratch {
     std::vector<std::uint8_t> was_still, still, carry_row, cell_moving, near_moving;
     std::vector<std::uint32_t> new_to_old, old_to_new, bucket_head, bucket_next, order;
@@ -248,10 +251,14 @@ class DemWorld {
     std::vector<std::uint64_t> key;
     std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> carried;  // per thread range
     std::vector<std::vector<std::uint32_t>> lists;                              // per thread range, the first unused
-    std::vector<double> row_work;
+    std::vector<double> row_work, chunk_cost;
   };
   RebuildScratch rebuild_scratch_;
-  bool keep_rebuild_buffers() const { return frozen_ > 0; }
+  static constexpr std::size_t kKeptRebuildBytes = std::size_t{8} << 20;
+  // The bytes those arrays hold between rebuilds when kept: the loads, build positions and
+  // inverse inertias (56 B per body, 24 per sphere) and ~48 B per sphere of working arrays.
+  bool small_bed() const { return 56 * state_.body_count() + 72 * state_.sphere_count() < kKeptRebuildBytes; }
+  bool keep_rebuild_buffers() const { return frozen_ > 0 || small_bed(); }
   double max_radius_ = 0;
 
   // Scratch, reused every step (no allocation inside step() except at rebuilds).

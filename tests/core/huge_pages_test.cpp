@@ -15,7 +15,7 @@ using HugeVector = std::vector<double, HugePageAllocator<double>>;
 
 TEST(HugePages, LargeBlocksStartOnTwoMegabyteBoundaries) {
   HugeVector v;
-  v.reserve(HugePageAllocator<double>::kMinBytes / sizeof(double) + 3);  // just over the 4 MB floor
+  v.reserve(HugePageAllocator<double>::kMinBytes / sizeof(double) + 3);  // just over the 2 MB floor
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(v.data()) % kHugePageBytes, 0u);
   advise_huge_pages(v.data(), v.capacity() * sizeof(double));
   v.resize(v.capacity());
