@@ -467,7 +467,17 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   }
   std::vector<std::uint32_t>& order = rebuild_scratch_.order;
   order.resize(nb);
-  if (*std::max_element(key.begin(), key.end()) < (std::uint64_t(1) << 32)) {
+  const std::uint64_t max_key = *std::max_element(key.begin(), key.end());
+  if (max_key < 4 * static_cast<std::uint64_t>(nb) + 1024) {
+    // Few cells per body (a bed): a counting sort by cell, stable, so the same order as the
+    // sorts below at a fraction of their cost (50,000 grains: ~0.5 against ~3 ms).
+    std::vector<std::uint32_t>& start = rebuild_scratch_.bucket_head;
+    start.assign(static_cast<std::size_t>(max_key) + 2, 0);
+    for (long b = 0; b < nbl; ++b) ++start[key[b] + 1];
+    for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
+    for (long b = 0; b < nbl; ++b) order[start[key[b]]++] = static_cast<std::uint32_t>(b);
+    empty_array(start, keep_rebuild_buffers());
+  } else if (max_key < (std::uint64_t(1) << 32)) {
     // Key and index in one word: a plain sort of those is the stable sort by key (ties in
     // index order), without the comparator's indirect loads.
     for (long b = 0; b < nbl; ++b) key[b] = (key[b] << 32) | static_cast<std::uint64_t>(b);
