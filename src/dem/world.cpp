@@ -135,6 +135,23 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, st
   }
 }
 
+// v[n] becomes the old v[new_to_old[n]] by a gather into `scratch` (room for v) and a copy back,
+// both split over the team: reads and writes stream. On arrays beyond the caches a cycle walk
+// jumps: a bed's grains keep shifting along the cell order as others change cells, so most
+// cycles step hundreds of places at a time (1,000,000 grains: ~0.3 s of a ~0.9 s rebuild).
+template <class T>
+void permute_gathered(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, std::byte* scratch, int team) {
+  T* const tmp = reinterpret_cast<T*>(scratch);
+  const long n = static_cast<long>(v.size());
+#pragma omp parallel num_threads(team) if (team > 1)
+  {
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) new (tmp + k) T(v[new_to_old[k]]);
+#pragma omp for schedule(static)
+    for (long k = 0; k < n; ++k) v[k] = tmp[k];
+  }
+}
+
 }  // namespace
 
 DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_.settings.drag_rate) {
@@ -500,33 +517,45 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   for (std::uint32_t b : order) {
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_order.push_back(st.body_first_sphere[b] + k);
   }
-  // One array per job, the jobs shared among the threads (each with its own flags): a cycle walk
-  // waits on memory, so two threads permute about twice as fast; the moves are the same
-  // whichever thread makes them.
-  const std::array<std::function<void(std::vector<bool>&)>, 17> jobs = {
-      [&](std::vector<bool>& done) { permute(st.body_x, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_v, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_w, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_q, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_force, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_torque, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_mass, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_inertia, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_sphere_count, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_shape, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_scale, order, done); },
-      [&](std::vector<bool>& done) { permute(st.body_id, order, done); },
-      [&](std::vector<bool>& done) { permute(st.sphere_x, sphere_order, done); },
-      [&](std::vector<bool>& done) { permute(st.sphere_offset, sphere_order, done); },
-      [&](std::vector<bool>& done) { permute(st.sphere_radius, sphere_order, done); },
-      [&](std::vector<bool>& done) { permute(st.sphere_material, sphere_order, done); },
-      [&](std::vector<bool>& done) { permute(st.sphere_id, sphere_order, done); },
+  // Every body and sphere array, with the order it follows.
+  auto for_each_array = [&](auto&& apply) {
+    apply(st.body_x, order), apply(st.body_v, order), apply(st.body_w, order), apply(st.body_q, order);
+    apply(st.body_force, order), apply(st.body_torque, order), apply(st.body_mass, order);
+    apply(st.body_inertia, order), apply(st.body_sphere_count, order), apply(st.body_shape, order);
+    apply(st.body_scale, order), apply(st.body_id, order);
+    apply(st.sphere_x, sphere_order), apply(st.sphere_offset, sphere_order), apply(st.sphere_radius, sphere_order);
+    apply(st.sphere_material, sphere_order), apply(st.sphere_id, sphere_order);
   };
+  // Arrays beyond the caches are gathered through one scratch block in huge pages
+  // (permute_gathered); those of a bed that fits in the caches are permuted in place by cycle
+  // walks, one array per job, the jobs shared among the threads (each with its own flags): a
+  // walk waits on memory, so two threads permute about twice as fast. The moves are the same
+  // either way, whichever thread makes them.
+  const std::size_t scratch_bytes = std::max(nb * sizeof(Quat), st.sphere_count() * sizeof(Vec3));
+  if (scratch_bytes >= kHugePageBytes) {
+    auto& scratch = rebuild_scratch_.permute;
+    if (scratch.capacity() < scratch_bytes) {
+      decltype(rebuild_scratch_.permute)().swap(scratch);
+      scratch.reserve(scratch_bytes);
+      advise_huge_pages(scratch.data(), scratch_bytes);
+    }
+    scratch.resize(scratch_bytes);
+    for_each_array([&](auto& v, const std::vector<std::uint32_t>& to_old) {
+      permute_gathered(v, to_old, scratch.data(), team);
+    });
+    empty_array(scratch, keep);
+  } else {
+    std::vector<std::function<void(std::vector<bool>&)>> jobs;
+    for_each_array([&](auto& v, const std::vector<std::uint32_t>& to_old) {
+      jobs.emplace_back([&v, &to_old](std::vector<bool>& done) { permute(v, to_old, done); });
+    });
+    const long n_jobs = static_cast<long>(jobs.size());
 #pragma omp parallel num_threads(team) if (team > 1)
-  {
-    std::vector<bool> done;
+    {
+      std::vector<bool> done;
 #pragma omp for schedule(dynamic, 1)
-    for (std::size_t k = 0; k < jobs.size(); ++k) jobs[k](done);
+      for (long k = 0; k < n_jobs; ++k) jobs[k](done);
+    }
   }
   std::uint32_t s = 0;
   for (std::size_t b = 0; b < nb; ++b) {
@@ -623,11 +652,12 @@ void DemWorld::rebuild_neighbours() {
       std::sort(saved_walls.begin(), saved_walls.end(), [](const Saved& a, const Saved& b) { return a.key < b.key; });
     }
     const std::vector<SavedMesh> saved_mesh = save_mesh_history();
-    // With several threads the search below holds part of the pair indices twice, so the pair
-    // histories (saved, and rewritten in full below) are freed first to keep the rebuild's
-    // peak down. One thread keeps their storage: faulting it in again cost more than the single
-    // search saved (50k bed with the screw: rebuilds 1.28 s kept, 1.49 s freed, per 2000 steps).
-    if (team > 1 && !keep) decltype(nl.pair_history)().swap(nl.pair_history);
+    // The pair histories (saved, and rewritten in full below) are freed first, to keep the
+    // rebuild's peak down: the reorder's scratch and, with several threads, the search's second
+    // copy of part of the pair indices take their room. They come back in huge pages, ~35x
+    // cheaper to fault in than small ones (in small pages, one thread had kept them: faulting
+    // them in again had cost more than it saved).
+    if (!keep) decltype(nl.pair_history)().swap(nl.pair_history);
 
     // 2. Spatial order; the saved pairs follow it, sorted so that each sphere's come together
     //    in the order of its new (sorted) neighbour list and are found by one merge walk.
@@ -965,7 +995,7 @@ void DemWorld::rebuild_neighbours() {
     empty_array(cell_moving, keep);
     empty_array(near_moving, keep);
     if (npairs > nl.pair_history.capacity()) {
-      // Fresh storage (always, with several threads): faulted in as huge pages where it can
+      // Fresh storage (always, unless the arrays are kept): faulted in as huge pages where it can
       // be, up to the pairs' end only (the headroom stays unmapped until used).
       decltype(nl.pair_history)().swap(nl.pair_history);
       nl.pair_history.reserve(npairs + npairs / 10);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -252,6 +253,7 @@ class DemWorld {
     std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> carried;  // per thread range
     std::vector<std::vector<std::uint32_t>> lists;                              // per thread range, the first unused
     std::vector<double> row_work, chunk_cost;
+    std::vector<std::byte, HugePageAllocator<std::byte>> permute;  // reorder_bodies' gathers
   };
   RebuildScratch rebuild_scratch_;
   static constexpr std::size_t kKeptRebuildBytes = std::size_t{8} << 20;
