@@ -192,8 +192,8 @@ DemState read_state(Reader& r, std::uint32_t version) {
   s.body_v = r.vec<Vec3>();
   s.body_w = r.vec<Vec3>();
   s.body_q = r.vec<Quat>();
-  s.body_force = r.vec<Vec3>();
-  s.body_torque = r.vec<Vec3>();
+  s.body_force = r.vec<Vec3, RebuiltVec3Array::allocator_type>();
+  s.body_torque = r.vec<Vec3, RebuiltVec3Array::allocator_type>();
   s.body_mass = r.vec<double>();
   s.body_inertia = r.vec<Vec3>();
   s.body_first_sphere = r.vec<std::uint32_t>();
@@ -225,7 +225,7 @@ DemState read_state(Reader& r, std::uint32_t version) {
     if (packed.size() % 13 != 0) r.fail("inconsistent array sizes (body poses at build)");
     n.mesh_kinematics_at_build = unpack_kinematics(packed);
   }
-  n.position_at_build = r.vec<Vec3>();
+  n.position_at_build = r.vec<Vec3, RebuiltVec3Array::allocator_type>();
   s.next_body_id = r.pod<std::uint32_t>();
   s.next_sphere_id = r.pod<std::uint32_t>();
   s.rng_state = r.str();

@@ -21,6 +21,10 @@ struct MeshContactSlot {
 };
 inline constexpr std::size_t kMeshSlots = 8;  // more regions of one body on one sphere: error
 
+// Arrays that a neighbour rebuild frees and makes again (world.cpp): on 2 MB boundaries once
+// 2 MB or larger, so that they come back in huge pages instead of a fresh small page per 4 KB.
+using RebuiltVec3Array = std::vector<Vec3, HugePageAllocator<Vec3>>;
+
 // Pairs are stored CSR by their first sphere i (the lower index at the last rebuild); j > i.
 // Everything here is needed to continue a run bit-identically, so it is checkpointed.
 struct NeighbourList {
@@ -39,7 +43,7 @@ struct NeighbourList {
   std::vector<MeshContactSlot> mesh_slots;  // kMeshSlots per entry
   double mesh_build_time = 0;               // simulation time of the last rebuild (body poses)
   std::vector<BodyKinematics> mesh_kinematics_at_build;  // per mesh body, at mesh_build_time
-  std::vector<Vec3> position_at_build;    // per sphere
+  RebuiltVec3Array position_at_build;     // per sphere
   // Per body, from its speed at the last full rebuild: 1 keeps a grain beyond the active
   // region active (DemSettings::active_rest_speed). Empty without that rule.
   std::vector<std::uint8_t> moving_at_build;
@@ -56,8 +60,8 @@ struct DemState {
   std::vector<Vec3> body_v;      // m/s
   std::vector<Vec3> body_w;      // angular velocity, world frame, rad/s
   std::vector<Quat> body_q;      // body -> world rotation (principal axes)
-  std::vector<Vec3> body_force;  // N, incl. gravity (filled by the step)
-  std::vector<Vec3> body_torque; // N m about the COM, world frame
+  RebuiltVec3Array body_force;   // N, incl. gravity (filled by the step)
+  RebuiltVec3Array body_torque;  // N m about the COM, world frame
   std::vector<double> body_mass;
   std::vector<Vec3> body_inertia;   // principal moments, kg m^2
   std::vector<std::uint32_t> body_first_sphere, body_sphere_count;

@@ -117,12 +117,12 @@ void empty_array(V& v, bool keep) {
 
 // v[n] becomes the old v[new_to_old[n]], in place by following the permutation's cycles: no
 // second copy of the array (the rebuild's peak memory) and no fresh pages to fault in.
-template <class T>
-void permute(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, std::vector<bool>& done) {
+template <class V>
+void permute(V& v, const std::vector<std::uint32_t>& new_to_old, std::vector<bool>& done) {
   done.assign(v.size(), false);
   for (std::size_t start = 0; start < v.size(); ++start) {
     if (done[start]) continue;
-    T first = std::move(v[start]);
+    typename V::value_type first = std::move(v[start]);
     std::size_t k = start;
     for (;;) {
       done[k] = true;
@@ -139,8 +139,9 @@ void permute(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, st
 // both split over the team: reads and writes stream. On arrays beyond the caches a cycle walk
 // jumps: a bed's grains keep shifting along the cell order as others change cells, so most
 // cycles step hundreds of places at a time (1,000,000 grains: ~0.3 s of a ~0.9 s rebuild).
-template <class T>
-void permute_gathered(std::vector<T>& v, const std::vector<std::uint32_t>& new_to_old, std::byte* scratch, int team) {
+template <class V>
+void permute_gathered(V& v, const std::vector<std::uint32_t>& new_to_old, std::byte* scratch, int team) {
+  using T = typename V::value_type;
   T* const tmp = reinterpret_cast<T*>(scratch);
   const long n = static_cast<long>(v.size());
 #pragma omp parallel num_threads(team) if (team > 1)
@@ -150,6 +151,17 @@ void permute_gathered(std::vector<T>& v, const std::vector<std::uint32_t>& new_t
 #pragma omp for schedule(static)
     for (long k = 0; k < n; ++k) v[k] = tmp[k];
   }
+}
+
+// Room for n elements in a freed (or kept) huge-page array, the first n advised before their
+// first touch (huge_pages.hpp); the headroom of a kept block is left as it is.
+template <class V>
+void reserve_huge(V& v, std::size_t n) {
+  if (v.capacity() < n) {
+    V().swap(v);
+    v.reserve(n);
+  }
+  advise_huge_pages(v.data(), n * sizeof(typename V::value_type));
 }
 
 }  // namespace
@@ -209,7 +221,7 @@ void DemWorld::init_coupled_state() {
   }
 }
 
-std::size_t DemWorld::classify_bodies(const std::vector<Vec3>& x, const std::vector<BodyKinematics>& kin,
+std::size_t DemWorld::classify_bodies(std::span<const Vec3> x, const std::vector<BodyKinematics>& kin,
                                       std::vector<std::uint8_t>& body_active) const {
   const auto& st = state_;
   const std::size_t nb = st.body_count();
@@ -1062,8 +1074,11 @@ void DemWorld::rebuild_neighbours() {
     if (!keep) rebuild_scratch_ = RebuildScratch{};  // as the block's own arrays were
   }
 
-  nl.position_at_build = st.sphere_x;
+  reserve_huge(nl.position_at_build, st.sphere_x.size());
+  nl.position_at_build.assign(st.sphere_x.begin(), st.sphere_x.end());
+  reserve_huge(st.body_force, nb_before);
   st.body_force.assign(nb_before, Vec3::Zero());
+  reserve_huge(st.body_torque, nb_before);
   st.body_torque.assign(nb_before, Vec3::Zero());
   ++nl.builds;
   nl.valid = true;
@@ -1154,7 +1169,7 @@ void DemWorld::rebuild_mesh_entries() {
   rebuild_seconds_ += seconds_since(started);
 }
 
-void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, const std::vector<Vec3>& x) {
+void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std::span<const Vec3> x) {
   // Entries for (sphere, body) with triangles within r + skin of x, with those triangles
   // cached (valid while the centre moves < skin in the body frame, which the rebuild triggers
   // guarantee, see step() and mesh_travel_bound).

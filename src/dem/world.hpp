@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -127,7 +128,7 @@ class DemWorld {
   std::size_t classify_active();
   // The same rule for sphere positions x and mesh-body kinematics kin: body_active[b] is 0 for
   // a grain out of every body's reach; returns how many are.
-  std::size_t classify_bodies(const std::vector<Vec3>& x, const std::vector<BodyKinematics>& kin,
+  std::size_t classify_bodies(std::span<const Vec3> x, const std::vector<BodyKinematics>& kin,
                               std::vector<std::uint8_t>& body_active) const;
   // Scratch derived from the neighbour list; bodies_changed = false (a mesh-only rebuild: same
   // bodies, same order) keeps what depends on the bodies alone.
@@ -189,7 +190,7 @@ class DemWorld {
   };
   std::vector<SavedMesh> save_mesh_history() const;  // sorted by key
   // Mesh entries (and their triangle lists) for spheres at positions x, body poses now.
-  void build_mesh_entries(const std::vector<SavedMesh>& saved, const std::vector<Vec3>& x);
+  void build_mesh_entries(const std::vector<SavedMesh>& saved, std::span<const Vec3> x);
   // Mesh entries alone, when only the mesh bodies moved too far since the last build.
   void rebuild_mesh_entries();
   // At a full rebuild: which grains move faster than DemSettings::active_rest_speed

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <random>
+#include <span>
 
 #include "dem/checkpoint.hpp"
 #include "dem/setup.hpp"
@@ -58,13 +59,13 @@ DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64
   return w;
 }
 
-double max_abs(const std::vector<Vec3>& a) {
+double max_abs(std::span<const Vec3> a) {
   double m = 0;
   for (const auto& x : a) m = std::max(m, x.cwiseAbs().maxCoeff());
   return m;
 }
 
-double max_diff(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+double max_diff(std::span<const Vec3> a, std::span<const Vec3> b) {
   double m = 0;
   for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, (a[i] - b[i]).cwiseAbs().maxCoeff());
   return m;
