@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <new>
 #include <numeric>
 #include <stdexcept>
 
@@ -546,11 +547,7 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   const std::size_t scratch_bytes = std::max(nb * sizeof(Quat), st.sphere_count() * sizeof(Vec3));
   if (scratch_bytes >= kHugePageBytes) {
     auto& scratch = rebuild_scratch_.permute;
-    if (scratch.capacity() < scratch_bytes) {
-      decltype(rebuild_scratch_.permute)().swap(scratch);
-      scratch.reserve(scratch_bytes);
-      advise_huge_pages(scratch.data(), scratch_bytes);
-    }
+    reserve_huge(scratch, scratch_bytes);
     scratch.resize(scratch_bytes);
     for_each_array([&](auto& v, const std::vector<std::uint32_t>& to_old) {
       permute_gathered(v, to_old, scratch.data(), team);
