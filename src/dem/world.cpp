@@ -106,7 +106,8 @@ long for_thread_ranges(int team, long n, Body&& body, const std::vector<double>*
 }
 
 // Empties a rebuild's working array: its storage stays for the next rebuild when `keep`
-// (DemWorld::RebuildScratch, grains frozen), else it is freed (the rebuild's memory peak).
+// (DemWorld::keep_rebuild_buffers: grains frozen, or a small bed), else it is freed (the
+// rebuild's memory peak).
 template <class V>
 void empty_array(V& v, bool keep) {
   if (keep) {
@@ -495,6 +496,7 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
     key[b] = (static_cast<std::uint64_t>(c.z()) * ny + static_cast<std::uint64_t>(c.y())) * nx +
              static_cast<std::uint64_t>(c.x());
   }
+  const bool keep = keep_rebuild_buffers();
   std::vector<std::uint32_t>& order = rebuild_scratch_.order;
   order.resize(nb);
   const std::uint64_t max_key = *std::max_element(key.begin(), key.end());
@@ -506,7 +508,7 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
     for (long b = 0; b < nbl; ++b) ++start[key[b] + 1];
     for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
     for (long b = 0; b < nbl; ++b) order[start[key[b]]++] = static_cast<std::uint32_t>(b);
-    empty_array(start, keep_rebuild_buffers());
+    empty_array(start, keep);
   } else if (max_key < (std::uint64_t(1) << 32)) {
     // Key and index in one word: a plain sort of those is the stable sort by key (ties in
     // index order), without the comparator's indirect loads.
@@ -519,7 +521,6 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   }
   bool identity = true;
   for (std::size_t i = 0; i < nb && identity; ++i) identity = order[i] == i;
-  const bool keep = keep_rebuild_buffers();
   if (identity) {
     empty_array(key, keep);
     empty_array(order, keep);
@@ -589,7 +590,8 @@ void DemWorld::rebuild_neighbours() {
   //    between the drift, their last reader, and the next force pass), build positions and
   //    the derived per-body scratch.
   const std::size_t nb_before = st.body_count();
-  // With grains frozen the working arrays and these capacities stay (RebuildScratch).
+  // Kept (grains frozen, or a small bed) the working arrays and these capacities stay
+  // (RebuildScratch).
   const bool keep = keep_rebuild_buffers();
   RebuildScratch& scratch = rebuild_scratch_;
   // Spheres of grains at rest since the last build (old order): the pairs among those that
@@ -803,7 +805,7 @@ void DemWorld::rebuild_neighbours() {
     std::vector<std::uint32_t>& cell_of = scratch.cell_of;
     cell_of.resize(ns);
     // Cell lists live only for the rebuild (they would add ~20 B per grain to the run's memory),
-    // unless grains are frozen (RebuildScratch).
+    // unless kept (RebuildScratch).
     std::vector<std::uint32_t>& cell_start = scratch.cell_start;
     cell_start.assign(static_cast<std::size_t>(ncell) + 1, 0);
     {
@@ -828,10 +830,11 @@ void DemWorld::rebuild_neighbours() {
       empty_array(fill, keep);
     }
 
-    // 4. Pairs (i < j, different bodies, gap < skin), two passes: count, then fill. When the
-    //    cells hold ascending index ranges (spheres are stored in cell order, as reorder_bodies
-    //    leaves one-sphere grains), every sphere of a lower cell has a lower index, so only the
-    //    cell itself and the 13 cells after it can hold partners j > i: half the stencil.
+    // 4. Pairs (i < j, different bodies, gap < skin). When the cells hold ascending index
+    //    ranges (spheres are stored in cell order, as reorder_bodies leaves one-sphere grains),
+    //    every sphere of a lower cell has a lower index, so only the cell itself and the 13
+    //    cells after it can hold partners j > i: half the stencil (for_candidate_runs).
+    //    Otherwise all 27 cells, cell by cell (for_candidates).
     const bool cells_ordered = std::is_sorted(cell_spheres.begin(), cell_spheres.end());
     // Cells in order hold consecutive spheres (cell_spheres[k] = k), so the half stencil is five
     // runs of consecutive sphere indices: i's own row from i + 1 to the cell after it, the next
@@ -879,7 +882,6 @@ void DemWorld::rebuild_neighbours() {
             const long x = cx + dx;
             if (x < 0 || x >= nc.x()) continue;
             const long c = (z * nc.y() + y) * nc.x() + x;
-            if (cells_ordered && c < static_cast<long>(ci)) continue;
             for (std::uint32_t k = cell_start[c]; k < cell_start[c + 1]; ++k) {
               const std::uint32_t j = cell_spheres[k];
               if (j <= i || st.sphere_body[j] == bi) continue;
@@ -1595,21 +1597,18 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       force[loaded_bodies_[k]].setZero();
       torque[loaded_bodies_[k]].setZero();
     }
-  } else {
-    std::fill(force + b_begin, force + b_end, Vec3::Zero());
-    std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
-  }
-  if (frozen_ > 0) {
-    // Only loaded bodies take loads from this chunk (loaded_bodies_): their spill entries are
-    // the only ones a step writes, so the only ones to clear (a long bed's spill spans
-    // thousands of frozen bodies). An entry left from before the loaded set last changed is
-    // never read (finish_chunk adds the loaded bodies' entries only).
+    // Only loaded bodies take loads from this chunk: their spill entries are the only ones a
+    // step writes, so the only ones to clear (a long bed's spill spans thousands of frozen
+    // bodies). An entry left from before the loaded set last changed is never read
+    // (finish_chunk adds the loaded bodies' entries only).
     const std::uint32_t last = b_end + static_cast<std::uint32_t>(spill_force_[chunk].size());
     for (std::size_t k = chunk_loaded_[chunk + 1]; k < loaded_bodies_.size() && loaded_bodies_[k] < last; ++k) {
       spill_f[loaded_bodies_[k] - b_end].setZero();
       spill_t[loaded_bodies_[k] - b_end].setZero();
     }
   } else {
+    std::fill(force + b_begin, force + b_end, Vec3::Zero());
+    std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
     std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
     std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
   }
