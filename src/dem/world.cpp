@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <memory>
 #include <new>
 #include <numeric>
 #include <stdexcept>
@@ -2009,7 +2010,8 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   if (!kick || all_spheres_) return 0;
   // Clumps' angular velocities in vectorised blocks of the chunk's active bodies (a frozen
   // grain has no spin and no torque: nothing to kick).
-  ClumpBlock block;
+  const std::unique_ptr<ClumpBlock> block_owner(new ClumpBlock);  // on the heap, as in step()
+  ClumpBlock& block = *block_owner;
   std::uint32_t ids[kClumpBlock];
   std::uint32_t k = k_begin;
   while (k < k_end) {
@@ -2485,7 +2487,10 @@ void DemWorld::step(bool next_step_follows) {
     const long blocks = (na + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
 #pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
     {
-      ClumpBlock block;
+      // On the heap: in this frame, just above rotate_clumps' spilled registers, the same code
+      // ran 40-50 % slower on Zen 5 (any heap placement measured the same; BENCHMARKS.md stop 20).
+      const std::unique_ptr<ClumpBlock> block_owner(new ClumpBlock);
+      ClumpBlock& block = *block_owner;
       std::uint32_t ids[kClumpBlock];
 #pragma omp for schedule(static)
       for (long k = 0; k < blocks; ++k) {
