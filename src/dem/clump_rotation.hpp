@@ -22,8 +22,10 @@ struct ClumpBlock {
   alignas(64) double ix[kClumpBlock], iy[kClumpBlock], iz[kClumpBlock];
   alignas(64) double r[9][kClumpBlock];
   // Set where a rotation in the step exceeds the series' range (|angle| >= 0.01 rad): that
-  // body's outputs are not valid and it must go through rotate_clump() instead.
-  alignas(64) std::uint8_t large[kClumpBlock];
+  // body's outputs are not valid and it must go through rotate_clump() instead. Eight bytes,
+  // as the doubles: a byte array made GCC vectorise 32 bodies at once (32 byte lanes per
+  // vector), whose live values spilled (BENCHMARKS.md, stop 20).
+  alignas(64) std::uint64_t large[kClumpBlock];
 };
 
 // Advances every body of the block by dt. Same formulas as rotate_clump() but the rotation's
