@@ -27,6 +27,7 @@ struct ClumpBlock {
   // vector), whose live values spilled (BENCHMARKS.md, stop 20).
   alignas(64) std::uint64_t large[kClumpBlock];
 };
+static_assert(sizeof(ClumpBlock::large[0]) == sizeof(double), "the block's lanes must all be 8 bytes wide");
 
 // Advances every body of the block by dt. Same formulas as rotate_clump() but the rotation's
 // exp map by its Taylor series only (exact to round-off below 0.01 rad, flagged above).
