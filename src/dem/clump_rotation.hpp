@@ -22,12 +22,14 @@ struct ClumpBlock {
   alignas(64) double ix[kClumpBlock], iy[kClumpBlock], iz[kClumpBlock];
   alignas(64) double r[9][kClumpBlock];
   // Set where a rotation in the step exceeds the series' range (|angle| >= 0.01 rad): that
-  // body's outputs are not valid and it must go through rotate_clump() instead. Eight bytes,
-  // as the doubles: a byte array made GCC vectorise 32 bodies at once (32 byte lanes per
-  // vector), whose live values spilled (BENCHMARKS.md, stop 20).
-  alignas(64) std::uint64_t large[kClumpBlock];
+  // body's outputs are not valid and it must go through rotate_clump() instead. The narrowest
+  // type in rotate_clumps' loop sets how many bodies GCC vectorises at once: 4 bytes make it
+  // two vectors of doubles per value, whose chains of divisions and square roots overlap
+  // (drift -10 % against 8 bytes, one vector); 1 byte made it 32 bodies at once, whose live
+  // values spilled (+25 %; BENCHMARKS.md, stop 20).
+  alignas(64) std::uint32_t large[kClumpBlock];
 };
-static_assert(sizeof(ClumpBlock::large[0]) == sizeof(double), "the block's lanes must all be 8 bytes wide");
+static_assert(sizeof(ClumpBlock::large[0]) * 2 == sizeof(double), "two vectors of doubles per flag vector");
 
 // Advances every body of the block by dt. Same formulas as rotate_clump() but the rotation's
 // exp map by its Taylor series only (exact to round-off below 0.01 rad, flagged above).
