@@ -31,9 +31,12 @@ run() {  # label, threads, args...
     /particle_steps_per_second/ {ps = $2} /Neighbor list builds/ {nb = $2} /mesh_only_rebuilds/ {mr = $2}
     /rebuild_seconds/ {rs = $2} /^run_bytes_per_particle/ {rb = $2} /^end_bytes_per_particle/ {eb = $2}
     /kinetic_energy/ {split($2, k, " "); ke = k[1]}
-    END {printf "%s\t%s\t%.4g\t%s\t%s\t%s\t%s\t%s\t%s\n", label, t, ps / 1e6, nb, mr, rs, rb, eb, ke}'
+    /^force_seconds/ {fs = $2} /^drift_seconds/ {ds = $2} /^finish_seconds/ {hs = $2}
+    END {printf "%s\t%s\t%.4g\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", label, t, ps / 1e6, nb, mr, rs, rb, eb, ke, fs, ds, hs}'
 }
-printf "variant\tthreads\tM_particle_steps_s\tfull_rebuilds\tmesh_only_rebuilds\trebuild_s\trun_B_per_particle\tend_B_per_particle\tkinetic_J\n"
+# The phase columns (force, drift, finish seconds) let scripts/bench_compare.py say where a
+# change between two runs of this script came from.
+printf "variant\tthreads\tM_particle_steps_s\tfull_rebuilds\tmesh_only_rebuilds\trebuild_s\trun_B_per_particle\tend_B_per_particle\tkinetic_J\tforce_s\tdrift_s\tfinish_s\n"
 for t in $threads; do
   for r in $(seq "$repeats"); do
     run plain50k "$t" --data "$data/bed50k.data" --warmup 500 --steps "$steps"
