@@ -24,9 +24,9 @@ struct ClumpBlock {
   // Set where a rotation in the step exceeds the series' range (|angle| >= 0.01 rad): that
   // body's outputs are not valid and it must go through rotate_clump() instead. The narrowest
   // type in rotate_clumps' loop sets how many bodies GCC vectorises at once: 4 bytes make it
-  // two vectors of doubles per value, whose chains of divisions and square roots overlap
-  // (drift -10 % against 8 bytes, one vector); 1 byte made it 32 bodies at once, whose live
-  // values spilled (+25 %; BENCHMARKS.md, stop 20).
+  // two vectors of doubles per value, whose chains of divisions and square roots overlap; 1
+  // byte made it 32 bodies at once, whose live values spilled. Bisphere drift per 500 steps,
+  // 1 thread: 0.78 s (1 byte), 0.61 (8 bytes), 0.54 (4 bytes; BENCHMARKS.md, stop 20).
   alignas(64) std::uint32_t large[kClumpBlock];
 };
 static_assert(sizeof(ClumpBlock::large[0]) * 2 == sizeof(double), "two vectors of doubles per flag vector");

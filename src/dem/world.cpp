@@ -2487,8 +2487,9 @@ void DemWorld::step(bool next_step_follows) {
     const long blocks = (na + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
 #pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
     {
-      // On the heap: in this frame, just above rotate_clumps' spilled registers, the same code
-      // ran 40-50 % slower on Zen 5 (any heap placement measured the same; BENCHMARKS.md stop 20).
+      // On the heap: in this frame, just above rotate_clumps' registers (spilled, then), the
+      // drift ran 48 % slower on Zen 5 than with the block on the heap, at any of 16 placements
+      // within a page (BENCHMARKS.md, stop 20).
       const std::unique_ptr<ClumpBlock> block_owner(new ClumpBlock);
       ClumpBlock& block = *block_owner;
       std::uint32_t ids[kClumpBlock];
