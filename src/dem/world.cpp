@@ -1551,6 +1551,7 @@ void DemWorld::partition_chunks() {
   chunk_contacts_.resize(chunks);
   while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
   while (chunk_wall_batch_.size() < chunks) chunk_wall_batch_.push_back(std::make_unique<ContactBatch>());
+  reserve_clump_blocks(chunks);
   const long nchunks = static_cast<long>(chunks);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(dynamic, 1)
   for (long c = 0; c < nchunks; ++c) {
@@ -2010,8 +2011,7 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   if (!kick || all_spheres_) return 0;
   // Clumps' angular velocities in vectorised blocks of the chunk's active bodies (a frozen
   // grain has no spin and no torque: nothing to kick).
-  const std::unique_ptr<ClumpBlock> block_owner(new ClumpBlock);  // on the heap, as in step()
-  ClumpBlock& block = *block_owner;
+  ClumpBlock& block = *clump_blocks_[chunk];
   std::uint32_t ids[kClumpBlock];
   std::uint32_t k = k_begin;
   while (k < k_end) {
@@ -2485,13 +2485,10 @@ void DemWorld::step(bool next_step_follows) {
     // frozen (its rotation would only renormalise its orientation).
     const long na = any_frozen ? static_cast<long>(active_bodies_.size()) : nb;
     const long blocks = (na + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
+    reserve_clump_blocks(static_cast<std::size_t>(team));
 #pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
     {
-      // On the heap: in this frame, just above rotate_clumps' registers (spilled, then), the
-      // drift ran 48 % slower on Zen 5 than with the block on the heap, at any of 16 placements
-      // within a page (BENCHMARKS.md, stop 20).
-      const std::unique_ptr<ClumpBlock> block_owner(new ClumpBlock);
-      ClumpBlock& block = *block_owner;
+      ClumpBlock& block = *clump_blocks_[static_cast<std::size_t>(omp_get_thread_num())];
       std::uint32_t ids[kClumpBlock];
 #pragma omp for schedule(static)
       for (long k = 0; k < blocks; ++k) {

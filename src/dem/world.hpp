@@ -274,6 +274,14 @@ class DemWorld {
   std::vector<std::vector<MeshContact>> chunk_contacts_;
   std::vector<std::unique_ptr<ContactBatch>> chunk_batch_;  // grain-grain contacts in flight
   std::vector<std::unique_ptr<ContactBatch>> chunk_wall_batch_;  // grain-wall contacts in flight
+  // Clump rotation blocks, one per force chunk for the finish's spin kick and one per thread
+  // for the drift (the two never run at once). On the heap: as a local of the drift's frame,
+  // just above rotate_clumps' then-spilled registers, the drift ran 48 % slower on Zen 5 than
+  // with the block on the heap, at any of 16 placements within a page (BENCHMARKS.md, stop 20).
+  std::vector<std::unique_ptr<ClumpBlock>> clump_blocks_;
+  void reserve_clump_blocks(std::size_t n) {
+    while (clump_blocks_.size() < n) clump_blocks_.push_back(std::make_unique<ClumpBlock>());
+  }
   std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
   int grain_material_ = -1;  // the material of every sphere, or -1 when they differ
   // Reference kernel only.
