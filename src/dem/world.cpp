@@ -4,7 +4,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <new>
 #include <numeric>
@@ -12,6 +14,9 @@
 
 #include <fmt/format.h>
 #include <omp.h>
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 #include "core/error.hpp"
 #include "core/huge_pages.hpp"
@@ -64,6 +69,25 @@ bool within_bound(const MeshBodySpec& b, const Vec3& c, double reach) {
 // How far ahead in a neighbour list the force pass prefetches the partner grain (16: best of
 // 16 / 24 / 32 at 200k grains on the 2-core bench VM).
 constexpr std::uint32_t kPrefetchPairsAhead = 16;
+constexpr std::uint32_t kPrefetchBodyPairsAhead = 8;
+
+// Four doubles as one vector (GCC's vector extension: AVX on -march=native builds, pairs of SSE2
+// registers in the portable one), for a body pair's 2 x 2 sphere distances.
+using Lanes4 = double __attribute__((vector_size(32)));
+using LaneMask4 = std::int64_t __attribute__((vector_size(32)));
+// For a body pair's touching mask, its slots in order (the first popcount lanes), e.g. 0b1010 ->
+// 1, 3: appended to the touching list in one write.
+using SlotLanes = std::uint32_t __attribute__((vector_size(16)));
+constexpr SlotLanes kTouchingSlots[16] = {
+    {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0}, {1, 2, 0, 0}, {0, 1, 2, 0},
+    {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0}, {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+inline unsigned lane_bits(LaneMask4 m) {
+#if defined(__AVX__)
+  return static_cast<unsigned>(_mm256_movemask_pd(reinterpret_cast<__m256d>(m)));
+#else
+  return static_cast<unsigned>((m[0] & 1) | (m[1] & 2) | (m[2] & 4) | (m[3] & 8));
+#endif
+}
 // PartnerPrefetch::automatic prefetches from this many spheres on. On the Zen 5 bench VM the
 // 50k sphere bed ran 6.6 % faster without, the 50k bisphere bed (100k spheres) 3.2 %, and the
 // 200k sphere bed the same within 1 %; on the Zen 3 VM the prefetch paid at 200k (BENCHMARKS.md,
@@ -326,6 +350,8 @@ void DemWorld::set_state(DemState state) {
   require_finished_state("set_state");
   state_ = std::move(state);
   frozen_since_build_.clear();  // how long its frozen grains have rested is not in the state
+  body_pair_start_.clear();     // made again with the scratch, from this state's list
+  body_pairs_.clear();
   init_coupled_state();
   all_spheres_ = true;
   max_radius_ = 0;
@@ -611,6 +637,8 @@ void DemWorld::rebuild_neighbours() {
   empty_array(st.body_torque, keep);
   empty_array(nl.position_at_build, keep);
   empty_array(body_inv_inertia_, keep);
+  empty_array(body_pairs_, keep);  // derived from the new list (prepare_scratch)
+  empty_array(body_pair_start_, keep);
 
   {  // the saved histories and the cell lists end with this block, before the arrays above come back
     // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
@@ -1314,6 +1342,7 @@ void DemWorld::prepare_scratch(bool bodies_changed) {
     }
   }
   if (model_.settings.kernel == ForceKernel::fast) {
+    if (bodies_changed) build_body_pairs();
     partition_chunks();
     chunk_loaded_.resize(chunk_body_.size());
     chunk_busy_.resize(chunk_body_.size());
@@ -1349,6 +1378,93 @@ void DemWorld::prepare_scratch(bool bodies_changed) {
   sphere_torque_.resize(ns);
   mesh_force_.resize(nm);
   mesh_torque_.resize(nm);
+}
+
+void DemWorld::build_body_pairs() {
+  const auto& st = state_;
+  const auto& nl = st.neighbours;
+  const std::size_t nb = st.body_count();
+  body_pair_start_.clear();
+  body_pairs_.clear();
+  body_pairs_held_ = false;
+  // Frozen grains keep the sphere rows (their pairs among frozen grains are skipped pair by pair).
+  if (all_spheres_ || nb == 0 || frozen_ > 0) return;
+  for (std::size_t b = 0; b < nb; ++b) {
+    if (st.body_sphere_count[b] > 2) return;
+  }
+  const int team = team_size();
+  const long nbl = static_cast<long>(nb);
+  // Each body's (at most two) sphere rows are sorted by partner sphere, so by partner body:
+  // one merge walk per body groups them, counting first and filling after at the offsets.
+  auto walk = [&](std::uint32_t a, auto&& emit) {
+    const std::uint32_t first = st.body_first_sphere[a];
+    const std::uint32_t rows = st.body_sphere_count[a];
+    std::uint32_t p[2] = {nl.pair_start[first], rows > 1 ? nl.pair_start[first + 1] : 0};
+    const std::uint32_t end[2] = {nl.pair_start[first + 1], rows > 1 ? nl.pair_start[first + 2] : 0};
+    while (p[0] < end[0] || p[1] < end[1]) {
+      std::uint32_t b = std::numeric_limits<std::uint32_t>::max();
+      for (int r = 0; r < 2; ++r) {
+        if (p[r] < end[r]) b = std::min(b, st.sphere_body[nl.pair_j[p[r]]]);
+      }
+      BodyPair rec{first, st.body_first_sphere[b], {0, 0}, 0, 0};
+      bool later = b > a;
+      for (std::uint32_t r = 0; r < 2; ++r) {
+        for (; p[r] < end[r] && st.sphere_body[nl.pair_j[p[r]]] == b; ++p[r]) {
+          const std::uint32_t t = nl.pair_j[p[r]] - st.body_first_sphere[b];
+          const std::uint32_t k = 2 * r + t;
+          later = later && t < 2 && !(rec.present & (1u << k)) &&
+                  (t == 0 || !(rec.present & (1u << (2 * r))) || p[r] == rec.row_pair[r] + 1);  // BodyPair::pair
+          if (!later) break;
+          if (!(rec.present & (3u << (2 * r)))) rec.row_pair[r] = p[r];  // the row's first candidate
+          rec.present |= static_cast<std::uint8_t>(1u << k);
+          if (!nl.pair_history[p[r]].tangential.isZero(0.0)) rec.held |= static_cast<std::uint8_t>(1u << k);
+        }
+      }
+      if (!later) return false;
+      emit(rec);
+    }
+    return true;
+  };
+  // Counted first, then written at each body's offset: freed at every rebuild, the records
+  // come back in huge pages (a small page fault costs ~10 us on the bench VM, ~1,000 of them).
+  std::vector<std::uint32_t> start(nb + 1, 0);
+  int usable = 1;
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(min : usable)
+  for (long a = 0; a < nbl; ++a) {
+    std::uint32_t n = 0;
+    if (!walk(static_cast<std::uint32_t>(a), [&](const BodyPair&) { ++n; })) usable = 0;
+    start[a + 1] = n;
+  }
+  // Every pair of the list must go from a body to a later one (the list's order follows the
+  // bodies'); otherwise the force pass keeps to the sphere rows.
+  if (!usable) return;
+  for (std::size_t a = 0; a < nb; ++a) start[a + 1] += start[a];
+  if (start[nb] > body_pairs_.capacity()) {
+    decltype(body_pairs_)().swap(body_pairs_);
+    body_pairs_.reserve(start[nb] + start[nb] / 10);
+    advise_huge_pages(body_pairs_.data(), start[nb] * sizeof(BodyPair));
+  }
+  body_pairs_.resize(start[nb]);
+#pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
+  for (long a = 0; a < nbl; ++a) {
+    BodyPair* out = body_pairs_.data() + start[a];
+    walk(static_cast<std::uint32_t>(a), [&](const BodyPair& rec) { *out++ = rec; });
+  }
+  body_pair_start_ = std::move(start);
+  body_pairs_held_ = true;
+}
+
+void DemWorld::refresh_body_pair_held() {
+  const auto& history = state_.neighbours.pair_history;
+  for (BodyPair& rec : body_pairs_) {
+    rec.held = 0;
+    for (std::uint32_t k = 0; k < 4; ++k) {
+      if ((rec.present & (1u << k)) && !history[rec.pair(k)].tangential.isZero(0.0)) {
+        rec.held |= static_cast<std::uint8_t>(1u << k);
+      }
+    }
+  }
+  body_pairs_held_ = true;
 }
 
 void DemWorld::build_mesh_candidates() {
@@ -1703,6 +1819,114 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     nw = 0;
   };
 
+  // Bispheres (grains of one or two spheres) without frozen grains: the grain pairs by body
+  // pair (body_pairs_). The two bodies' spheres are contiguous, so a pair's four sphere
+  // distances come without a gather of the partner, and the histories are read only for
+  // the sphere pairs that touch (or touched at the last pass, to be cleared).
+  const bool by_body_pair = !Spheres && !any_frozen && !body_pair_start_.empty();
+  if constexpr (!Spheres) {
+    if (by_body_pair) {
+      const std::uint32_t* const row_start = body_pair_start_.data();
+      BodyPair* const records = body_pairs_.data();
+      const std::uint32_t last_sphere = static_cast<std::uint32_t>(st.sphere_count() - 1);
+      const std::uint32_t row_last = std::max(row_start[b_end], 1u) - 1;  // the chunk's last record
+      // The chunk's records in one run across bodies, a block at a time, in two passes as for
+      // the sphere rows: a branch-free one picks the touching sphere pairs, then the batch is
+      // filled from those (a loop per body, ~4 records, missed its exit at every body).
+      constexpr std::uint32_t kRecordsPerBlock = 16;
+      std::uint32_t touching_slot[4 * kRecordsPerBlock + 3];  // record << 2 | slot, room for a last write of four
+      const std::uint32_t r_chunk_end = row_start[b_end];
+      for (std::uint32_t r_block = row_start[b_begin]; r_block < r_chunk_end; r_block += kRecordsPerBlock) {
+        const std::uint32_t r_stop = std::min(r_chunk_end, r_block + kRecordsPerBlock);
+        std::uint32_t n_touching = 0;
+        for (std::uint32_t r = r_block; r < r_stop; ++r) {
+          BodyPair& rec = records[r];
+          {
+            // The histories a few pairs ahead: they are read only where a pair touches, out of
+            // stream order, and each would otherwise be a wait on memory.
+            const BodyPair& ahead = records[std::min(r + kPrefetchBodyPairsAhead, row_last)];
+            __builtin_prefetch(history + ahead.row_pair[0], 1);
+            __builtin_prefetch(history + ahead.row_pair[1], 1);
+          }
+          const std::uint32_t fa = rec.row_sphere, fb = rec.partner_sphere;
+          const std::uint32_t fa1 = std::min(fa + 1, last_sphere), fb1 = std::min(fb + 1, last_sphere);  // read only where present
+          // The four sphere pairs in one vector (slot k: row sphere k / 2, partner sphere k % 2).
+          const Vec3 xa0 = sx[fa], xa1 = sx[fa1], xb0 = sx[fb], xb1 = sx[fb1];
+          const double ra0 = sr[fa], ra1 = sr[fa1], rb0 = sr[fb], rb1 = sr[fb1];
+          const Lanes4 dx = Lanes4{xb0.x(), xb1.x(), xb0.x(), xb1.x()} - Lanes4{xa0.x(), xa0.x(), xa1.x(), xa1.x()};
+          const Lanes4 dy = Lanes4{xb0.y(), xb1.y(), xb0.y(), xb1.y()} - Lanes4{xa0.y(), xa0.y(), xa1.y(), xa1.y()};
+          const Lanes4 dz = Lanes4{xb0.z(), xb1.z(), xb0.z(), xb1.z()} - Lanes4{xa0.z(), xa0.z(), xa1.z(), xa1.z()};
+          const Lanes4 rs = Lanes4{rb0, rb1, rb0, rb1} + Lanes4{ra0, ra0, ra1, ra1};
+          const unsigned touch = lane_bits((dx * dx + dy * dy) + dz * dz < rs * rs) & rec.present;  // Eigen's order
+          const unsigned parted = rec.held & ~touch;
+          if (parted != 0) {
+            // A pair out of touch has no history: cleared where it just parted (rare).
+            for (unsigned q = parted; q != 0; q &= q - 1) history[rec.pair(static_cast<unsigned>(__builtin_ctz(q)))].tangential = Vec3::Zero();
+          }
+          rec.held = static_cast<std::uint8_t>(touch);
+          // The touching slots appended at once: four entries written, popcount(touch) kept.
+          const SlotLanes slots = SlotLanes{r << 2, r << 2, r << 2, r << 2} | kTouchingSlots[touch];
+          std::memcpy(touching_slot + n_touching, &slots, sizeof slots);
+          n_touching += static_cast<std::uint32_t>(__builtin_popcount(touch));
+        }
+        for (std::uint32_t t = 0; t < n_touching; ++t) {
+          const std::uint32_t r = touching_slot[t] >> 2, k = touching_slot[t] & 3u;
+          const BodyPair& rec = records[r];
+          const std::uint32_t i = rec.row_sphere + (k >> 1), j = rec.partner_sphere + (k & 1u);
+          const std::uint32_t a = sphere_body[i], bj = sphere_body[j];
+          const std::uint32_t p = rec.pair(k);
+          const Vec3 xi = sx[i], xj = sx[j];
+          const double dx = xj.x() - xi.x(), dy = xj.y() - xi.y(), dz = xj.z() - xi.z();
+          batch.dx[nk] = dx;
+          batch.dy[nk] = dy;
+          batch.dz[nk] = dz;
+          batch.dist2[nk] = (dx * dx + dy * dy) + dz * dz;
+          batch.ri[nk] = sr[i];
+          batch.rj[nk] = sr[j];
+          batch.mi[nk] = bm[a];
+          batch.mj[nk] = bm[bj];
+          batch.inv_ii[nk] = inv_inertia[a];
+          batch.inv_ij[nk] = inv_inertia[bj];
+          const Vec3 v = bv[a] - bv[bj];
+          batch.vx[nk] = v.x();
+          batch.vy[nk] = v.y();
+          batch.vz[nk] = v.z();
+          const Vec3 wi = bw[a], wj = bw[bj];
+          batch.wix[nk] = wi.x();
+          batch.wiy[nk] = wi.y();
+          batch.wiz[nk] = wi.z();
+          batch.wjx[nk] = wj.x();
+          batch.wjy[nk] = wj.y();
+          batch.wjz[nk] = wj.z();
+          const Vec3 h = history[p].tangential;
+          batch.hx[nk] = h.x();
+          batch.hy[nk] = h.y();
+          batch.hz[nk] = h.z();
+          if (!uniform) {
+            const PairParams& pp = pair_table[static_cast<std::size_t>(material[i]) * n_materials + material[j]];
+            batch.e_star[nk] = pp.e_star;
+            batch.g_star[nk] = pp.g_star;
+            batch.damping[nk] = pp.damping_factor;
+            batch.friction[nk] = pp.friction;
+            batch.rolling[nk] = pp.rolling_friction;
+          }
+          batch.pair[nk] = p;
+          batch.body_i[nk] = a;
+          batch.body_j[nk] = bj;
+          batch.sphere_i[nk] = i;
+          const Vec3 oi = xi - bx[a], oj = xj - bx[bj];  // the lever arms
+          batch.oix[nk] = oi.x();
+          batch.oiy[nk] = oi.y();
+          batch.oiz[nk] = oi.z();
+          batch.ojx[nk] = oj.x();
+          batch.ojy[nk] = oj.y();
+          batch.ojz[nk] = oj.z();
+          if (++nk == kContactBatch) flush();
+        }
+      }
+    }
+  }
+
   // With frozen grains only the spheres that are not idle (frozen among frozen: no load, no
   // history change), from the list; otherwise every sphere of the chunk.
   const std::uint32_t* const busy = busy_spheres_.data();
@@ -1763,13 +1987,13 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
       batch.sphere_i[k] = i;
     };
     if constexpr (!Spheres) {
-      // Clump spheres: most candidates do not touch (the partner grain's other sphere does).
+      // Clump spheres (unless the body pairs above took them): most candidates do not touch (the partner grain's other sphere does).
       // A branch on contact would be mispredicted often and filling every slot costs more, so
       // one branch-free pass over up to a batch of candidates picks the touching ones (and
       // clears the histories: a pair out of touch has none), and a second fills the batch.
       std::uint32_t touching_pair[kContactBatch];
       Vec3 touching_history[kContactBatch];
-      for (std::uint32_t p_block = pair_start[i]; p_block < p_end; p_block += kContactBatch) {
+      for (std::uint32_t p_block = by_body_pair ? p_end : pair_start[i]; p_block < p_end; p_block += kContactBatch) {
         const std::uint32_t p_stop = std::min<std::uint32_t>(p_end, p_block + kContactBatch);
         std::uint32_t n_touching = 0;
         for (std::uint32_t p = p_block; p < p_stop; ++p) {
@@ -2092,6 +2316,11 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   const bool spheres = all_spheres_;
   const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
   const bool prefetch = prefetch_partners();
+  if (!body_pair_start_.empty()) {
+    // The body pairs' held bits are read again once a pass has gone through the sphere rows.
+    if (frozen_ > 0) body_pairs_held_ = false;
+    else if (!body_pairs_held_) refresh_body_pair_held();
+  }
   using Clock = std::chrono::steady_clock;
   const auto forces_started = Clock::now();
   if (phase_seconds_.chunk_forces.size() < chunks) phase_seconds_.chunk_forces.resize(chunks, 0.0);

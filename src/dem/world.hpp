@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/huge_pages.hpp"
 #include "dem/clump_rotation.hpp"
 #include "dem/contact_batch.hpp"
 #include "dem/model.hpp"
@@ -57,6 +58,9 @@ class DemWorld {
 
   const DemModel& model() const { return model_; }
   const DemState& state() const { return state_; }
+  // Whether the fast kernel takes the grain pairs by body pair (grains of one or two spheres, no
+  // frozen grains; see BodyPair below) rather than by sphere row.
+  bool grain_pairs_by_body() const { return !body_pair_start_.empty(); }
   // Replaces the whole state (restart); the neighbour list in it is used as is.
   void set_state(DemState state);
 
@@ -282,6 +286,29 @@ class DemWorld {
   void reserve_clump_blocks(std::size_t n) {
     while (clump_blocks_.size() < n) clump_blocks_.push_back(std::make_unique<ClumpBlock>());
   }
+  // Beds of grains of one or two spheres (bispheres), without frozen grains: the grain pairs of
+  // the neighbour list seen by body pair, so that the force pass tests a pair's (up to) four
+  // sphere pairs at once from the two bodies' contiguous positions instead of one gathered
+  // partner sphere at a time. Derived from the sphere-pair list by prepare_scratch; the list
+  // and its histories stay the state (checkpoints, rebuilds and the reference kernel use them).
+  struct BodyPair {
+    std::uint32_t row_sphere;      // the first sphere of the body whose row this is
+    std::uint32_t partner_sphere;  // the first sphere of the partner, a later body
+    // Per row sphere, the list's pair with the partner's first candidate sphere; a row's two
+    // partner spheres are consecutive in the sorted row, so its second pair follows it.
+    std::uint32_t row_pair[2];
+    std::uint8_t present;  // bit k: slot k (row sphere k / 2, partner sphere k % 2) is a candidate
+    std::uint8_t held;     // bit k: its history may be nonzero (it touched at the last pass)
+    std::uint32_t pair(unsigned k) const { return row_pair[k >> 1] + ((k & 1u) & (present >> (k & 2u))); }
+  };
+
+  std::vector<std::uint32_t> body_pair_start_;  // per body + 1; empty when the bed does not qualify
+  std::vector<BodyPair, HugePageAllocator<BodyPair>> body_pairs_;
+  // The held bits follow the histories only while every force pass goes through the body pairs;
+  // a pass that did not (frozen grains) leaves them to be read again from the histories.
+  bool body_pairs_held_ = false;
+  void build_body_pairs();
+  void refresh_body_pair_held();
   std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
   int grain_material_ = -1;  // the material of every sphere, or -1 when they differ
   // Reference kernel only.

@@ -17,7 +17,9 @@ namespace {
 
 constexpr double kR = 1e-3;  // m
 
-enum class Grains { spheres, clumps };
+// clumps: bispheres and tetraspheres; bispheres: bispheres alone; mixed: spheres and bispheres
+// (the last two go through the body pairs, world.hpp).
+enum class Grains { spheres, clumps, bispheres, mixed };
 
 // A 6 x 6 x 5 jittered lattice of grains pressed together (overlaps up to ~0.1 R*) in a
 // walled box, with random velocities and spins, so that nearly every pair is in contact.
@@ -31,7 +33,7 @@ DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64
   m.shapes.push_back(sphere_shape(2 * kR));
   m.shapes.push_back(bisphere_shape(2 * kR, 1.3));
   m.shapes.push_back(tetrasphere_shape(2.4 * kR));
-  const double spacing = grains == Grains::spheres ? 1.96 * kR : 2.2 * kR;
+  const double spacing = grains == Grains::spheres ? 1.96 * kR : grains == Grains::clumps ? 2.2 * kR : 2.22 * kR;
   ContainerSpec box;
   box.min = Vec3(-0.49 * spacing, -0.49 * spacing, -0.49 * spacing);
   box.max = Vec3(5.49 * spacing, 5.49 * spacing, 5.0 * spacing);
@@ -51,7 +53,9 @@ DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64
           w.add_body(0, scale, 0, x, Quat::Identity(), v, om);
         } else {
           const Quat q = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
-          w.add_body(1 + static_cast<std::uint32_t>((i + j + k) % 2), scale, 0, x, q, v, om);
+          const auto alternate = static_cast<std::uint32_t>((i + j + k) % 2);
+          const std::uint32_t shape = grains == Grains::clumps ? 1 + alternate : grains == Grains::mixed ? alternate : 1;
+          w.add_body(shape, scale, 0, x, q, v, om);
         }
       }
     }
@@ -118,6 +122,51 @@ TEST(ForceKernel, FastMatchesReferenceForClumps) {
     expect_same_physics(ref, fast, 60, first);
     EXPECT_GT(first.contacts, 100);
   }
+}
+
+// Beds of one- and two-sphere grains take the grain pairs by body pair (four sphere pairs
+// tested at once, histories cleared where a pair parts): the same physics as the reference,
+// step by step, through contacts that end and begin, on one and two threads.
+TEST(ForceKernel, BodyPairsMatchReference) {
+  for (Grains grains : {Grains::bispheres, Grains::mixed}) {
+    for (int threads : {1, 2}) {
+      DemWorld ref = random_pack(grains, ForceKernel::reference, 1, 23);
+      DemWorld fast = random_pack(grains, ForceKernel::fast, threads, 23);
+      DemStats first, later;
+      expect_same_physics(ref, fast, 1, first);
+      ASSERT_TRUE(fast.grain_pairs_by_body());
+      EXPECT_GT(first.contacts, 100) << "the pack must be dense for the check to mean anything";
+      // Pairs that part and pairs that meet: the reference's touching set changes.
+      std::vector<std::uint8_t> touching(ref.state().neighbours.pair_history.size());
+      auto mark = [&](std::vector<std::uint8_t>& t) {
+        const auto& h = ref.state().neighbours.pair_history;
+        t.resize(h.size());
+        for (std::size_t p = 0; p < h.size(); ++p) t[p] = h[p].tangential.isZero(0.0) ? 0 : 1;
+      };
+      mark(touching);
+      long parted = 0, met = 0;
+      for (int s = 0; s < 150; ++s) {
+        const std::int64_t builds = ref.state().neighbours.builds;
+        expect_same_physics(ref, fast, 1, later);
+        if (::testing::Test::HasFailure()) return;
+        std::vector<std::uint8_t> now;
+        mark(now);
+        if (ref.state().neighbours.builds == builds) {
+          for (std::size_t p = 0; p < now.size(); ++p) {
+            parted += touching[p] && !now[p];
+            met += !touching[p] && now[p];
+          }
+        }
+        touching.swap(now);
+      }
+      EXPECT_GT(parted, 20) << "contacts must end during the check";
+      EXPECT_GT(met, 20) << "contacts must begin during the check";
+    }
+  }
+  // A bed with four-sphere grains keeps the sphere rows.
+  DemWorld clumps = random_pack(Grains::clumps, ForceKernel::fast, 1, 5);
+  clumps.step();
+  EXPECT_FALSE(clumps.grain_pairs_by_body());
 }
 
 // Grains on a spinning triangulated plate, the outer ones frozen by the active region: two

@@ -63,7 +63,9 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> listed_pairs(const DemState
   std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
   for (std::uint32_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
     for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-      if (p > nl.pair_start[i]) EXPECT_LT(nl.pair_j[p - 1], nl.pair_j[p]) << "row " << i << " not ascending";
+      if (p > nl.pair_start[i]) {
+        EXPECT_LT(nl.pair_j[p - 1], nl.pair_j[p]) << "row " << i << " not ascending";
+      }
       pairs.emplace_back(i, nl.pair_j[p]);
     }
   }
