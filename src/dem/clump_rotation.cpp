@@ -26,7 +26,8 @@ struct M {  // a rotation matrix, row-major (plain fields, so the vectoriser kee
            txz - twy, tyz + twx, 1.0 - (txx + tyy)};
 }
 
-// out = R diag(i) R^T v, or R diag(1/i) R^T v when Inverse (R I R^T and R I^-1 R^T).
+// out = R diag(i) R^T v, or with Inverse R diag(j) R^T v for the inverse moments j = 1 / i
+// (R I R^T and R I^-1 R^T; the caller divides once for the three maps of a step).
 template <bool Inverse>
 [[gnu::always_inline]] inline void inertia_map(const M& m, double ix, double iy, double iz, double vx,
                                                double vy, double vz, double& ox, double& oy, double& oz) {
@@ -34,7 +35,7 @@ template <bool Inverse>
   double b = m.m1 * vx + m.m4 * vy + m.m7 * vz;
   double c = m.m2 * vx + m.m5 * vy + m.m8 * vz;
   if constexpr (Inverse) {
-    a /= ix, b /= iy, c /= iz;
+    a *= ix, b *= iy, c *= iz;  // ix, iy, iz hold the inverse moments here
   } else {
     a *= ix, b *= iy, c *= iz;
   }
@@ -51,8 +52,10 @@ template <bool Exact>
   const bool series = angle2 < 1e-4;
   double c, s;  // cos(angle/2), sin(angle/2)/angle
   const double h2 = 0.25 * angle2;
-  c = 1.0 - h2 / 2.0 + h2 * h2 / 24.0 - h2 * h2 * h2 / 720.0;
-  s = 0.5 * (1.0 - h2 / 6.0 + h2 * h2 / 120.0 - h2 * h2 * h2 / 5040.0);
+  // The series' coefficients as products: a division each was 10 of the 27 per body (the
+  // vectorised loop is bound by the chain of its divisions; BENCHMARKS.md, stop 21).
+  c = 1.0 - h2 * 0.5 + h2 * h2 * (1.0 / 24.0) - h2 * h2 * h2 * (1.0 / 720.0);
+  s = 0.5 * (1.0 - h2 * (1.0 / 6.0) + h2 * h2 * (1.0 / 120.0) - h2 * h2 * h2 * (1.0 / 5040.0));
   if constexpr (Exact) {
     if (!series) {
       const double angle = std::sqrt(angle2);
@@ -65,8 +68,8 @@ template <bool Exact>
   const double rx = pw * q.x + px * q.w + py * q.z - pz * q.y;
   const double ry = pw * q.y + py * q.w + pz * q.x - px * q.z;
   const double rz = pw * q.z + pz * q.w + px * q.y - py * q.x;
-  const double n = std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
-  out = Q{rw / n, rx / n, ry / n, rz / n};
+  const double inv_n = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+  out = Q{rw * inv_n, rx * inv_n, ry * inv_n, rz * inv_n};
   return Exact || series;
 }
 
@@ -81,18 +84,19 @@ template <bool Exact>
   double lx, ly, lz;
   inertia_map<false>(r0, ix, iy, iz, wx, wy, wz, lx, ly, lz);
   lx += dlx, ly += dly, lz += dlz;
+  const double jx = 1.0 / ix, jy = 1.0 / iy, jz = 1.0 / iz;  // for the three inverse maps
   double ux, uy, uz;
-  inertia_map<true>(r0, ix, iy, iz, dlx, dly, dlz, ux, uy, uz);
+  inertia_map<true>(r0, jx, jy, jz, dlx, dly, dlz, ux, uy, uz);
   const double w0x = wx + ux, w0y = wy + uy, w0z = wz + uz;
   Q q_mid;
   const bool ok_mid = rotate<Exact>(w0x * half, w0y * half, w0z * half, q, q_mid);
   const M rm = to_matrix(q_mid);
   double wmx, wmy, wmz;
-  inertia_map<true>(rm, ix, iy, iz, lx, ly, lz, wmx, wmy, wmz);
+  inertia_map<true>(rm, jx, jy, jz, lx, ly, lz, wmx, wmy, wmz);
   Q q1;
   const bool ok_end = rotate<Exact>(wmx * dt, wmy * dt, wmz * dt, q, q1);
   r1 = to_matrix(q1);
-  inertia_map<true>(r1, ix, iy, iz, lx, ly, lz, wx, wy, wz);
+  inertia_map<true>(r1, jx, jy, jz, lx, ly, lz, wx, wy, wz);
   q = q1;
   return ok_mid & ok_end;  // no short circuit: a branch would stop the vectorisation
 }
@@ -127,8 +131,8 @@ HELICA_CLUMP_CLONES void kick_block(ClumpBlock& b, double half_dt) {
   for (std::size_t k = 0; k < n; ++k) {
     const M r = to_matrix(Q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]});
     double ux, uy, uz;
-    inertia_map<true>(r, b.ix[k], b.iy[k], b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k], half_dt * b.tz[k], ux, uy,
-                      uz);
+    inertia_map<true>(r, 1.0 / b.ix[k], 1.0 / b.iy[k], 1.0 / b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k],
+                      half_dt * b.tz[k], ux, uy, uz);
     b.wx[k] += ux;
     b.wy[k] += uy;
     b.wz[k] += uz;
