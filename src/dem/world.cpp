@@ -1847,6 +1847,12 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
             const BodyPair& ahead = records[std::min(r + kPrefetchBodyPairsAhead, row_last)];
             __builtin_prefetch(history + ahead.row_pair[0], 1);
             __builtin_prefetch(history + ahead.row_pair[1], 1);
+            if constexpr (Prefetch) {
+              // Beds beyond the caches (as the sphere rows' partner prefetch): the partner's
+              // positions and radii, which the test reads first.
+              __builtin_prefetch(sx + ahead.partner_sphere);
+              __builtin_prefetch(sr + ahead.partner_sphere);
+            }
           }
           const std::uint32_t fa = rec.row_sphere, fb = rec.partner_sphere;
           const std::uint32_t fa1 = std::min(fa + 1, last_sphere), fb1 = std::min(fb + 1, last_sphere);  // read only where present
