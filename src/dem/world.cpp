@@ -1417,7 +1417,6 @@ void DemWorld::build_body_pairs() {
           if (!later) break;
           if (!(rec.present & (3u << (2 * r)))) rec.row_pair[r] = p[r];  // the row's first candidate
           rec.present |= static_cast<std::uint8_t>(1u << k);
-          if (!nl.pair_history[p[r]].tangential.isZero(0.0)) rec.held |= static_cast<std::uint8_t>(1u << k);
         }
       }
       if (!later) return false;
@@ -1451,7 +1450,7 @@ void DemWorld::build_body_pairs() {
     walk(static_cast<std::uint32_t>(a), [&](const BodyPair& rec) { *out++ = rec; });
   }
   body_pair_start_ = std::move(start);
-  body_pairs_held_ = true;
+  refresh_body_pair_held();  // the touched bits from the histories the rebuild carried over
 }
 
 void DemWorld::refresh_body_pair_held() {
