@@ -44,6 +44,9 @@ template <bool Inverse>
   oz = m.m6 * a + m.m7 * b + m.m8 * c;
 }
 
+// Where one Newton step normalises a quaternion to round-off (see rotate).
+constexpr double kNearUnit = 1e-8;
+
 // exp map of the rotation vector (x, y, z) times q, normalised. Returns false (Exact = false)
 // where the angle is beyond the series' range.
 template <bool Exact>
@@ -68,9 +71,18 @@ template <bool Exact>
   const double rx = pw * q.x + px * q.w + py * q.z - pz * q.y;
   const double ry = pw * q.y + py * q.w + pz * q.x - px * q.z;
   const double rz = pw * q.z + pz * q.w + px * q.y - py * q.x;
-  const double inv_n = 1.0 / std::sqrt(rw * rw + rx * rx + ry * ry + rz * rz);
+  // The product of two unit quaternions is unit to a few ulp: one Newton step from 1 for
+  // 1 / sqrt(n2) is then exact to below an ulp (its error is 3/8 (n2 - 1)^2), without the
+  // square root and the division, the two slowest operations of the block's loop. Further off
+  // (never in a step from a normalised q), the square root: the block flags the body.
+  const double n2 = rw * rw + rx * rx + ry * ry + rz * rz;
+  const bool near_unit = std::abs(n2 - 1.0) < kNearUnit;
+  double inv_n = 1.5 - 0.5 * n2;
+  if constexpr (Exact) {
+    if (!near_unit) inv_n = 1.0 / std::sqrt(n2);
+  }
   out = Q{rw * inv_n, rx * inv_n, ry * inv_n, rz * inv_n};
-  return Exact || series;
+  return Exact || (series & near_unit);
 }
 
 // Implicit-midpoint-style rotation at constant angular momentum L: the angular velocity at
@@ -101,6 +113,17 @@ template <bool Exact>
   return ok_mid & ok_end;  // no short circuit: a branch would stop the vectorisation
 }
 
+// A block body's outputs of step_one.
+[[gnu::always_inline]] inline void store_step(ClumpBlock& b, std::size_t k, const Q& q, double wx, double wy, double wz,
+                                              const M& r1, bool ok) {
+  b.qw[k] = q.w, b.qx[k] = q.x, b.qy[k] = q.y, b.qz[k] = q.z;
+  b.wx[k] = wx, b.wy[k] = wy, b.wz[k] = wz;
+  b.r[0][k] = r1.m0, b.r[1][k] = r1.m1, b.r[2][k] = r1.m2;
+  b.r[3][k] = r1.m3, b.r[4][k] = r1.m4, b.r[5][k] = r1.m5;
+  b.r[6][k] = r1.m6, b.r[7][k] = r1.m7, b.r[8][k] = r1.m8;
+  b.large[k] = ok ? 0 : 1;
+}
+
 // One clone per instruction set, as for the contact batch (contact_batch.cpp).
 #if defined(HELICA_NATIVE_BUILD) || !defined(__x86_64__)
 #define HELICA_CLUMP_CLONES
@@ -116,12 +139,28 @@ HELICA_CLUMP_CLONES void rotate_block(ClumpBlock& b, double dt) {
     double wx = b.wx[k], wy = b.wy[k], wz = b.wz[k];
     M r1;
     const bool ok = step_one<false>(q, wx, wy, wz, b.tx[k], b.ty[k], b.tz[k], b.ix[k], b.iy[k], b.iz[k], dt, r1);
-    b.qw[k] = q.w, b.qx[k] = q.x, b.qy[k] = q.y, b.qz[k] = q.z;
-    b.wx[k] = wx, b.wy[k] = wy, b.wz[k] = wz;
-    b.r[0][k] = r1.m0, b.r[1][k] = r1.m1, b.r[2][k] = r1.m2;
-    b.r[3][k] = r1.m3, b.r[4][k] = r1.m4, b.r[5][k] = r1.m5;
-    b.r[6][k] = r1.m6, b.r[7][k] = r1.m7, b.r[8][k] = r1.m8;
-    b.large[k] = ok ? 0 : 1;
+    store_step(b, k, q, wx, wy, wz, r1, ok);
+  }
+}
+
+// The second half kick of one step and the first half kick, drift and rotation of the next,
+// with the operations of kick_block and rotate_block in their order, so the same bits; in one
+// loop the compiler evaluates their common part once (R of q, the inverse moments, the spin
+// change of half a step's torque): three divisions per body instead of six.
+HELICA_CLUMP_CLONES void kick_and_rotate_block(ClumpBlock& b, double dt) {
+  const std::size_t n = b.size;
+  const double half_dt = 0.5 * dt;
+#pragma omp simd
+  for (std::size_t k = 0; k < n; ++k) {
+    Q q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]};
+    const M r = to_matrix(q);
+    double ux, uy, uz;
+    inertia_map<true>(r, 1.0 / b.ix[k], 1.0 / b.iy[k], 1.0 / b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k],
+                      half_dt * b.tz[k], ux, uy, uz);
+    double wx = b.wx[k] + ux, wy = b.wy[k] + uy, wz = b.wz[k] + uz;
+    M r1;
+    const bool ok = step_one<false>(q, wx, wy, wz, b.tx[k], b.ty[k], b.tz[k], b.ix[k], b.iy[k], b.iz[k], dt, r1);
+    store_step(b, k, q, wx, wy, wz, r1, ok);
   }
 }
 
@@ -143,6 +182,15 @@ HELICA_CLUMP_CLONES void kick_block(ClumpBlock& b, double half_dt) {
 
 void rotate_clumps(ClumpBlock& block, double dt) { rotate_block(block, dt); }
 void kick_clumps(ClumpBlock& block, double half_dt) { kick_block(block, half_dt); }
+void kick_and_rotate_clumps(ClumpBlock& block, double dt) { kick_and_rotate_block(block, dt); }
+
+void kick_clump(const Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double half_dt) {
+  const M r = to_matrix(Q{q.w(), q.x(), q.y(), q.z()});
+  double ux, uy, uz;
+  inertia_map<true>(r, 1.0 / inertia.x(), 1.0 / inertia.y(), 1.0 / inertia.z(), half_dt * torque.x(),
+                    half_dt * torque.y(), half_dt * torque.z(), ux, uy, uz);
+  w = Vec3(w.x() + ux, w.y() + uy, w.z() + uz);
+}
 
 void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1) {
   Q p{q.w(), q.x(), q.y(), q.z()};

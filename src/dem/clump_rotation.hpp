@@ -39,6 +39,13 @@ void rotate_clumps(ClumpBlock& block, double dt);
 // the block (reads q, w, t, i; writes w).
 void kick_clumps(ClumpBlock& block, double half_dt);
 
+// kick_clumps(block, dt / 2) then rotate_clumps(block, dt), in one loop: the same bits, fewer
+// operations (their common part is evaluated once). Flagged bodies have neither done.
+void kick_and_rotate_clumps(ClumpBlock& block, double dt);
+
+// kick_clumps for one body, with the same bits (for the bodies the fused block flags).
+void kick_clump(const Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double half_dt);
+
 // One body, any angle (sin and cos beyond the series' range): q and w in, q and w out; r1 is
 // the new orientation's rotation matrix.
 void rotate_clump(Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double dt, Mat3& r1);

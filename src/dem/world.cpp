@@ -2158,6 +2158,7 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   }
   const std::uint32_t k_begin = listed ? chunk_loaded_[chunk] : b_begin;
   const std::uint32_t k_end = listed ? chunk_loaded_[chunk + 1] : b_end;
+  if (drift_next && !all_spheres_) return finish_and_drift_clumps(b_begin, b_end, *clump_blocks_[chunk]);
   if (!listed && !(drag > 0)) {
     // The same operations as below, on the coordinates, so that the loop vectorises (the
     // divisions of the kick dominated it one grain at a time). Clumps' spins follow in blocks.
@@ -2257,6 +2258,51 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   return 0;
 }
 
+double DemWorld::finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_end, ClumpBlock& block) {
+  // The finish (gravity, the second half kicks) and the next step's first kick and drift, with
+  // the operations of finish_chunk, kick_clumps and drift_clumps in their order (the same bits
+  // as step by step): the linear part in one walk over the chunk, then the spins in blocks
+  // loaded once for both half kicks and the rotation (kick_and_rotate_clumps), the spheres
+  // placed as each block is done. Bisphere bed: finish and drift 0.51 s against 0.66 s per 500
+  // steps on 1 thread, 0.29 s against 0.38 on 2 (BENCHMARKS.md, stop 22).
+  auto& st = state_;
+  const Vec3 g = model_.settings.gravity;
+  const double dt = model_.settings.time_step;
+  const double half = 0.5 * dt;
+  const double gx = g.x(), gy = g.y(), gz = g.z();
+  double* const f = st.body_force.data()->data();
+  double* const v = st.body_v.data()->data();
+  double* const x = st.body_x.data()->data();
+  const double* const m = st.body_mass.data();
+  std::uint32_t ids[kClumpBlock];
+#pragma omp simd
+  for (std::uint32_t b = b_begin; b < b_end; ++b) {
+    const std::size_t c = 3 * static_cast<std::size_t>(b);
+    const double mb = m[b];
+    const double fx = f[c] + mb * gx, fy = f[c + 1] + mb * gy, fz = f[c + 2] + mb * gz;
+    f[c] = fx, f[c + 1] = fy, f[c + 2] = fz;
+    const double hm = half / mb;
+    const double ux = v[c] + hm * fx, uy = v[c + 1] + hm * fy, uz = v[c + 2] + hm * fz;
+    const double vx = ux + hm * fx, vy = uy + hm * fy, vz = uz + hm * fz;
+    v[c] = vx, v[c + 1] = vy, v[c + 2] = vz;
+    x[c] += dt * vx, x[c + 1] += dt * vy, x[c + 2] += dt * vz;
+  }
+  double moved2 = 0;
+  for (std::uint32_t b0 = b_begin; b0 < b_end; b0 += static_cast<std::uint32_t>(kClumpBlock)) {
+    const auto n = static_cast<std::size_t>(std::min<std::uint32_t>(b_end - b0, kClumpBlock));
+    for (std::size_t k = 0; k < n; ++k) ids[k] = b0 + static_cast<std::uint32_t>(k);
+    load_clump_block(ids, n, block);
+    kick_and_rotate_clumps(block, dt);
+    for (std::size_t k = 0; k < n; ++k) {
+      // The finished spin, from which rotate_clump starts where the block's series does not hold.
+      const std::uint32_t b = ids[k];
+      if (block.large[k]) kick_clump(st.body_q[b], st.body_w[b], st.body_torque[b], st.body_inertia[b], half);
+    }
+    moved2 = std::max(moved2, place_clumps(ids, n, block));
+  }
+  return moved2;
+}
+
 DemWorld::ForceScan DemWorld::merged_chunk_scans() const {
   ForceScan all;
   for (const ForceScan& s : chunk_scan_) {
@@ -2296,8 +2342,9 @@ void DemWorld::check_scan(const ForceScan& scan) const {
 }
 
 bool DemWorld::can_drift_ahead() const {
-  // The drift's and the finish's plain walks (step(), finish_chunk): spheres, none frozen, no drag.
-  return all_spheres_ && frozen_ == 0 && !(drag_rate_ > 0) && model_.settings.kernel != ForceKernel::reference;
+  // The drift's and the finish's plain walks (step(), finish_chunk and finish_and_drift_clumps):
+  // none frozen, no drag.
+  return frozen_ == 0 && !(drag_rate_ > 0) && model_.settings.kernel != ForceKernel::reference;
 }
 
 void DemWorld::compute_forces(bool kick, bool drift_next) {
@@ -2610,7 +2657,6 @@ double DemWorld::drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpB
   auto& st = state_;
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
-  const Vec3* const ref = st.neighbours.position_at_build.data();
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t b = bodies[k];
     st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
@@ -2618,7 +2664,16 @@ double DemWorld::drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpB
   }
   load_clump_block(bodies, n, block);
   rotate_clumps(block, dt);
+  return place_clumps(bodies, n, block);
+}
+
+double DemWorld::place_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) {
+  auto& st = state_;
+  const double dt = model_.settings.time_step;
+  const Vec3* const ref = st.neighbours.position_at_build.data();
   double moved2 = 0;
+  // One body at a time: walks over the block's spheres vectorised with their bodies' rotations
+  // gathered or laid out per sphere were slower (BENCHMARKS.md, stop 22).
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t b = bodies[k];
     double r[9];

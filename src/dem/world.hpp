@@ -171,6 +171,12 @@ class DemWorld {
   // The same for the clumps bodies[0..n) (ascending, n at most kClumpBlock), their rotations and spheres;
   // returns the largest squared displacement of their spheres since the last rebuild.
   double drift_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block);
+  // After rotate_clumps on the block: orientations and spins stored (the block's bodies beyond
+  // the series' range rotated one by one), spheres placed; returns their largest squared
+  // displacement since the last rebuild.
+  double place_clumps(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block);
+  // finish_chunk's walk for clumps with the next step's first kick and drift (drift_next).
+  double finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_end, ClumpBlock& block);
   // Orientation, spin, torque and principal moments of bodies[0..n) (ascending) into the block.
   void load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);

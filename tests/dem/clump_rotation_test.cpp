@@ -63,6 +63,74 @@ TEST(ClumpRotation, BlockGivesTheOneBodyBits) {
   EXPECT_GT(exact, 0);
 }
 
+TEST(ClumpRotation, KickAndRotateInOneLoopGivesTheBitsOfBoth) {
+  // The finish's fused loop (a half kick, then the next step's rotation) against kick_clumps
+  // then rotate_clumps on the same block, and kick_clump against kick_clumps, bit for bit.
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double dt = 5e-6;
+  ClumpBlock fused, apart;
+  fused.size = kClumpBlock;
+  for (std::size_t k = 0; k < kClumpBlock; ++k) {
+    const Quat q = Quat(u(rng), u(rng), u(rng), u(rng)).normalized();
+    fused.qw[k] = q.w(), fused.qx[k] = q.x(), fused.qy[k] = q.y(), fused.qz[k] = q.z();
+    fused.wx[k] = 2000.0 * u(rng), fused.wy[k] = 2000.0 * u(rng), fused.wz[k] = 2000.0 * u(rng);
+    fused.tx[k] = 1e-6 * u(rng), fused.ty[k] = 1e-6 * u(rng), fused.tz[k] = 1e-6 * u(rng);
+    fused.ix[k] = (1.0 + 0.5 * u(rng)) * 1e-10, fused.iy[k] = (1.0 + 0.5 * u(rng)) * 1e-10;
+    fused.iz[k] = (1.0 + 0.5 * u(rng)) * 1e-10;
+  }
+  apart = fused;
+  kick_clumps(apart, 0.5 * dt);
+  for (std::size_t k = 0; k < kClumpBlock; ++k) {
+    Vec3 w(fused.wx[k], fused.wy[k], fused.wz[k]);
+    kick_clump(Quat(fused.qw[k], fused.qx[k], fused.qy[k], fused.qz[k]), w, Vec3(fused.tx[k], fused.ty[k], fused.tz[k]),
+               Vec3(fused.ix[k], fused.iy[k], fused.iz[k]), 0.5 * dt);
+    EXPECT_EQ(w.x(), apart.wx[k]);
+    EXPECT_EQ(w.y(), apart.wy[k]);
+    EXPECT_EQ(w.z(), apart.wz[k]);
+  }
+  rotate_clumps(apart, dt);
+  kick_and_rotate_clumps(fused, dt);
+  int large = 0;
+  for (std::size_t k = 0; k < kClumpBlock; ++k) {
+    EXPECT_EQ(fused.large[k], apart.large[k]);
+    if (apart.large[k]) {
+      ++large;
+      continue;
+    }
+    EXPECT_EQ(fused.qw[k], apart.qw[k]);
+    EXPECT_EQ(fused.qx[k], apart.qx[k]);
+    EXPECT_EQ(fused.qy[k], apart.qy[k]);
+    EXPECT_EQ(fused.qz[k], apart.qz[k]);
+    EXPECT_EQ(fused.wx[k], apart.wx[k]);
+    EXPECT_EQ(fused.wy[k], apart.wy[k]);
+    EXPECT_EQ(fused.wz[k], apart.wz[k]);
+    for (int e = 0; e < 9; ++e) EXPECT_EQ(fused.r[e][k], apart.r[e][k]);
+  }
+  EXPECT_GT(large, 0);
+  EXPECT_LT(large, static_cast<int>(kClumpBlock));
+}
+
+TEST(ClumpRotation, StepKeepsTheQuaternionUnit) {
+  // The normalisation by one Newton step (near unit) keeps |q| at 1 to round-off over many
+  // steps; a quaternion far from unit goes through the square root.
+  Quat q(0.3, -0.5, 0.7, 0.1);
+  q.normalize();
+  Vec3 w(150.0, -80.0, 40.0);
+  const Vec3 inertia(2e-10, 1.5e-10, 1e-10), torque(1e-7, 0.0, -2e-7);
+  Mat3 r1;
+  double worst = 0;
+  for (int s = 0; s < 100000; ++s) {
+    rotate_clump(q, w, torque, inertia, 5e-6, r1);
+    worst = std::max(worst, std::abs(q.squaredNorm() - 1.0));
+  }
+  EXPECT_LT(worst, 1e-14);
+  Quat far(1.5, 0.0, 0.0, 0.0);
+  Vec3 w0 = Vec3::Zero();
+  rotate_clump(far, w0, Vec3::Zero(), inertia, 5e-6, r1);
+  EXPECT_NEAR(far.squaredNorm(), 1.0, 1e-15);
+}
+
 // A symmetric top (I1 = I2 != I3) without torque: L is fixed in space; the symmetry axis
 // cones about L at the rate |L| / I1; the body-frame spin about it stays constant. The step
 // is second order: halving dt quarters the errors.

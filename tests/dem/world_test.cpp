@@ -95,11 +95,12 @@ TEST(Determinism, ThreadsProvidedDoNotChangeTheResult) {
 
 TEST(Determinism, StepsInARowEqualStepsOneByOne) {
   // run() lets each step's finish make the next step's first kick and drift (step(true)); one
-  // step() at a time makes them in their own walk. Spheres (the walks that merge), a pour with
-  // rebuilds, one and two threads: the same bits.
+  // step() at a time makes them in their own walk. Spheres, and bispheres (whose two half kicks
+  // and rotation are then one loop), a pour with rebuilds, one and two threads: the same bits.
+  for (const std::string shape : {"sphere", "bisphere"}) {
   for (int threads : {1, 2}) {
-    SCOPED_TRACE(threads);
-    DemWorld in_a_row = poured_world(threads, "sphere");
+    SCOPED_TRACE(shape + " on " + std::to_string(threads) + " threads");
+    DemWorld in_a_row = poured_world(threads, shape);
     DemWorld one_by_one = twin_with(in_a_row, [](DemSettings&) {});
     const std::int64_t builds0 = in_a_row.state().neighbours.builds;
     // Every step but the last drifts the next one, except the steps that check the state.
@@ -127,6 +128,7 @@ TEST(Determinism, StepsInARowEqualStepsOneByOne) {
     one_by_one.step();
     EXPECT_FALSE(in_a_row.drifted_ahead());
     EXPECT_EQ(serialize_state(in_a_row.state()), serialize_state(one_by_one.state()));
+  }
   }
 }
 
