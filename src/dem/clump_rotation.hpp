@@ -9,7 +9,11 @@
 
 namespace helica {
 
-inline constexpr std::size_t kClumpBlock = 32;
+// 16 bodies (a 2.9 KB block), the fastest size measured for the finish's walk, whose loops take
+// the same bodies' lines one after the other (bisphere bed, finish and drift per 500 steps on 1
+// thread: 0.45 s at 16, 0.50 at 32, 0.58 at 8; at 64 and 128 slower than 32; BENCHMARKS.md,
+// stop 22).
+inline constexpr std::size_t kClumpBlock = 16;
 
 // Inputs per body: orientation q (body -> world, principal axes), angular velocity w (world)
 // and torque t at the step's start, principal moments i. Outputs: q and w after the step

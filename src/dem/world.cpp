@@ -2263,8 +2263,8 @@ double DemWorld::finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_
   // the operations of finish_chunk, kick_clumps and drift_clumps in their order (the same bits
   // as step by step): the linear part in one walk over the chunk, then the spins in blocks
   // loaded once for both half kicks and the rotation (kick_and_rotate_clumps), the spheres
-  // placed as each block is done. Bisphere bed: finish and drift 0.51 s against 0.66 s per 500
-  // steps on 1 thread, 0.29 s against 0.38 on 2 (BENCHMARKS.md, stop 22).
+  // placed as each block is done. Bisphere bed: finish and drift 0.45 s against 0.66 s per 500
+  // steps on 1 thread, 0.28 s against 0.38 on 2 (BENCHMARKS.md, stop 22).
   auto& st = state_;
   const Vec3 g = model_.settings.gravity;
   const double dt = model_.settings.time_step;

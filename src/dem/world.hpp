@@ -230,7 +230,7 @@ class DemWorld {
   std::vector<std::uint8_t> sphere_idle_;
   // The bodies that are not frozen, ascending (prepare_scratch; empty without frozen grains):
   // the clumps' drift goes through them in full blocks, so that its cost follows the active
-  // grains (in index order a block of 32 spans ~20 cells along x and is rarely all frozen).
+  // grains (in index order a block spans many cells along x and is rarely all frozen).
   std::vector<std::uint32_t> active_bodies_;
   // The bodies a force pass can load, ascending (prepare_scratch; empty without frozen grains):
   // the active ones, those with a sphere that is not idle, and the partners of such spheres.
