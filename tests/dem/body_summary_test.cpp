@@ -19,7 +19,7 @@ namespace {
 // A body named "s" spinning about `axis` from t0, with two slices; no mesh is needed here.
 MeshBodySpec stand_body(const Vec3& axis, double t0) {
   MeshBodySpec b;
-  b.name = "s";
+  b.name = std::string("s");  // not = "s": GCC 12 warns falsely (-Wrestrict, PR 105329) on that form
   b.motion.axis_world = axis;
   b.motion.rpm = 60;
   b.motion_start = t0;
