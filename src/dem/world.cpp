@@ -191,6 +191,75 @@ void reserve_huge(V& v, std::size_t n) {
   advise_huge_pages(v.data(), n * sizeof(typename V::value_type));
 }
 
+// Where a grain-pair batch slot reads its partner's values (sphere j, body bj).
+struct PartnerArrays {
+  const double* radius;       // per sphere
+  const std::int32_t* material;  // per sphere
+  const double* mass;         // per body
+  const double* inv_inertia;  // per body
+  const Vec3* v;              // per body
+  const Vec3* w;              // per body
+};
+
+// Batch slot k for sphere pair p: sphere i of body bi, whose values the caller has at hand,
+// and sphere j of body bj, read from `partner`; d = x_j - x_i, h the tangential history.
+// `params_i` is the pair table's row of i's material, null where every slot already holds
+// the one pair of a single-material bed. The sphere rows and the bisphere body pairs fill
+// through this. Scalars, not Vec3 references, for d: a reference made GCC keep the partner's
+// position on the stack and read it back, a store-to-load round trip before the contact test.
+[[gnu::always_inline]] inline void fill_grain_slot(ContactBatch& b, std::size_t k, std::uint32_t p, std::uint32_t i,
+                                                   std::uint32_t bi, std::uint32_t j, std::uint32_t bj, double dx,
+                                                   double dy, double dz, double dist2, double ri, double mbi,
+                                                   double inv_ii, const Vec3& vi, const Vec3& wi, const Vec3& h,
+                                                   const PartnerArrays& partner, const PairParams* params_i) {
+  b.dx[k] = dx;
+  b.dy[k] = dy;
+  b.dz[k] = dz;
+  b.dist2[k] = dist2;
+  b.ri[k] = ri;
+  b.rj[k] = partner.radius[j];
+  b.mi[k] = mbi;
+  b.mj[k] = partner.mass[bj];
+  b.inv_ii[k] = inv_ii;
+  b.inv_ij[k] = partner.inv_inertia[bj];
+  const Vec3 v = vi - partner.v[bj];
+  b.vx[k] = v.x();
+  b.vy[k] = v.y();
+  b.vz[k] = v.z();
+  const Vec3 wj = partner.w[bj];
+  b.wix[k] = wi.x();
+  b.wiy[k] = wi.y();
+  b.wiz[k] = wi.z();
+  b.wjx[k] = wj.x();
+  b.wjy[k] = wj.y();
+  b.wjz[k] = wj.z();
+  b.hx[k] = h.x();
+  b.hy[k] = h.y();
+  b.hz[k] = h.z();
+  if (params_i != nullptr) {
+    const PairParams& pp = params_i[partner.material[j]];
+    b.e_star[k] = pp.e_star;
+    b.g_star[k] = pp.g_star;
+    b.damping[k] = pp.damping_factor;
+    b.friction[k] = pp.friction;
+    b.rolling[k] = pp.rolling_friction;
+  }
+  b.pair[k] = p;
+  b.body_i[k] = bi;
+  b.body_j[k] = bj;
+  b.sphere_i[k] = i;
+}
+
+// A clump slot's lever arms: each sphere's centre from its body's centre of mass.
+[[gnu::always_inline]] inline void fill_lever_arms(ContactBatch& b, std::size_t k, const Vec3& oi, const Vec3& oj) {
+  b.oix[k] = oi.x();
+  b.oiy[k] = oi.y();
+  b.oiz[k] = oi.z();
+  b.ojx[k] = oj.x();
+  b.ojy[k] = oj.y();
+  b.ojz[k] = oj.z();
+}
+
 }  // namespace
 
 DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_.settings.drag_rate) {
@@ -1737,6 +1806,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const Vec3* const bw = st.body_w.data();
   const double* const bm = st.body_mass.data();
   const double* const inv_inertia = body_inv_inertia_.data();
+  const PartnerArrays partner{sr, st.sphere_material.data(), bm, inv_inertia, bv, bw};
 
   // Touching grain pairs are collected into a batch and evaluated together by the vectorised
   // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
@@ -1882,50 +1952,10 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           const std::uint32_t p = rec.pair(k);
           const Vec3 xi = sx[i], xj = sx[j];
           const double dx = xj.x() - xi.x(), dy = xj.y() - xi.y(), dz = xj.z() - xi.z();
-          batch.dx[nk] = dx;
-          batch.dy[nk] = dy;
-          batch.dz[nk] = dz;
-          batch.dist2[nk] = (dx * dx + dy * dy) + dz * dz;
-          batch.ri[nk] = sr[i];
-          batch.rj[nk] = sr[j];
-          batch.mi[nk] = bm[a];
-          batch.mj[nk] = bm[bj];
-          batch.inv_ii[nk] = inv_inertia[a];
-          batch.inv_ij[nk] = inv_inertia[bj];
-          const Vec3 v = bv[a] - bv[bj];
-          batch.vx[nk] = v.x();
-          batch.vy[nk] = v.y();
-          batch.vz[nk] = v.z();
-          const Vec3 wi = bw[a], wj = bw[bj];
-          batch.wix[nk] = wi.x();
-          batch.wiy[nk] = wi.y();
-          batch.wiz[nk] = wi.z();
-          batch.wjx[nk] = wj.x();
-          batch.wjy[nk] = wj.y();
-          batch.wjz[nk] = wj.z();
-          const Vec3 h = history[p].tangential;
-          batch.hx[nk] = h.x();
-          batch.hy[nk] = h.y();
-          batch.hz[nk] = h.z();
-          if (!uniform) {
-            const PairParams& pp = pair_table[static_cast<std::size_t>(material[i]) * n_materials + material[j]];
-            batch.e_star[nk] = pp.e_star;
-            batch.g_star[nk] = pp.g_star;
-            batch.damping[nk] = pp.damping_factor;
-            batch.friction[nk] = pp.friction;
-            batch.rolling[nk] = pp.rolling_friction;
-          }
-          batch.pair[nk] = p;
-          batch.body_i[nk] = a;
-          batch.body_j[nk] = bj;
-          batch.sphere_i[nk] = i;
-          const Vec3 oi = xi - bx[a], oj = xj - bx[bj];  // the lever arms
-          batch.oix[nk] = oi.x();
-          batch.oiy[nk] = oi.y();
-          batch.oiz[nk] = oi.z();
-          batch.ojx[nk] = oj.x();
-          batch.ojy[nk] = oj.y();
-          batch.ojz[nk] = oj.z();
+          fill_grain_slot(batch, nk, p, i, a, j, bj, dx, dy, dz, (dx * dx + dy * dy) + dz * dz, sr[i], bm[a],
+                          inv_inertia[a], bv[a], bw[a], history[p].tangential, partner,
+                          uniform ? nullptr : pair_table + static_cast<std::size_t>(material[i]) * n_materials);
+          fill_lever_arms(batch, nk, xi - bx[a], xj - bx[bj]);
           if (++nk == kContactBatch) flush();
         }
       }
@@ -1949,47 +1979,11 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - bx[bi]);
     const PairParams* const params_i = pair_table + static_cast<std::size_t>(mi) * n_materials;
     const std::uint32_t p_end = pair_start[i + 1];
-    // Batch slot k for pair p (sphere j of body bj at xj, d = xj - x_i) with tangential history h.
-    // Scalars, not Vec3 references: a reference made GCC keep the partner's position on the
-    // stack and read it back, a store-to-load round trip on the way to the contact test.
+    const PairParams* const slot_params = uniform ? nullptr : params_i;
+    // Batch slot k for pair p (sphere j of body bj, d = x_j - x_i) with tangential history h.
     auto fill_slot = [&](std::size_t k, std::uint32_t p, std::uint32_t j, std::uint32_t bj, double dx, double dy,
                          double dz, double dist2, const Vec3& h) {
-      batch.dx[k] = dx;
-      batch.dy[k] = dy;
-      batch.dz[k] = dz;
-      batch.dist2[k] = dist2;
-      batch.ri[k] = ri;
-      batch.rj[k] = sr[j];
-      batch.mi[k] = mbi;
-      batch.mj[k] = bm[bj];
-      batch.inv_ii[k] = inv_ii;
-      batch.inv_ij[k] = inv_inertia[bj];
-      const Vec3 v = vi - bv[bj];
-      batch.vx[k] = v.x();
-      batch.vy[k] = v.y();
-      batch.vz[k] = v.z();
-      const Vec3 wj = bw[bj];
-      batch.wix[k] = wi.x();
-      batch.wiy[k] = wi.y();
-      batch.wiz[k] = wi.z();
-      batch.wjx[k] = wj.x();
-      batch.wjy[k] = wj.y();
-      batch.wjz[k] = wj.z();
-      batch.hx[k] = h.x();
-      batch.hy[k] = h.y();
-      batch.hz[k] = h.z();
-      if (!uniform) {
-        const PairParams& pp = params_i[material[j]];
-        batch.e_star[k] = pp.e_star;
-        batch.g_star[k] = pp.g_star;
-        batch.damping[k] = pp.damping_factor;
-        batch.friction[k] = pp.friction;
-        batch.rolling[k] = pp.rolling_friction;
-      }
-      batch.pair[k] = p;
-      batch.body_i[k] = bi;
-      batch.body_j[k] = bj;
-      batch.sphere_i[k] = i;
+      fill_grain_slot(batch, k, p, i, bi, j, bj, dx, dy, dz, dist2, ri, mbi, inv_ii, vi, wi, h, partner, slot_params);
     };
     if constexpr (!Spheres) {
       // Clump spheres (unless the body pairs above took them): most candidates do not touch (the partner grain's other sphere does).
@@ -2025,13 +2019,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           const Vec3 d = xj - xi;
           const std::uint32_t bj = sphere_body[j];
           fill_slot(nk, p, j, bj, d.x(), d.y(), d.z(), d.squaredNorm(), touching_history[t]);
-          const Vec3 oj = xj - bx[bj];  // the lever arms
-          batch.oix[nk] = oi.x();
-          batch.oiy[nk] = oi.y();
-          batch.oiz[nk] = oi.z();
-          batch.ojx[nk] = oj.x();
-          batch.ojy[nk] = oj.y();
-          batch.ojz[nk] = oj.z();
+          fill_lever_arms(batch, nk, oi, xj - bx[bj]);
           if (++nk == kContactBatch) flush();
         }
       }
