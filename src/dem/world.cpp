@@ -210,8 +210,9 @@ struct PartnerArrays {
 [[gnu::always_inline]] inline void fill_grain_slot(ContactBatch& b, std::size_t k, std::uint32_t p, std::uint32_t i,
                                                    std::uint32_t bi, std::uint32_t j, std::uint32_t bj, double dx,
                                                    double dy, double dz, double dist2, double ri, double mbi,
-                                                   double inv_ii, const Vec3& vi, const Vec3& wi, const Vec3& h,
-                                                   const PartnerArrays& partner, const PairParams* params_i) {
+                                                   double inv_ii, double vix, double viy, double viz, double wix,
+                                                   double wiy, double wiz, const Vec3& h, const PartnerArrays& partner,
+                                                   const PairParams* params_i) {
   b.dx[k] = dx;
   b.dy[k] = dy;
   b.dz[k] = dz;
@@ -222,17 +223,19 @@ struct PartnerArrays {
   b.mj[k] = partner.mass[bj];
   b.inv_ii[k] = inv_ii;
   b.inv_ij[k] = partner.inv_inertia[bj];
-  const Vec3 v = vi - partner.v[bj];
-  b.vx[k] = v.x();
-  b.vy[k] = v.y();
-  b.vz[k] = v.z();
-  const Vec3 wj = partner.w[bj];
-  b.wix[k] = wi.x();
-  b.wiy[k] = wi.y();
-  b.wiz[k] = wi.z();
-  b.wjx[k] = wj.x();
-  b.wjy[k] = wj.y();
-  b.wjz[k] = wj.z();
+  // The row side's velocities as scalars and the partner's read in place: Vec3 copies went
+  // through the stack (a 16-byte store, then 8-byte loads), ~2 % of the sphere bed's loop.
+  const double* const vj = partner.v[bj].data();
+  b.vx[k] = vix - vj[0];
+  b.vy[k] = viy - vj[1];
+  b.vz[k] = viz - vj[2];
+  const double* const wj = partner.w[bj].data();
+  b.wix[k] = wix;
+  b.wiy[k] = wiy;
+  b.wiz[k] = wiz;
+  b.wjx[k] = wj[0];
+  b.wjy[k] = wj[1];
+  b.wjz[k] = wj[2];
   b.hx[k] = h.x();
   b.hy[k] = h.y();
   b.hz[k] = h.z();
@@ -1953,7 +1956,8 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           const Vec3 xi = sx[i], xj = sx[j];
           const double dx = xj.x() - xi.x(), dy = xj.y() - xi.y(), dz = xj.z() - xi.z();
           fill_grain_slot(batch, nk, p, i, a, j, bj, dx, dy, dz, (dx * dx + dy * dy) + dz * dz, sr[i], bm[a],
-                          inv_inertia[a], bv[a], bw[a], history[p].tangential, partner,
+                          inv_inertia[a], bv[a].x(), bv[a].y(), bv[a].z(), bw[a].x(), bw[a].y(), bw[a].z(),
+                          history[p].tangential, partner,
                           uniform ? nullptr : pair_table + static_cast<std::size_t>(material[i]) * n_materials);
           fill_lever_arms(batch, nk, xi - bx[a], xj - bx[bj]);
           if (++nk == kContactBatch) flush();
@@ -1974,7 +1978,8 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     const std::uint32_t bi = Spheres ? i : sphere_body[i];
     const int mi = material[i];
     const bool i_frozen = any_frozen && !active[i];
-    const Vec3 vi = bv[bi], wi = bw[bi];
+    const double vix = bv[bi].x(), viy = bv[bi].y(), viz = bv[bi].z();  // scalars: see fill_grain_slot
+    const double wix = bw[bi].x(), wiy = bw[bi].y(), wiz = bw[bi].z();
     const double mbi = bm[bi], inv_ii = inv_inertia[bi];
     const Vec3 oi = Spheres ? Vec3::Zero() : Vec3(xi - bx[bi]);
     const PairParams* const params_i = pair_table + static_cast<std::size_t>(mi) * n_materials;
@@ -1983,7 +1988,8 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     // Batch slot k for pair p (sphere j of body bj, d = x_j - x_i) with tangential history h.
     auto fill_slot = [&](std::size_t k, std::uint32_t p, std::uint32_t j, std::uint32_t bj, double dx, double dy,
                          double dz, double dist2, const Vec3& h) {
-      fill_grain_slot(batch, k, p, i, bi, j, bj, dx, dy, dz, dist2, ri, mbi, inv_ii, vi, wi, h, partner, slot_params);
+      fill_grain_slot(batch, k, p, i, bi, j, bj, dx, dy, dz, dist2, ri, mbi, inv_ii, vix, viy, viz, wix, wiy, wiz, h, partner,
+                      slot_params);
     };
     if constexpr (!Spheres) {
       // Clump spheres (unless the body pairs above took them): most candidates do not touch (the partner grain's other sphere does).
@@ -2076,12 +2082,12 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         walls.ri[k] = ri;
         walls.mi[k] = mbi;
         walls.inv_ii[k] = inv_ii;
-        walls.vx[k] = vi.x();
-        walls.vy[k] = vi.y();
-        walls.vz[k] = vi.z();
-        walls.wix[k] = wi.x();
-        walls.wiy[k] = wi.y();
-        walls.wiz[k] = wi.z();
+        walls.vx[k] = vix;
+        walls.vy[k] = viy;
+        walls.vz[k] = viz;
+        walls.wix[k] = wix;
+        walls.wiy[k] = wiy;
+        walls.wiz[k] = wiz;
         if constexpr (!Spheres) {
           walls.oix[k] = oi.x();
           walls.oiy[k] = oi.y();
