@@ -1929,11 +1929,15 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
           const std::uint32_t fa = rec.row_sphere, fb = rec.partner_sphere;
           const std::uint32_t fa1 = std::min(fa + 1, last_sphere), fb1 = std::min(fb + 1, last_sphere);  // read only where present
           // The four sphere pairs in one vector (slot k: row sphere k / 2, partner sphere k % 2).
-          const Vec3 xa0 = sx[fa], xa1 = sx[fa1], xb0 = sx[fb], xb1 = sx[fb1];
+          // Read in place: Vec3 copies went through the stack (a 16-byte store, then 8-byte loads).
+          const double* const xa0 = sx[fa].data();
+          const double* const xa1 = sx[fa1].data();
+          const double* const xb0 = sx[fb].data();
+          const double* const xb1 = sx[fb1].data();
           const double ra0 = sr[fa], ra1 = sr[fa1], rb0 = sr[fb], rb1 = sr[fb1];
-          const Lanes4 dx = Lanes4{xb0.x(), xb1.x(), xb0.x(), xb1.x()} - Lanes4{xa0.x(), xa0.x(), xa1.x(), xa1.x()};
-          const Lanes4 dy = Lanes4{xb0.y(), xb1.y(), xb0.y(), xb1.y()} - Lanes4{xa0.y(), xa0.y(), xa1.y(), xa1.y()};
-          const Lanes4 dz = Lanes4{xb0.z(), xb1.z(), xb0.z(), xb1.z()} - Lanes4{xa0.z(), xa0.z(), xa1.z(), xa1.z()};
+          const Lanes4 dx = Lanes4{xb0[0], xb1[0], xb0[0], xb1[0]} - Lanes4{xa0[0], xa0[0], xa1[0], xa1[0]};
+          const Lanes4 dy = Lanes4{xb0[1], xb1[1], xb0[1], xb1[1]} - Lanes4{xa0[1], xa0[1], xa1[1], xa1[1]};
+          const Lanes4 dz = Lanes4{xb0[2], xb1[2], xb0[2], xb1[2]} - Lanes4{xa0[2], xa0[2], xa1[2], xa1[2]};
           const Lanes4 rs = Lanes4{rb0, rb1, rb0, rb1} + Lanes4{ra0, ra0, ra1, ra1};
           const unsigned touch = lane_bits((dx * dx + dy * dy) + dz * dz < rs * rs) & rec.present;  // Eigen's order
           const unsigned parted = rec.held & ~touch;
@@ -2680,13 +2684,14 @@ double DemWorld::place_clumps(const std::uint32_t* bodies, std::size_t n, ClumpB
       st.body_w[b] = Vec3(block.wx[k], block.wy[k], block.wz[k]);
       for (int e = 0; e < 9; ++e) r[e] = block.r[e][k];
     }
-    const Vec3 x = st.body_x[b];
+    // Scalars read in place: a Vec3 copy went through the stack.
+    const double xx = st.body_x[b].x(), xy = st.body_x[b].y(), xz = st.body_x[b].z();
     const std::uint32_t first = st.body_first_sphere[b];
     for (std::uint32_t s = first; s < first + st.body_sphere_count[b]; ++s) {
       const Vec3& o = st.sphere_offset[s];
-      st.sphere_x[s] = Vec3(x.x() + (r[0] * o.x() + r[1] * o.y() + r[2] * o.z()),
-                            x.y() + (r[3] * o.x() + r[4] * o.y() + r[5] * o.z()),
-                            x.z() + (r[6] * o.x() + r[7] * o.y() + r[8] * o.z()));
+      st.sphere_x[s] = Vec3(xx + (r[0] * o.x() + r[1] * o.y() + r[2] * o.z()),
+                            xy + (r[3] * o.x() + r[4] * o.y() + r[5] * o.z()),
+                            xz + (r[6] * o.x() + r[7] * o.y() + r[8] * o.z()));
       moved2 = std::max(moved2, (st.sphere_x[s] - ref[s]).squaredNorm());
     }
   }
