@@ -193,12 +193,12 @@ void reserve_huge(V& v, std::size_t n) {
 
 // Where a grain-pair batch slot reads its partner's values (sphere j, body bj).
 struct PartnerArrays {
-  const double* radius;       // per sphere
+  const double* radius;          // per sphere
   const std::int32_t* material;  // per sphere
-  const double* mass;         // per body
-  const double* inv_inertia;  // per body
-  const Vec3* v;              // per body
-  const Vec3* w;              // per body
+  const double* mass;            // per body
+  const double* inv_inertia;     // per body
+  const Vec3* v;                 // per body
+  const Vec3* w;                 // per body
 };
 
 // Batch slot k for sphere pair p: sphere i of body bi, whose values the caller has at hand,
@@ -224,7 +224,8 @@ struct PartnerArrays {
   b.inv_ii[k] = inv_ii;
   b.inv_ij[k] = partner.inv_inertia[bj];
   // The row side's velocities as scalars and the partner's read in place: Vec3 copies went
-  // through the stack (a 16-byte store, then 8-byte loads), ~2 % of the sphere bed's loop.
+  // through the stack (a 16-byte store, then 8-byte loads), ~3 % of the sphere bed's loop
+  // (BENCHMARKS.md, stop 23).
   const double* const vj = partner.v[bj].data();
   b.vx[k] = vix - vj[0];
   b.vy[k] = viy - vj[1];
