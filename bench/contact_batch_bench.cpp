@@ -47,32 +47,23 @@ ContactBatch reference_batch(bool clumps) {
 
 // The law changes the histories it reads, so each pass starts from a copy of the inputs:
 // BM_BatchCopy is that copy alone, to subtract.
-void BM_BatchCopy(benchmark::State& state) {
-  const ContactBatch input = reference_batch(false);
-  ContactBatch b;
-  for (auto _ : state) {
-    b = input;
-    benchmark::DoNotOptimize(b);
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(state.iterations() * static_cast<long>(kContactBatch));
-}
-BENCHMARK(BM_BatchCopy);
-
-template <bool Clumps>
-void BM_BatchLaw(benchmark::State& state) {
+template <bool Clumps, bool WithLaw>
+void BM_Batch(benchmark::State& state) {
   const ContactBatch input = reference_batch(Clumps);
   ContactBatch b;
   for (auto _ : state) {
     b = input;
     benchmark::DoNotOptimize(b);
-    hertz_mindlin_batch<Clumps, true>(b, 5e-6);
-    benchmark::DoNotOptimize(b);
+    if constexpr (WithLaw) {
+      hertz_mindlin_batch<Clumps, true>(b, 5e-6);
+      benchmark::DoNotOptimize(b);
+    }
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * static_cast<long>(kContactBatch));
 }
-BENCHMARK(BM_BatchLaw<false>)->Name("BM_BatchLawSpheresRolling");
-BENCHMARK(BM_BatchLaw<true>)->Name("BM_BatchLawClumpsRolling");
+BENCHMARK(BM_Batch<false, false>)->Name("BM_BatchCopy");
+BENCHMARK(BM_Batch<false, true>)->Name("BM_BatchLawSpheresRolling");
+BENCHMARK(BM_Batch<true, true>)->Name("BM_BatchLawClumpsRolling");
 
 }  // namespace

@@ -191,6 +191,15 @@ void reserve_huge(V& v, std::size_t n) {
   advise_huge_pages(v.data(), n * sizeof(typename V::value_type));
 }
 
+// A batch slot's material-pair parameters (grain pairs of a mixed bed, walls).
+[[gnu::always_inline]] inline void fill_pair_params(ContactBatch& b, std::size_t k, const PairParams& pp) {
+  b.e_star[k] = pp.e_star;
+  b.g_star[k] = pp.g_star;
+  b.damping[k] = pp.damping_factor;
+  b.friction[k] = pp.friction;
+  b.rolling[k] = pp.rolling_friction;
+}
+
 // Where a grain-pair batch slot reads its partner's values (sphere j, body bj).
 struct PartnerArrays {
   const double* radius;          // per sphere
@@ -240,14 +249,7 @@ struct PartnerArrays {
   b.hx[k] = h.x();
   b.hy[k] = h.y();
   b.hz[k] = h.z();
-  if (params_i != nullptr) {
-    const PairParams& pp = params_i[partner.material[j]];
-    b.e_star[k] = pp.e_star;
-    b.g_star[k] = pp.g_star;
-    b.damping[k] = pp.damping_factor;
-    b.friction[k] = pp.friction;
-    b.rolling[k] = pp.rolling_friction;
-  }
+  if (params_i != nullptr) fill_pair_params(b, k, params_i[partner.material[j]]);
   b.pair[k] = p;
   b.body_i[k] = bi;
   b.body_j[k] = bj;
@@ -2103,12 +2105,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         walls.hy[k] = h.y();
         walls.hz[k] = h.z();
         wall_history[p].tangential = Vec3::Zero();
-        const PairParams& pp = params_i[wall.material];
-        walls.e_star[k] = pp.e_star;
-        walls.g_star[k] = pp.g_star;
-        walls.damping[k] = pp.damping_factor;
-        walls.friction[k] = pp.friction;
-        walls.rolling[k] = pp.rolling_friction;
+        fill_pair_params(walls, k, params_i[wall.material]);
         walls.pair[k] = p;
         walls.body_i[k] = bi;
         walls.sphere_i[k] = i;
