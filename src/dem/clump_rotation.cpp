@@ -113,6 +113,13 @@ template <bool Exact>
   return ok_mid & ok_end;  // no short circuit: a branch would stop the vectorisation
 }
 
+// The spin change of a half kick, R I^-1 R^T (T half_dt) with R of q: the blocks' kick, the
+// fused kick and rotation, and the one-body kick share it, so they give the same bits.
+[[gnu::always_inline]] inline void half_kick_spin(const Q& q, double ix, double iy, double iz, double tx, double ty,
+                                                  double tz, double half_dt, double& ux, double& uy, double& uz) {
+  inertia_map<true>(to_matrix(q), 1.0 / ix, 1.0 / iy, 1.0 / iz, half_dt * tx, half_dt * ty, half_dt * tz, ux, uy, uz);
+}
+
 // A block body's outputs of step_one.
 [[gnu::always_inline]] inline void store_step(ClumpBlock& b, std::size_t k, const Q& q, double wx, double wy, double wz,
                                               const M& r1, bool ok) {
@@ -153,10 +160,8 @@ HELICA_CLUMP_CLONES void kick_and_rotate_block(ClumpBlock& b, double dt) {
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) {
     Q q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]};
-    const M r = to_matrix(q);
     double ux, uy, uz;
-    inertia_map<true>(r, 1.0 / b.ix[k], 1.0 / b.iy[k], 1.0 / b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k],
-                      half_dt * b.tz[k], ux, uy, uz);
+    half_kick_spin(q, b.ix[k], b.iy[k], b.iz[k], b.tx[k], b.ty[k], b.tz[k], half_dt, ux, uy, uz);
     double wx = b.wx[k] + ux, wy = b.wy[k] + uy, wz = b.wz[k] + uz;
     M r1;
     const bool ok = step_one<false>(q, wx, wy, wz, b.tx[k], b.ty[k], b.tz[k], b.ix[k], b.iy[k], b.iz[k], dt, r1);
@@ -168,10 +173,9 @@ HELICA_CLUMP_CLONES void kick_block(ClumpBlock& b, double half_dt) {
   const std::size_t n = b.size;
 #pragma omp simd
   for (std::size_t k = 0; k < n; ++k) {
-    const M r = to_matrix(Q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]});
     double ux, uy, uz;
-    inertia_map<true>(r, 1.0 / b.ix[k], 1.0 / b.iy[k], 1.0 / b.iz[k], half_dt * b.tx[k], half_dt * b.ty[k],
-                      half_dt * b.tz[k], ux, uy, uz);
+    half_kick_spin(Q{b.qw[k], b.qx[k], b.qy[k], b.qz[k]}, b.ix[k], b.iy[k], b.iz[k], b.tx[k], b.ty[k], b.tz[k], half_dt,
+                   ux, uy, uz);
     b.wx[k] += ux;
     b.wy[k] += uy;
     b.wz[k] += uz;
@@ -185,10 +189,9 @@ void kick_clumps(ClumpBlock& block, double half_dt) { kick_block(block, half_dt)
 void kick_and_rotate_clumps(ClumpBlock& block, double dt) { kick_and_rotate_block(block, dt); }
 
 void kick_clump(const Quat& q, Vec3& w, const Vec3& torque, const Vec3& inertia, double half_dt) {
-  const M r = to_matrix(Q{q.w(), q.x(), q.y(), q.z()});
   double ux, uy, uz;
-  inertia_map<true>(r, 1.0 / inertia.x(), 1.0 / inertia.y(), 1.0 / inertia.z(), half_dt * torque.x(),
-                    half_dt * torque.y(), half_dt * torque.z(), ux, uy, uz);
+  half_kick_spin(Q{q.w(), q.x(), q.y(), q.z()}, inertia.x(), inertia.y(), inertia.z(), torque.x(), torque.y(),
+                 torque.z(), half_dt, ux, uy, uz);
   w = Vec3(w.x() + ux, w.y() + uy, w.z() + uz);
 }
 
