@@ -301,10 +301,10 @@ DemWorld::DemWorld(DemModel model) : model_(std::move(model)), drag_rate_(model_
 void DemWorld::refresh_mesh_speed_bounds() {
   // Fixed by the model and the largest grain radius: made again only when that changes, not
   // at every step's trigger check.
-  const double reach = max_radius_ + model_.settings.skin;
-  mesh_speed_bound_.clear();
+  const double reach = scratch_.max_radius + model_.settings.skin;
+  scratch_.mesh_speed_bound.clear();
   for (const MeshBodySpec& b : model_.mesh_bodies) {
-    mesh_speed_bound_.push_back(b.motion.velocity.norm() +
+    scratch_.mesh_speed_bound.push_back(b.motion.velocity.norm() +
                                 std::abs(b.motion.omega()) * mesh_spin_radius(b, b.initial_pose, reach));
   }
 }
@@ -363,17 +363,17 @@ std::size_t DemWorld::classify_bodies(std::span<const Vec3> x, const std::vector
 std::size_t DemWorld::classify_active() {
   const auto& st = state_;
   const auto& nl = st.neighbours;
-  frozen_ = classify_bodies(nl.position_at_build, nl.mesh_kinematics_at_build, body_active_);
-  sphere_active_.assign(st.sphere_count(), 1);
-  if (frozen_ == 0) return 0;
+  scratch_.frozen = classify_bodies(nl.position_at_build, nl.mesh_kinematics_at_build, scratch_.body_active);
+  scratch_.sphere_active.assign(st.sphere_count(), 1);
+  if (scratch_.frozen == 0) return 0;
   const long nbl = static_cast<long>(st.body_count());
   const int team = team_size();
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nbl; ++b) {
-    if (body_active_[b]) continue;
-    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) sphere_active_[st.body_first_sphere[b] + k] = 0;
+    if (scratch_.body_active[b]) continue;
+    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) scratch_.sphere_active[st.body_first_sphere[b] + k] = 0;
   }
-  return frozen_;
+  return scratch_.frozen;
 }
 
 void DemWorld::set_mesh_body_kinematics(std::size_t b, const BodyKinematics& kinematics) {
@@ -409,14 +409,14 @@ double DemWorld::mesh_travel_bound() const {
       // No closed form: compare the pose now with the pose at the rebuild (mesh_point_travel).
       const BodyKinematics now = mesh_body_kinematics(b, state_.time);
       const BodyKinematics& then = nl.mesh_kinematics_at_build[b];
-      travel = std::max(travel, mesh_point_travel(mb, then.pose(), now.pose(), max_radius_ + model_.settings.skin));
+      travel = std::max(travel, mesh_point_travel(mb, then.pose(), now.pose(), scratch_.max_radius + model_.settings.skin));
       continue;
     }
     // Only the time since the rebuild during which the body moves counts (it rests before
     // motion_start).
     const double since = std::max(state_.neighbours.mesh_build_time, mb.motion_start);
     const double elapsed = std::max(0.0, state_.time - since);
-    travel = std::max(travel, mesh_speed_bound_[b] * elapsed);
+    travel = std::max(travel, scratch_.mesh_speed_bound[b] * elapsed);
   }
   return travel;
 }
@@ -424,18 +424,18 @@ double DemWorld::mesh_travel_bound() const {
 void DemWorld::set_state(DemState state) {
   require_finished_state("set_state");
   state_ = std::move(state);
-  frozen_since_build_.clear();  // how long its frozen grains have rested is not in the state
-  body_pair_start_.clear();     // made again with the scratch, from this state's list
-  body_pairs_.clear();
+  scratch_.frozen_since_build.clear();  // how long its frozen grains have rested is not in the state
+  scratch_.body_pair_start.clear();     // made again with the scratch, from this state's list
+  scratch_.body_pairs.clear();
   init_coupled_state();
-  all_spheres_ = true;
-  max_radius_ = 0;
+  scratch_.all_spheres = true;
+  scratch_.max_radius = 0;
   for (std::size_t b = 0; b < state_.body_count(); ++b) {
     if (state_.body_sphere_count[b] != 1 || !state_.sphere_offset[state_.body_first_sphere[b]].isZero(0.0)) {
-      all_spheres_ = false;
+      scratch_.all_spheres = false;
     }
   }
-  for (double r : state_.sphere_radius) max_radius_ = std::max(max_radius_, r);
+  for (double r : state_.sphere_radius) scratch_.max_radius = std::max(scratch_.max_radius, r);
   refresh_mesh_speed_bounds();
   if (state_.neighbours.valid) {
     if (state_.neighbours.pair_start.size() != state_.sphere_count() + 1 ||
@@ -507,9 +507,9 @@ std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int ma
     st.sphere_body.push_back(static_cast<std::uint32_t>(st.body_x.size() - 1));
     st.sphere_material.push_back(material);
     st.sphere_id.push_back(st.next_sphere_id++);
-    max_radius_ = std::max(max_radius_, s.radius * scale);
+    scratch_.max_radius = std::max(scratch_.max_radius, s.radius * scale);
   }
-  if (!shape.is_sphere()) all_spheres_ = false;
+  if (!shape.is_sphere()) scratch_.all_spheres = false;
   if (!model_.mesh_bodies.empty()) refresh_mesh_speed_bounds();
   st.neighbours.valid = false;
   return id;
@@ -557,7 +557,7 @@ void DemWorld::remove_bodies(const std::vector<bool>& keep) {
 void DemWorld::update_spheres() {
   const int team = team_size();
   auto& st = state_;
-  if (all_spheres_) {
+  if (scratch_.all_spheres) {
     // One sphere per body, same index: positions coincide.
     std::copy(st.body_x.begin(), st.body_x.end(), st.sphere_x.begin());
     return;
@@ -585,10 +585,10 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
     lo = lo.cwiseMin(x);
     hi = hi.cwiseMax(x);
   }
-  const double h = 2.0 * max_radius_ + model_.settings.skin;
+  const double h = 2.0 * scratch_.max_radius + model_.settings.skin;
   const auto nx = static_cast<std::uint64_t>((hi.x() - lo.x()) / h) + 1;
   const auto ny = static_cast<std::uint64_t>((hi.y() - lo.y()) / h) + 1;
-  std::vector<std::uint64_t>& key = rebuild_scratch_.key;
+  std::vector<std::uint64_t>& key = scratch_.rebuild.key;
   key.resize(nb);
   const long nbl = static_cast<long>(nb);
   const int team = team_size();
@@ -599,13 +599,13 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
              static_cast<std::uint64_t>(c.x());
   }
   const bool keep = keep_rebuild_buffers();
-  std::vector<std::uint32_t>& order = rebuild_scratch_.order;
+  std::vector<std::uint32_t>& order = scratch_.rebuild.order;
   order.resize(nb);
   const std::uint64_t max_key = *std::max_element(key.begin(), key.end());
   if (max_key < 4 * static_cast<std::uint64_t>(nb) + 1024) {
     // Few cells per body (a bed): a counting sort by cell, stable, so the same order as the
     // sorts below at a fraction of their cost (50,000 grains: ~0.5 against ~3 ms).
-    std::vector<std::uint32_t>& start = rebuild_scratch_.bucket_head;
+    std::vector<std::uint32_t>& start = scratch_.rebuild.bucket_head;
     start.assign(static_cast<std::size_t>(max_key) + 2, 0);
     for (long b = 0; b < nbl; ++b) ++start[key[b] + 1];
     for (std::size_t c = 0; c + 1 < start.size(); ++c) start[c + 1] += start[c];
@@ -649,7 +649,7 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   // either way, whichever thread makes them.
   const std::size_t scratch_bytes = std::max(nb * sizeof(Quat), st.sphere_count() * sizeof(Vec3));
   if (scratch_bytes >= kHugePageBytes) {
-    auto& scratch = rebuild_scratch_.permute;
+    auto& scratch = scratch_.rebuild.permute;
     reserve_huge(scratch, scratch_bytes);
     scratch.resize(scratch_bytes);
     for_each_array([&](auto& v, const std::vector<std::uint32_t>& to_old) {
@@ -695,25 +695,25 @@ void DemWorld::rebuild_neighbours() {
   // Kept (grains frozen, or a small bed) the working arrays and these capacities stay
   // (RebuildScratch).
   const bool keep = keep_rebuild_buffers();
-  RebuildScratch& scratch = rebuild_scratch_;
+  RebuildScratch& scratch = scratch_.rebuild;
   // Spheres of grains at rest since the last build (old order): the pairs among those that
   // stay frozen are taken from the old list below instead of searched again.
   std::vector<std::uint8_t>& was_still = scratch.was_still;
   was_still.clear();
-  if (nl.valid && frozen_ > 0 && frozen_since_build_.size() == nb_before &&
-      std::find(frozen_since_build_.begin(), frozen_since_build_.end(), 1) != frozen_since_build_.end()) {
+  if (nl.valid && scratch_.frozen > 0 && scratch_.frozen_since_build.size() == nb_before &&
+      std::find(scratch_.frozen_since_build.begin(), scratch_.frozen_since_build.end(), 1) != scratch_.frozen_since_build.end()) {
     was_still.assign(st.sphere_count(), 0);
     for (std::size_t b = 0; b < nb_before; ++b) {
-      if (!frozen_since_build_[b]) continue;
+      if (!scratch_.frozen_since_build[b]) continue;
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) was_still[st.body_first_sphere[b] + k] = 1;
     }
   }
   empty_array(st.body_force, keep);
   empty_array(st.body_torque, keep);
   empty_array(nl.position_at_build, keep);
-  empty_array(body_inv_inertia_, keep);
-  empty_array(body_pairs_, keep);  // derived from the new list (prepare_scratch)
-  empty_array(body_pair_start_, keep);
+  empty_array(scratch_.body_inv_inertia, keep);
+  empty_array(scratch_.body_pairs, keep);  // derived from the new list (prepare_scratch)
+  empty_array(scratch_.body_pair_start, keep);
 
   {  // the saved histories and the cell lists end with this block, before the arrays above come back
     // 1. Keep the history of live contacts: grain pairs by sphere index (mapped to the new order
@@ -892,7 +892,7 @@ void DemWorld::rebuild_neighbours() {
       hi = hi.cwiseMax(x);
     }
     if (ns == 0) lo = hi = Vec3::Zero();
-    double h = 2.0 * max_radius_ + skin;
+    double h = 2.0 * scratch_.max_radius + skin;
     // A few stray grains far away must not blow up the grid: grow cells to cap their number.
     auto dims = [&](double hh) {
       return Eigen::Vector3<long>(static_cast<long>((hi.x() - lo.x()) / hh) + 1,
@@ -1174,7 +1174,7 @@ void DemWorld::rebuild_neighbours() {
 
     // 6. Mesh-body candidates from the positions now.
     build_mesh_entries(saved_mesh, st.sphere_x);
-    if (!keep) rebuild_scratch_ = RebuildScratch{};  // as the block's own arrays were
+    if (!keep) scratch_.rebuild = RebuildScratch{};  // as the block's own arrays were
   }
 
   reserve_huge(nl.position_at_build, st.sphere_x.size());
@@ -1186,9 +1186,9 @@ void DemWorld::rebuild_neighbours() {
   ++nl.builds;
   nl.valid = true;
   freeze_inactive();  // before the scratch: the force chunks weigh frozen grains by it
-  frozen_since_build_.resize(body_active_.size());
-  for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] = body_active_[b] ? 0 : 1;
-  if (!keep_rebuild_buffers()) rebuild_scratch_ = RebuildScratch{};
+  scratch_.frozen_since_build.resize(scratch_.body_active.size());
+  for (std::size_t b = 0; b < scratch_.body_active.size(); ++b) scratch_.frozen_since_build[b] = scratch_.body_active[b] ? 0 : 1;
+  if (!keep_rebuild_buffers()) scratch_.rebuild = RebuildScratch{};
   prepare_scratch();
   rebuild_seconds_ += seconds_since(started);
 }
@@ -1221,10 +1221,10 @@ void DemWorld::freeze_inactive() {
 void DemWorld::stop_frozen(bool velocities) {
   // Loads too: the force pass leaves a frozen grain's alone unless a neighbour loads it.
   auto& st = state_;
-  if (frozen_ == 0) return;
+  if (scratch_.frozen == 0) return;
   const bool loads = st.body_force.size() == st.body_count() && st.body_torque.size() == st.body_count();
-  for (std::size_t b = 0; b < body_active_.size(); ++b) {
-    if (body_active_[b]) continue;
+  for (std::size_t b = 0; b < scratch_.body_active.size(); ++b) {
+    if (scratch_.body_active[b]) continue;
     if (velocities) {
       st.body_v[b].setZero();
       st.body_w[b].setZero();
@@ -1236,7 +1236,7 @@ void DemWorld::stop_frozen(bool velocities) {
   }
 }
 
-std::vector<DemWorld::SavedMesh> DemWorld::save_mesh_history() const {
+std::vector<SavedMesh> DemWorld::save_mesh_history() const {
   // Keyed by (sphere id, body index); kept only where some region is live.
   const auto& st = state_;
   const auto& nl = st.neighbours;
@@ -1265,8 +1265,8 @@ void DemWorld::rebuild_mesh_entries() {
   build_mesh_entries(save_mesh_history(), state_.neighbours.position_at_build);
   ++mesh_rebuilds_;
   freeze_inactive();
-  if (frozen_since_build_.size() == body_active_.size()) {
-    for (std::size_t b = 0; b < body_active_.size(); ++b) frozen_since_build_[b] &= body_active_[b] ? 0 : 1;
+  if (scratch_.frozen_since_build.size() == scratch_.body_active.size()) {
+    for (std::size_t b = 0; b < scratch_.body_active.size(); ++b) scratch_.frozen_since_build[b] &= scratch_.body_active[b] ? 0 : 1;
   }
   prepare_scratch(false);
   rebuild_seconds_ += seconds_since(started);
@@ -1284,8 +1284,8 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std:
   nl.mesh_body.clear();
   nl.mesh_slots.clear();
   nl.mesh_build_time = st.time;
-  mesh_cand_start_.assign(1, 0);
-  mesh_cand_tris_.clear();
+  scratch_.mesh_cand_start.assign(1, 0);
+  scratch_.mesh_cand_tris.clear();
   if (!model_.mesh_bodies.empty()) {
     std::vector<BodyKinematics> kin(model_.mesh_bodies.size());
     for (std::size_t b = 0; b < kin.size(); ++b) kin[b] = mesh_body_kinematics(b, st.time);
@@ -1315,8 +1315,8 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std:
         // Block 0 writes the lists themselves (their storage is kept from the last build).
         Part& own = parts[static_cast<std::size_t>(k)];
         std::vector<std::uint16_t>& body = k == 0 ? nl.mesh_body : own.body;
-        std::vector<std::uint32_t>& cand = k == 0 ? mesh_cand_tris_ : own.tris;
-        std::vector<std::uint32_t>& ends = k == 0 ? mesh_cand_start_ : own.ends;
+        std::vector<std::uint32_t>& cand = k == 0 ? scratch_.mesh_cand_tris : own.tris;
+        std::vector<std::uint32_t>& ends = k == 0 ? scratch_.mesh_cand_start : own.ends;
         std::vector<MeshContactSlot>& slots = k == 0 ? nl.mesh_slots : own.slots;
         for (long s = nsl * k / blocks; s < nsl * (k + 1) / blocks; ++s) {
           const double reach = st.sphere_radius[s] + skin;
@@ -1345,18 +1345,18 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std:
         }
       }
     }
-    std::size_t entries = nl.mesh_body.size(), cand = mesh_cand_tris_.size();
+    std::size_t entries = nl.mesh_body.size(), cand = scratch_.mesh_cand_tris.size();
     for (const Part& part : parts) entries += part.body.size(), cand += part.tris.size();
     nl.mesh_body.reserve(entries);
     nl.mesh_slots.reserve(entries * kMeshSlots);
-    mesh_cand_start_.reserve(entries + 1);
-    mesh_cand_tris_.reserve(cand);
+    scratch_.mesh_cand_start.reserve(entries + 1);
+    scratch_.mesh_cand_tris.reserve(cand);
     for (std::size_t k = 1; k < parts.size(); ++k) {
       Part& part = parts[k];
-      const auto base = static_cast<std::uint32_t>(mesh_cand_tris_.size());
+      const auto base = static_cast<std::uint32_t>(scratch_.mesh_cand_tris.size());
       nl.mesh_body.insert(nl.mesh_body.end(), part.body.begin(), part.body.end());
-      mesh_cand_tris_.insert(mesh_cand_tris_.end(), part.tris.begin(), part.tris.end());
-      for (std::uint32_t e : part.ends) mesh_cand_start_.push_back(base + e);
+      scratch_.mesh_cand_tris.insert(scratch_.mesh_cand_tris.end(), part.tris.begin(), part.tris.end());
+      for (std::uint32_t e : part.ends) scratch_.mesh_cand_start.push_back(base + e);
       nl.mesh_slots.insert(nl.mesh_slots.end(), part.slots.begin(), part.slots.end());
       part = Part{};
     }
@@ -1374,96 +1374,96 @@ void DemWorld::prepare_scratch(bool bodies_changed) {
   const std::size_t ns = st.sphere_count();
   const std::size_t nm = nl.mesh_body.size();
   const std::size_t nb = st.body_count();
-  if (bodies_changed || body_inv_inertia_.size() != nb) {
-    body_inv_inertia_.resize(nb);
+  if (bodies_changed || scratch_.body_inv_inertia.size() != nb) {
+    scratch_.body_inv_inertia.resize(nb);
     const long nbl = static_cast<long>(nb);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
-    for (long b = 0; b < nbl; ++b) body_inv_inertia_[b] = 1.0 / st.body_inertia[b].minCoeff();
-    grain_material_ = st.sphere_material.empty() ? -1 : st.sphere_material[0];
+    for (long b = 0; b < nbl; ++b) scratch_.body_inv_inertia[b] = 1.0 / st.body_inertia[b].minCoeff();
+    scratch_.grain_material = st.sphere_material.empty() ? -1 : st.sphere_material[0];
     for (const std::int32_t m : st.sphere_material) {
-      if (m != grain_material_) grain_material_ = -1;
+      if (m != scratch_.grain_material) scratch_.grain_material = -1;
     }
   }
-  mesh_load_count_.assign(nm, 0);
-  mesh_loads_.resize(nm * kMeshSlots);
-  sphere_idle_.assign(ns, 0);
-  active_bodies_.clear();
-  if (frozen_ > 0) {
-    active_bodies_.reserve(nb - frozen_);
+  scratch_.mesh_load_count.assign(nm, 0);
+  scratch_.mesh_loads.resize(nm * kMeshSlots);
+  scratch_.sphere_idle.assign(ns, 0);
+  scratch_.active_bodies.clear();
+  if (scratch_.frozen > 0) {
+    scratch_.active_bodies.reserve(nb - scratch_.frozen);
     for (std::size_t b = 0; b < nb; ++b) {
-      if (body_active_[b]) active_bodies_.push_back(static_cast<std::uint32_t>(b));
+      if (scratch_.body_active[b]) scratch_.active_bodies.push_back(static_cast<std::uint32_t>(b));
     }
     const long nsl = static_cast<long>(ns);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
     for (long i = 0; i < nsl; ++i) {
-      if (sphere_active_[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
+      if (scratch_.sphere_active[i] || nl.mesh_start[i + 1] != nl.mesh_start[i]) continue;
       bool idle = true;
-      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1] && idle; ++p) idle = !sphere_active_[nl.pair_j[p]];
-      sphere_idle_[i] = idle ? 1 : 0;
+      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1] && idle; ++p) idle = !scratch_.sphere_active[nl.pair_j[p]];
+      scratch_.sphere_idle[i] = idle ? 1 : 0;
     }
   }
-  loaded_bodies_.clear();
-  busy_spheres_.clear();
-  if (frozen_ > 0) {
-    std::vector<std::uint8_t> loaded(body_active_.begin(), body_active_.end());
+  scratch_.loaded_bodies.clear();
+  scratch_.busy_spheres.clear();
+  if (scratch_.frozen > 0) {
+    std::vector<std::uint8_t> loaded(scratch_.body_active.begin(), scratch_.body_active.end());
     for (std::size_t i = 0; i < ns; ++i) {
-      if (sphere_idle_[i]) continue;
-      busy_spheres_.push_back(static_cast<std::uint32_t>(i));
+      if (scratch_.sphere_idle[i]) continue;
+      scratch_.busy_spheres.push_back(static_cast<std::uint32_t>(i));
       loaded[st.sphere_body[i]] = 1;
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) loaded[st.sphere_body[nl.pair_j[p]]] = 1;
     }
     for (std::size_t b = 0; b < nb; ++b) {
-      if (loaded[b]) loaded_bodies_.push_back(static_cast<std::uint32_t>(b));
+      if (loaded[b]) scratch_.loaded_bodies.push_back(static_cast<std::uint32_t>(b));
     }
   }
   if (model_.settings.kernel == ForceKernel::fast) {
     if (bodies_changed) build_body_pairs();
     partition_chunks();
-    chunk_loaded_.resize(chunk_body_.size());
-    chunk_busy_.resize(chunk_body_.size());
-    for (std::size_t c = 0; c < chunk_body_.size(); ++c) {
-      chunk_loaded_[c] = static_cast<std::uint32_t>(
-          std::lower_bound(loaded_bodies_.begin(), loaded_bodies_.end(), chunk_body_[c]) - loaded_bodies_.begin());
-      const std::uint32_t first_sphere = chunk_body_[c] < nb ? st.body_first_sphere[chunk_body_[c]]
+    scratch_.chunk_loaded.resize(scratch_.chunk_body.size());
+    scratch_.chunk_busy.resize(scratch_.chunk_body.size());
+    for (std::size_t c = 0; c < scratch_.chunk_body.size(); ++c) {
+      scratch_.chunk_loaded[c] = static_cast<std::uint32_t>(
+          std::lower_bound(scratch_.loaded_bodies.begin(), scratch_.loaded_bodies.end(), scratch_.chunk_body[c]) - scratch_.loaded_bodies.begin());
+      const std::uint32_t first_sphere = scratch_.chunk_body[c] < nb ? st.body_first_sphere[scratch_.chunk_body[c]]
                                                               : static_cast<std::uint32_t>(ns);
-      chunk_busy_[c] = static_cast<std::uint32_t>(
-          std::lower_bound(busy_spheres_.begin(), busy_spheres_.end(), first_sphere) - busy_spheres_.begin());
+      scratch_.chunk_busy[c] = static_cast<std::uint32_t>(
+          std::lower_bound(scratch_.busy_spheres.begin(), scratch_.busy_spheres.end(), first_sphere) - scratch_.busy_spheres.begin());
     }
     return;
   }
   // Reference kernel: the reverse index (for each sphere, the pairs in which it is j,
   // ascending) and the per-contact result slots.
   const std::size_t npairs = nl.pair_j.size();
-  rev_start_.assign(ns + 1, 0);
-  for (std::uint32_t j : nl.pair_j) ++rev_start_[j + 1];
-  for (std::size_t s = 0; s < ns; ++s) rev_start_[s + 1] += rev_start_[s];
-  rev_pair_.resize(npairs);
+  scratch_.rev_start.assign(ns + 1, 0);
+  for (std::uint32_t j : nl.pair_j) ++scratch_.rev_start[j + 1];
+  for (std::size_t s = 0; s < ns; ++s) scratch_.rev_start[s + 1] += scratch_.rev_start[s];
+  scratch_.rev_pair.resize(npairs);
   {
-    std::vector<std::uint32_t> fill(rev_start_.begin(), rev_start_.end() - 1);
+    std::vector<std::uint32_t> fill(scratch_.rev_start.begin(), scratch_.rev_start.end() - 1);
     for (std::size_t i = 0; i < ns; ++i) {
-      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) rev_pair_[fill[nl.pair_j[p]]++] = p;
+      for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) scratch_.rev_pair[fill[nl.pair_j[p]]++] = p;
     }
   }
-  pair_force_.resize(npairs);
-  pair_torque_i_.resize(npairs);
-  pair_torque_j_.resize(npairs);
-  wall_force_.resize(nl.wall_index.size());
-  wall_torque_.resize(nl.wall_index.size());
-  sphere_force_.resize(ns);
-  sphere_torque_.resize(ns);
-  mesh_force_.resize(nm);
-  mesh_torque_.resize(nm);
+  scratch_.pair_force.resize(npairs);
+  scratch_.pair_torque_i.resize(npairs);
+  scratch_.pair_torque_j.resize(npairs);
+  scratch_.wall_force.resize(nl.wall_index.size());
+  scratch_.wall_torque.resize(nl.wall_index.size());
+  scratch_.sphere_force.resize(ns);
+  scratch_.sphere_torque.resize(ns);
+  scratch_.mesh_force.resize(nm);
+  scratch_.mesh_torque.resize(nm);
 }
 
 void DemWorld::build_body_pairs() {
   const auto& st = state_;
   const auto& nl = st.neighbours;
   const std::size_t nb = st.body_count();
-  body_pair_start_.clear();
-  body_pairs_.clear();
-  body_pairs_held_ = false;
+  scratch_.body_pair_start.clear();
+  scratch_.body_pairs.clear();
+  scratch_.body_pairs_held = false;
   // Frozen grains keep the sphere rows (their pairs among frozen grains are skipped pair by pair).
-  if (all_spheres_ || nb == 0 || frozen_ > 0) return;
+  if (scratch_.all_spheres || nb == 0 || scratch_.frozen > 0) return;
   for (std::size_t b = 0; b < nb; ++b) {
     if (st.body_sphere_count[b] > 2) return;
   }
@@ -1513,24 +1513,24 @@ void DemWorld::build_body_pairs() {
   // bodies'); otherwise the force pass keeps to the sphere rows.
   if (!usable) return;
   for (std::size_t a = 0; a < nb; ++a) start[a + 1] += start[a];
-  if (start[nb] > body_pairs_.capacity()) {
-    decltype(body_pairs_)().swap(body_pairs_);
-    body_pairs_.reserve(start[nb] + start[nb] / 10);
-    advise_huge_pages(body_pairs_.data(), start[nb] * sizeof(BodyPair));
+  if (start[nb] > scratch_.body_pairs.capacity()) {
+    decltype(scratch_.body_pairs)().swap(scratch_.body_pairs);
+    scratch_.body_pairs.reserve(start[nb] + start[nb] / 10);
+    advise_huge_pages(scratch_.body_pairs.data(), start[nb] * sizeof(BodyPair));
   }
-  body_pairs_.resize(start[nb]);
+  scratch_.body_pairs.resize(start[nb]);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long a = 0; a < nbl; ++a) {
-    BodyPair* out = body_pairs_.data() + start[a];
+    BodyPair* out = scratch_.body_pairs.data() + start[a];
     walk(static_cast<std::uint32_t>(a), [&](const BodyPair& rec) { *out++ = rec; });
   }
-  body_pair_start_ = std::move(start);
+  scratch_.body_pair_start = std::move(start);
   refresh_body_pair_held();  // the touched bits from the histories the rebuild carried over
 }
 
 void DemWorld::refresh_body_pair_held() {
   const auto& history = state_.neighbours.pair_history;
-  for (BodyPair& rec : body_pairs_) {
+  for (BodyPair& rec : scratch_.body_pairs) {
     rec.held = 0;
     for (std::uint32_t k = 0; k < 4; ++k) {
       if ((rec.present & (1u << k)) && !history[rec.pair(k)].tangential.isZero(0.0)) {
@@ -1538,15 +1538,15 @@ void DemWorld::refresh_body_pair_held() {
       }
     }
   }
-  body_pairs_held_ = true;
+  scratch_.body_pairs_held = true;
 }
 
 void DemWorld::build_mesh_candidates() {
   // The same lists rebuild_neighbours() made: from the build positions and body poses.
   const auto& st = state_;
   const auto& nl = st.neighbours;
-  mesh_cand_start_.assign(1, 0);
-  mesh_cand_tris_.clear();
+  scratch_.mesh_cand_start.assign(1, 0);
+  scratch_.mesh_cand_tris.clear();
   if (nl.mesh_body.empty()) return;
   const std::vector<BodyKinematics>& kin = nl.mesh_kinematics_at_build;
   std::vector<std::uint32_t> tris;
@@ -1555,8 +1555,8 @@ void DemWorld::build_mesh_candidates() {
       const std::uint16_t b = nl.mesh_body[p];
       model_.mesh_bodies[b].collider->candidates(body_frame(kin[b], nl.position_at_build[s]),
                                                  st.sphere_radius[s] + model_.settings.skin, tris);
-      mesh_cand_tris_.insert(mesh_cand_tris_.end(), tris.begin(), tris.end());
-      mesh_cand_start_.push_back(static_cast<std::uint32_t>(mesh_cand_tris_.size()));
+      scratch_.mesh_cand_tris.insert(scratch_.mesh_cand_tris.end(), tris.begin(), tris.end());
+      scratch_.mesh_cand_start.push_back(static_cast<std::uint32_t>(scratch_.mesh_cand_tris.size()));
     }
   }
 }
@@ -1566,12 +1566,12 @@ void DemWorld::accumulate_body_loads() {
   const auto& nl = state_.neighbours;
   const double t = state_.time;
   for (std::size_t b = 0; b < body_loads_.size(); ++b) {
-    body_loads_[b].kinematics = mesh_kin_[b];
-    body_loads_[b].loads.reset(mesh_kin_[b].pose());
+    body_loads_[b].kinematics = scratch_.mesh_kin[b];
+    body_loads_[b].loads.reset(scratch_.mesh_kin[b].pose());
   }
   for (std::size_t p = 0; p < nl.mesh_body.size(); ++p) {
     BodyLoadAccumulator& acc = body_loads_[nl.mesh_body[p]].loads;
-    for (std::uint32_t c = 0; c < mesh_load_count_[p]; ++c) acc.add(mesh_loads_[p * kMeshSlots + c]);
+    for (std::uint32_t c = 0; c < scratch_.mesh_load_count[p]; ++c) acc.add(scratch_.mesh_loads[p * kMeshSlots + c]);
   }
   for (std::size_t b = 0; b < body_loads_.size(); ++b) {
     const MeshBodySpec& mb = model_.mesh_bodies[b];
@@ -1579,10 +1579,10 @@ void DemWorld::accumulate_body_loads() {
     Vec3 axis = mb.motion.axis_world;
     if (mb.coupled) {
       // The spin axis rides on the body: carry the initial axis line with the current pose.
-      const Quat turn = mesh_kin_[b].orientation * mb.initial_pose.orientation.conjugate();
+      const Quat turn = scratch_.mesh_kin[b].orientation * mb.initial_pose.orientation.conjugate();
       axis = (turn * mb.motion.axis_world).normalized();
-      out.axis_point = mesh_kin_[b].position + turn * (mb.motion.axis_point - mb.initial_pose.position);
-      out.omega = mesh_kin_[b].angular_velocity.dot(axis);
+      out.axis_point = scratch_.mesh_kin[b].position + turn * (mb.motion.axis_point - mb.initial_pose.position);
+      out.omega = scratch_.mesh_kin[b].angular_velocity.dot(axis);
     } else {
       const double tm = t - mb.motion_start;
       out.omega = omega_at(mb.motion, tm);
@@ -1606,10 +1606,10 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
   const std::uint32_t bi = st.sphere_body[i];
   const std::uint16_t b = nl.mesh_body[p];
   const MeshBodySpec& mb = model_.mesh_bodies[b];
-  const BodyKinematics& kin = mesh_kin_[b];
+  const BodyKinematics& kin = scratch_.mesh_kin[b];
   mb.collider->query(body_frame(kin, xi), ri,
-                     std::span<const std::uint32_t>(mesh_cand_tris_.data() + mesh_cand_start_[p],
-                                                    mesh_cand_start_[p + 1] - mesh_cand_start_[p]),
+                     std::span<const std::uint32_t>(scratch_.mesh_cand_tris.data() + scratch_.mesh_cand_start[p],
+                                                    scratch_.mesh_cand_start[p + 1] - scratch_.mesh_cand_start[p]),
                      contacts);
   MeshContactSlot* slots = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
   std::array<MeshContactSlot, kMeshSlots> old;
@@ -1651,9 +1651,9 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
     const Vec3 rolling_torque = k.lever_i * r.rolling_on_i;
     f_sum += r.force_on_i;
     t_sum += li.cross(r.force_on_i) + rolling_torque;
-    mesh_loads_[std::size_t(p) * kMeshSlots + c] = ContactLoad{cp, -r.force_on_i, -rolling_torque};
+    scratch_.mesh_loads[std::size_t(p) * kMeshSlots + c] = ContactLoad{cp, -r.force_on_i, -rolling_torque};
   }
-  mesh_load_count_[p] = static_cast<std::uint32_t>(n);
+  scratch_.mesh_load_count[p] = static_cast<std::uint32_t>(n);
   force = f_sum;
   torque = t_sum;
 }
@@ -1695,8 +1695,8 @@ void DemWorld::partition_chunks() {
   const auto threads = static_cast<std::size_t>(std::max(1, model_.settings.threads));
   const std::size_t chunks = threads > 1 ? threads * kForceChunksPerThread : 1;
   const int team = team_size();
-  chunk_body_.assign(chunks + 1, static_cast<std::uint32_t>(nb));
-  chunk_body_[0] = 0;
+  scratch_.chunk_body.assign(chunks + 1, static_cast<std::uint32_t>(nb));
+  scratch_.chunk_body[0] = 0;
   if (chunks > 1) {
     // Cost in candidate pairs: a pair touching at the build positions counts 1 + 2 (it goes
     // through the law; with the screw in the 50k bed, 1 + 0 left the lower chunks 20-30 % slower
@@ -1705,7 +1705,7 @@ void DemWorld::partition_chunks() {
     // Per body on the team, summed in body order after (the same sums as one walk: every
     // term is a small multiple of 1/2, exact in double).
     const Vec3* const x_build = nl.position_at_build.data();
-    std::vector<double>& cost = rebuild_scratch_.chunk_cost;  // kept as the rebuild's arrays are
+    std::vector<double>& cost = scratch_.rebuild.chunk_cost;  // kept as the rebuild's arrays are
     cost.assign(nb + 1, 0.0);
     const long nbl = static_cast<long>(nb);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
@@ -1714,7 +1714,7 @@ void DemWorld::partition_chunks() {
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
         const std::uint32_t s = st.body_first_sphere[b] + k;
         c += 1.0;
-        if (sphere_idle_[s]) continue;  // skipped by the force pass
+        if (scratch_.sphere_idle[s]) continue;  // skipped by the force pass
         c += (nl.pair_start[s + 1] - nl.pair_start[s]) + 0.5 * (nl.wall_start[s + 1] - nl.wall_start[s]) +
              8.0 * (nl.mesh_start[s + 1] - nl.mesh_start[s]);
         const Vec3 xs = x_build[s];
@@ -1731,23 +1731,23 @@ void DemWorld::partition_chunks() {
     for (std::size_t c = 1; c < chunks; ++c) {
       const double target = cost[nb] * static_cast<double>(c) / static_cast<double>(chunks);
       const auto it = std::lower_bound(cost.begin(), cost.end(), target);
-      chunk_body_[c] = std::max(chunk_body_[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
+      scratch_.chunk_body[c] = std::max(scratch_.chunk_body[c - 1], static_cast<std::uint32_t>(it - cost.begin()));
     }
     empty_array(cost, keep_rebuild_buffers());
   }
-  spill_force_.resize(chunks);
-  spill_torque_.resize(chunks);
-  chunk_scan_.resize(chunks);
-  chunk_contacts_.resize(chunks);
-  while (chunk_batch_.size() < chunks) chunk_batch_.push_back(std::make_unique<ContactBatch>());
-  while (chunk_wall_batch_.size() < chunks) chunk_wall_batch_.push_back(std::make_unique<ContactBatch>());
-  reserve_clump_blocks(chunks);
+  scratch_.spill_force.resize(chunks);
+  scratch_.spill_torque.resize(chunks);
+  scratch_.chunk_scan.resize(chunks);
+  scratch_.chunk_contacts.resize(chunks);
+  while (scratch_.chunk_batch.size() < chunks) scratch_.chunk_batch.push_back(std::make_unique<ContactBatch>());
+  while (scratch_.chunk_wall_batch.size() < chunks) scratch_.chunk_wall_batch.push_back(std::make_unique<ContactBatch>());
+  scratch_.reserve_clump_blocks(chunks);
   const long nchunks = static_cast<long>(chunks);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(dynamic, 1)
   for (long c = 0; c < nchunks; ++c) {
-    const std::uint32_t end = chunk_body_[c + 1];
+    const std::uint32_t end = scratch_.chunk_body[c + 1];
     std::uint32_t last = 0;  // one past the highest body this chunk's pairs reach beyond its end
-    for (std::uint32_t b = chunk_body_[c]; b < end; ++b) {
+    for (std::uint32_t b = scratch_.chunk_body[c]; b < end; ++b) {
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
         const std::uint32_t s = st.body_first_sphere[b] + k;
         for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
@@ -1756,8 +1756,8 @@ void DemWorld::partition_chunks() {
         }
       }
     }
-    spill_force_[c].assign(last, Vec3::Zero());
-    spill_torque_[c].assign(last, Vec3::Zero());
+    scratch_.spill_force[c].assign(last, Vec3::Zero());
+    scratch_.spill_torque[c].assign(last, Vec3::Zero());
   }
 }
 
@@ -1775,48 +1775,48 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   auto& st = state_;
   auto& nl = st.neighbours;
   const double dt = model_.settings.time_step;
-  const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
+  const std::uint32_t b_begin = scratch_.chunk_body[chunk], b_end = scratch_.chunk_body[chunk + 1];
   if (b_begin == b_end) return;
   const std::uint32_t s_begin = st.body_first_sphere[b_begin];
   const std::uint32_t s_end = st.body_first_sphere[b_end - 1] + st.body_sphere_count[b_end - 1];
   Vec3* const force = st.body_force.data();
   Vec3* const torque = st.body_torque.data();
-  Vec3* const spill_f = spill_force_[chunk].data();
-  Vec3* const spill_t = spill_torque_[chunk].data();
-  if (frozen_ > 0) {
-    // The other bodies' loads are zero and stay so (loaded_bodies_).
-    for (std::uint32_t k = chunk_loaded_[chunk]; k < chunk_loaded_[chunk + 1]; ++k) {
-      force[loaded_bodies_[k]].setZero();
-      torque[loaded_bodies_[k]].setZero();
+  Vec3* const spill_f = scratch_.spill_force[chunk].data();
+  Vec3* const spill_t = scratch_.spill_torque[chunk].data();
+  if (scratch_.frozen > 0) {
+    // The other bodies' loads are zero and stay so (scratch_.loaded_bodies).
+    for (std::uint32_t k = scratch_.chunk_loaded[chunk]; k < scratch_.chunk_loaded[chunk + 1]; ++k) {
+      force[scratch_.loaded_bodies[k]].setZero();
+      torque[scratch_.loaded_bodies[k]].setZero();
     }
     // Only loaded bodies take loads from this chunk: their spill entries are the only ones a
     // step writes, so the only ones to clear (a long bed's spill spans thousands of frozen
     // bodies). An entry left from before the loaded set last changed is never read
     // (finish_chunk adds the loaded bodies' entries only).
-    const std::uint32_t last = b_end + static_cast<std::uint32_t>(spill_force_[chunk].size());
-    for (std::size_t k = chunk_loaded_[chunk + 1]; k < loaded_bodies_.size() && loaded_bodies_[k] < last; ++k) {
-      spill_f[loaded_bodies_[k] - b_end].setZero();
-      spill_t[loaded_bodies_[k] - b_end].setZero();
+    const std::uint32_t last = b_end + static_cast<std::uint32_t>(scratch_.spill_force[chunk].size());
+    for (std::size_t k = scratch_.chunk_loaded[chunk + 1]; k < scratch_.loaded_bodies.size() && scratch_.loaded_bodies[k] < last; ++k) {
+      spill_f[scratch_.loaded_bodies[k] - b_end].setZero();
+      spill_t[scratch_.loaded_bodies[k] - b_end].setZero();
     }
   } else {
     std::fill(force + b_begin, force + b_end, Vec3::Zero());
     std::fill(torque + b_begin, torque + b_end, Vec3::Zero());
-    std::fill(spill_force_[chunk].begin(), spill_force_[chunk].end(), Vec3::Zero());
-    std::fill(spill_torque_[chunk].begin(), spill_torque_[chunk].end(), Vec3::Zero());
+    std::fill(scratch_.spill_force[chunk].begin(), scratch_.spill_force[chunk].end(), Vec3::Zero());
+    std::fill(scratch_.spill_torque[chunk].begin(), scratch_.spill_torque[chunk].end(), Vec3::Zero());
   }
-  const bool any_frozen = frozen_ > 0;
-  const std::uint8_t* const active = sphere_active_.data();
+  const bool any_frozen = scratch_.frozen > 0;
+  const std::uint8_t* const active = scratch_.sphere_active.data();
   const Vec3* const sx = st.sphere_x.data();
   const double* const sr = st.sphere_radius.data();
   const Vec3* const bv = st.body_v.data();
   const Vec3* const bw = st.body_w.data();
   const double* const bm = st.body_mass.data();
-  const double* const inv_inertia = body_inv_inertia_.data();
+  const double* const inv_inertia = scratch_.body_inv_inertia.data();
   const PartnerArrays partner{sr, st.sphere_material.data(), bm, inv_inertia, bv, bw};
 
   // Touching grain pairs are collected into a batch and evaluated together by the vectorised
   // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
-  ContactBatch& batch = *chunk_batch_[chunk];
+  ContactBatch& batch = *scratch_.chunk_batch[chunk];
   constexpr bool kRolling = Rolling == RollingModel::constant_torque;
   // Raw pointers, so the compiler need not reload them after every store into the batch.
   const std::uint32_t* const pair_start = nl.pair_start.data();
@@ -1832,9 +1832,9 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   const std::uint32_t p_last = std::max(pair_start[s_end], 1u) - 1;
   // All grains of one material (the common case): the pair parameters are written into
   // every slot once here instead of once per pair.
-  const bool uniform = grain_material_ >= 0;
+  const bool uniform = scratch_.grain_material >= 0;
   if (uniform) {
-    const PairParams& pp = model_.pair(grain_material_, grain_material_);
+    const PairParams& pp = model_.pair(scratch_.grain_material, scratch_.grain_material);
     std::fill_n(batch.e_star, kContactBatch, pp.e_star);
     std::fill_n(batch.g_star, kContactBatch, pp.g_star);
     std::fill_n(batch.damping, kContactBatch, pp.damping_factor);
@@ -1864,7 +1864,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   };
   // Walls go through the same law: a wall is a sphere of zero radius at the contact point
   // with infinite mass and no spin (r_j = m_j = 0 select R* = R_i, m* = m_i in the kernel).
-  ContactBatch& walls = *chunk_wall_batch_[chunk];
+  ContactBatch& walls = *scratch_.chunk_wall_batch[chunk];
   ContactHistory* const wall_history = nl.wall_history.data();
   const std::uint32_t* const wall_start = nl.wall_start.data();
   const std::uint16_t* const wall_index = nl.wall_index.data();
@@ -1895,14 +1895,14 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   };
 
   // Bispheres (grains of one or two spheres) without frozen grains: the grain pairs by body
-  // pair (body_pairs_). The two bodies' spheres are contiguous, so a pair's four sphere
+  // pair (scratch_.body_pairs). The two bodies' spheres are contiguous, so a pair's four sphere
   // distances come without a gather of the partner, and the histories are read only for
   // the sphere pairs that touch (or touched at the last pass, to be cleared).
-  const bool by_body_pair = !Spheres && !any_frozen && !body_pair_start_.empty();
+  const bool by_body_pair = !Spheres && !any_frozen && !scratch_.body_pair_start.empty();
   if constexpr (!Spheres) {
     if (by_body_pair) {
-      const std::uint32_t* const row_start = body_pair_start_.data();
-      BodyPair* const records = body_pairs_.data();
+      const std::uint32_t* const row_start = scratch_.body_pair_start.data();
+      BodyPair* const records = scratch_.body_pairs.data();
       const std::uint32_t last_sphere = static_cast<std::uint32_t>(st.sphere_count() - 1);
       const std::uint32_t row_last = std::max(row_start[b_end], 1u) - 1;  // the chunk's last record
       // The chunk's records in one run across bodies, a block at a time, in two passes as for
@@ -1975,9 +1975,9 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
 
   // With frozen grains only the spheres that are not idle (frozen among frozen: no load, no
   // history change), from the list; otherwise every sphere of the chunk.
-  const std::uint32_t* const busy = busy_spheres_.data();
-  const std::uint32_t q_begin = any_frozen ? chunk_busy_[chunk] : s_begin;
-  const std::uint32_t q_end = any_frozen ? chunk_busy_[chunk + 1] : s_end;
+  const std::uint32_t* const busy = scratch_.busy_spheres.data();
+  const std::uint32_t q_begin = any_frozen ? scratch_.chunk_busy[chunk] : s_begin;
+  const std::uint32_t q_end = any_frozen ? scratch_.chunk_busy[chunk + 1] : s_end;
   for (std::uint32_t q = q_begin; q < q_end; ++q) {
     const std::uint32_t i = any_frozen ? busy[q] : q;
     const Vec3 xi = sx[i];
@@ -2131,30 +2131,30 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
   const double half = 0.5 * model_.settings.time_step;
-  const std::uint32_t b_begin = chunk_body_[chunk], b_end = chunk_body_[chunk + 1];
+  const std::uint32_t b_begin = scratch_.chunk_body[chunk], b_end = scratch_.chunk_body[chunk + 1];
   // With frozen grains only the loaded bodies (the others' loads are zero and stay so).
-  const bool listed = frozen_ > 0;
+  const bool listed = scratch_.frozen > 0;
   for (std::size_t u = 0; u < chunk; ++u) {
     // Earlier chunks' loads on this chunk's bodies, in chunk order.
-    const std::uint32_t first = chunk_body_[u + 1];
-    const std::uint32_t last = first + static_cast<std::uint32_t>(spill_force_[u].size());
+    const std::uint32_t first = scratch_.chunk_body[u + 1];
+    const std::uint32_t last = first + static_cast<std::uint32_t>(scratch_.spill_force[u].size());
     if (listed) {  // the loaded ones only: no other entry was written (force_chunk)
-      for (std::uint32_t k = chunk_loaded_[chunk]; k < chunk_loaded_[chunk + 1]; ++k) {
-        const std::uint32_t b = loaded_bodies_[k];
+      for (std::uint32_t k = scratch_.chunk_loaded[chunk]; k < scratch_.chunk_loaded[chunk + 1]; ++k) {
+        const std::uint32_t b = scratch_.loaded_bodies[k];
         if (b >= last) break;
-        st.body_force[b] += spill_force_[u][b - first];
-        st.body_torque[b] += spill_torque_[u][b - first];
+        st.body_force[b] += scratch_.spill_force[u][b - first];
+        st.body_torque[b] += scratch_.spill_torque[u][b - first];
       }
       continue;
     }
     for (std::uint32_t b = std::max(first, b_begin); b < std::min(last, b_end); ++b) {
-      st.body_force[b] += spill_force_[u][b - first];
-      st.body_torque[b] += spill_torque_[u][b - first];
+      st.body_force[b] += scratch_.spill_force[u][b - first];
+      st.body_torque[b] += scratch_.spill_torque[u][b - first];
     }
   }
-  const std::uint32_t k_begin = listed ? chunk_loaded_[chunk] : b_begin;
-  const std::uint32_t k_end = listed ? chunk_loaded_[chunk + 1] : b_end;
-  if (drift_next && !all_spheres_) return finish_and_drift_clumps(b_begin, b_end, *clump_blocks_[chunk]);
+  const std::uint32_t k_begin = listed ? scratch_.chunk_loaded[chunk] : b_begin;
+  const std::uint32_t k_end = listed ? scratch_.chunk_loaded[chunk + 1] : b_end;
+  if (drift_next && !scratch_.all_spheres) return finish_and_drift_clumps(b_begin, b_end, *scratch_.clump_blocks[chunk]);
   if (!listed && !(drag > 0)) {
     // The same operations as below, on the coordinates, so that the loop vectorises (the
     // divisions of the kick dominated it one grain at a time). Clumps' spins follow in blocks.
@@ -2194,7 +2194,7 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
       }
       return moved2;
     }
-    const bool spin = kick && all_spheres_;
+    const bool spin = kick && scratch_.all_spheres;
     const bool linear = kick;
 #pragma omp simd
     for (std::uint32_t b = b_begin; b < b_end; ++b) {
@@ -2213,8 +2213,8 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
     }
   } else {
     for (std::uint32_t k = k_begin; k < k_end; ++k) {
-      const std::uint32_t b = listed ? loaded_bodies_[k] : k;
-      if (listed && !body_active_[b]) {
+      const std::uint32_t b = listed ? scratch_.loaded_bodies[k] : k;
+      if (listed && !scratch_.body_active[b]) {
         st.body_force[b].setZero();
         st.body_torque[b].setZero();
         continue;
@@ -2226,7 +2226,7 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
         st.body_torque[b] -= drag * (st.body_q[b] * Vec3(st.body_inertia[b].cwiseProduct(wb)));
       }
       if (kick) {
-        if (all_spheres_) {
+        if (scratch_.all_spheres) {
           second_kick(b);
         } else {
           st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];  // the spins in blocks below
@@ -2234,17 +2234,17 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
       }
     }
   }
-  if (!kick || all_spheres_) return 0;
+  if (!kick || scratch_.all_spheres) return 0;
   // Clumps' angular velocities in vectorised blocks of the chunk's active bodies (a frozen
   // grain has no spin and no torque: nothing to kick).
-  ClumpBlock& block = *clump_blocks_[chunk];
+  ClumpBlock& block = *scratch_.clump_blocks[chunk];
   std::uint32_t ids[kClumpBlock];
   std::uint32_t k = k_begin;
   while (k < k_end) {
     std::size_t n = 0;
     for (; k < k_end && n < kClumpBlock; ++k) {
-      const std::uint32_t b = listed ? loaded_bodies_[k] : k;
-      if (!listed || body_active_[b]) ids[n++] = b;
+      const std::uint32_t b = listed ? scratch_.loaded_bodies[k] : k;
+      if (!listed || scratch_.body_active[b]) ids[n++] = b;
     }
     if (n == 0) break;
     load_clump_block(ids, n, block);
@@ -2299,9 +2299,9 @@ double DemWorld::finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_
   return moved2;
 }
 
-DemWorld::ForceScan DemWorld::merged_chunk_scans() const {
+ForceScan DemWorld::merged_chunk_scans() const {
   ForceScan all;
-  for (const ForceScan& s : chunk_scan_) {
+  for (const ForceScan& s : scratch_.chunk_scan) {
     // Chunks cover ascending sphere ranges: the first deepest overlap and the first crowded
     // sphere are those of the lowest chunk, as in a serial scan.
     if (s.worst > all.worst) {
@@ -2340,14 +2340,14 @@ void DemWorld::check_scan(const ForceScan& scan) const {
 bool DemWorld::can_drift_ahead() const {
   // The drift's and the finish's plain walks (step(), finish_chunk and finish_and_drift_clumps):
   // none frozen, no drag.
-  return frozen_ == 0 && !(drag_rate_ > 0) && model_.settings.kernel != ForceKernel::reference;
+  return scratch_.frozen == 0 && !(drag_rate_ > 0) && model_.settings.kernel != ForceKernel::reference;
 }
 
 void DemWorld::compute_forces(bool kick, bool drift_next) {
   auto& st = state_;
   if (!model_.mesh_bodies.empty()) {
-    mesh_kin_.resize(model_.mesh_bodies.size());
-    for (std::size_t b = 0; b < mesh_kin_.size(); ++b) mesh_kin_[b] = mesh_body_kinematics(b, st.time);
+    scratch_.mesh_kin.resize(model_.mesh_bodies.size());
+    for (std::size_t b = 0; b < scratch_.mesh_kin.size(); ++b) scratch_.mesh_kin[b] = mesh_body_kinematics(b, st.time);
   }
   const int team = team_size();
   if (model_.settings.kernel == ForceKernel::reference) {
@@ -2360,23 +2360,23 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
     if (!model_.mesh_bodies.empty()) accumulate_body_loads();
     return;
   }
-  const std::size_t chunks = chunk_body_.size() - 1;
-  const bool spheres = all_spheres_;
+  const std::size_t chunks = scratch_.chunk_body.size() - 1;
+  const bool spheres = scratch_.all_spheres;
   const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
   const bool prefetch = prefetch_partners();
-  if (!body_pair_start_.empty()) {
+  if (!scratch_.body_pair_start.empty()) {
     // The body pairs' held bits are read again once a pass has gone through the sphere rows.
-    if (frozen_ > 0) body_pairs_held_ = false;
-    else if (!body_pairs_held_) refresh_body_pair_held();
+    if (scratch_.frozen > 0) scratch_.body_pairs_held = false;
+    else if (!scratch_.body_pairs_held) refresh_body_pair_held();
   }
   using Clock = std::chrono::steady_clock;
   const auto forces_started = Clock::now();
   if (phase_seconds_.chunk_forces.size() < chunks) phase_seconds_.chunk_forces.resize(chunks, 0.0);
   auto run_chunk = [&](std::size_t c) {
     const auto chunk_started = Clock::now();
-    chunk_scan_[c] = ForceScan{};
-    auto& contacts = chunk_contacts_[c];
-    auto& scan = chunk_scan_[c];
+    scratch_.chunk_scan[c] = ForceScan{};
+    auto& contacts = scratch_.chunk_contacts[c];
+    auto& scan = scratch_.chunk_scan[c];
     constexpr RollingModel kTorque = RollingModel::constant_torque, kNone = RollingModel::none;
     if (prefetch) {
       if (spheres) {
@@ -2436,8 +2436,8 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   phase_seconds_.finish += seconds_since(finish_started);
   const ForceScan all = merged_chunk_scans();
   check_scan(all);
-  max_overlap_seen_ = all.worst;
-  max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
+  scratch_.max_overlap_seen = all.worst;
+  scratch_.max_overlap_sphere = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
   if (!model_.mesh_bodies.empty()) accumulate_body_loads();
 }
 
@@ -2462,14 +2462,14 @@ void DemWorld::compute_forces_reference() {
       const double ri = st.sphere_radius[i];
       const std::uint32_t bi = st.sphere_body[i];
       const int mi = st.sphere_material[i];
-      const bool i_frozen = frozen_ > 0 && !sphere_active_[i];
+      const bool i_frozen = scratch_.frozen > 0 && !scratch_.sphere_active[i];
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
         const std::uint32_t j = nl.pair_j[p];
-        if (i_frozen && !sphere_active_[j]) {
+        if (i_frozen && !scratch_.sphere_active[j]) {
           // Neither moves: the contact keeps its history and acts on nothing.
-          pair_force_[p].setZero();
-          pair_torque_i_[p].setZero();
-          pair_torque_j_[p].setZero();
+          scratch_.pair_force[p].setZero();
+          scratch_.pair_torque_i[p].setZero();
+          scratch_.pair_torque_j[p].setZero();
           continue;
         }
         const Vec3 d = st.sphere_x[j] - xi;
@@ -2477,9 +2477,9 @@ void DemWorld::compute_forces_reference() {
         const double dist2 = d.squaredNorm();
         if (dist2 >= rsum * rsum) {
           nl.pair_history[p].tangential.setZero();
-          pair_force_[p].setZero();
-          pair_torque_i_[p].setZero();
-          pair_torque_j_[p].setZero();
+          scratch_.pair_force[p].setZero();
+          scratch_.pair_torque_i[p].setZero();
+          scratch_.pair_torque_j[p].setZero();
           continue;
         }
         const double dist = std::sqrt(dist2);
@@ -2504,21 +2504,21 @@ void DemWorld::compute_forces_reference() {
         const ContactResult r = rolling == RollingModel::constant_torque
                                     ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.pair_history[p])
                                     : hertz_mindlin<RollingModel::none>(pp, k, nl.pair_history[p]);
-        pair_force_[p] = r.force_on_i;
-        pair_torque_i_[p] = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
-        pair_torque_j_[p] = -lj.cross(r.force_on_i) - k.lever_j * r.rolling_on_i;
+        scratch_.pair_force[p] = r.force_on_i;
+        scratch_.pair_torque_i[p] = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
+        scratch_.pair_torque_j[p] = -lj.cross(r.force_on_i) - k.lever_j * r.rolling_on_i;
       }
       // Walls touching sphere i.
       for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
         if (i_frozen) {
-          wall_force_[p].setZero();
-          wall_torque_[p].setZero();
+          scratch_.wall_force[p].setZero();
+          scratch_.wall_torque[p].setZero();
           continue;
         }
-        wall_entry_forces(p, static_cast<std::uint32_t>(i), scan, wall_force_[p], wall_torque_[p]);
+        wall_entry_forces(p, static_cast<std::uint32_t>(i), scan, scratch_.wall_force[p], scratch_.wall_torque[p]);
       }
       for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
-        mesh_entry_forces(p, static_cast<std::uint32_t>(i), contacts, scan, mesh_force_[p], mesh_torque_[p]);
+        mesh_entry_forces(p, static_cast<std::uint32_t>(i), contacts, scan, scratch_.mesh_force[p], scratch_.mesh_torque[p]);
       }
     }
 #pragma omp critical
@@ -2533,39 +2533,39 @@ void DemWorld::compute_forces_reference() {
     }
   }
   check_scan(all);
-  max_overlap_seen_ = all.worst;
-  max_overlap_sphere_ = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
+  scratch_.max_overlap_seen = all.worst;
+  scratch_.max_overlap_sphere = all.worst_sphere < 0 ? 0 : static_cast<std::uint32_t>(all.worst_sphere);
 
   // Gather per sphere in a fixed order, then per body with gravity.
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long s = 0; s < ns; ++s) {
     Vec3 f = Vec3::Zero(), t = Vec3::Zero();
     for (std::uint32_t p = nl.pair_start[s]; p < nl.pair_start[s + 1]; ++p) {
-      f += pair_force_[p];
-      t += pair_torque_i_[p];
+      f += scratch_.pair_force[p];
+      t += scratch_.pair_torque_i[p];
     }
-    for (std::uint32_t k = rev_start_[s]; k < rev_start_[s + 1]; ++k) {
-      const std::uint32_t p = rev_pair_[k];
-      f -= pair_force_[p];
-      t += pair_torque_j_[p];
+    for (std::uint32_t k = scratch_.rev_start[s]; k < scratch_.rev_start[s + 1]; ++k) {
+      const std::uint32_t p = scratch_.rev_pair[k];
+      f -= scratch_.pair_force[p];
+      t += scratch_.pair_torque_j[p];
     }
     for (std::uint32_t p = nl.wall_start[s]; p < nl.wall_start[s + 1]; ++p) {
-      f += wall_force_[p];
-      t += wall_torque_[p];
+      f += scratch_.wall_force[p];
+      t += scratch_.wall_torque[p];
     }
     for (std::uint32_t p = nl.mesh_start[s]; p < nl.mesh_start[s + 1]; ++p) {
-      f += mesh_force_[p];
-      t += mesh_torque_[p];
+      f += scratch_.mesh_force[p];
+      t += scratch_.mesh_torque[p];
     }
-    sphere_force_[s] = f;
-    sphere_torque_[s] = t;
+    scratch_.sphere_force[s] = f;
+    scratch_.sphere_torque[s] = t;
   }
   const Vec3 g = model_.settings.gravity;
   const double drag = drag_rate_;
   const long nb = static_cast<long>(st.body_count());
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static)
   for (long b = 0; b < nb; ++b) {
-    if (frozen_ > 0 && !body_active_[b]) {
+    if (scratch_.frozen > 0 && !scratch_.body_active[b]) {
       st.body_force[b].setZero();
       st.body_torque[b].setZero();
       continue;
@@ -2573,8 +2573,8 @@ void DemWorld::compute_forces_reference() {
     Vec3 f = st.body_mass[b] * g, t = Vec3::Zero();
     const std::uint32_t first = st.body_first_sphere[b];
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
-      f += sphere_force_[first + k];
-      t += sphere_torque_[first + k];
+      f += scratch_.sphere_force[first + k];
+      t += scratch_.sphere_torque[first + k];
     }
     if (drag > 0) {
       f -= (drag * st.body_mass[b]) * st.body_v[b];
@@ -2700,7 +2700,7 @@ void DemWorld::second_kick(std::uint32_t b) {
   auto& st = state_;
   const double half = 0.5 * model_.settings.time_step;
   st.body_v[b] += (half / st.body_mass[b]) * st.body_force[b];
-  if (all_spheres_) {
+  if (scratch_.all_spheres) {
     st.body_w[b] += (half / st.body_inertia[b].x()) * st.body_torque[b];
     return;
   }
@@ -2720,14 +2720,14 @@ void DemWorld::step(bool next_step_follows) {
   // First half kick and drift, the spheres moved with their bodies, and the largest squared
   // displacement since the last rebuild: one pass, one thread team.
   const Vec3* const ref = st.neighbours.position_at_build.data();
-  const bool any_frozen = frozen_ > 0;
+  const bool any_frozen = scratch_.frozen > 0;
   const auto drift_started = std::chrono::steady_clock::now();
   double moved2 = 0;
   if (drifted_ahead_) {
     // Done by the last step's finish (step(true)).
     moved2 = moved2_ahead_;
     drifted_ahead_ = false;
-  } else if (all_spheres_ && !any_frozen) {
+  } else if (scratch_.all_spheres && !any_frozen) {
     // The same operations as first_kick_and_drift, on the coordinates, so that the loop
     // vectorises (the two divisions per grain dominated it one grain at a time).
     const double dt = model_.settings.time_step;
@@ -2755,12 +2755,12 @@ void DemWorld::step(bool next_step_follows) {
       const double dx = px - r[c], dy = py - r[c + 1], dz = pz - r[c + 2];
       moved2 = std::max(moved2, dx * dx + dy * dy + dz * dz);
     }
-  } else if (all_spheres_) {
+  } else if (scratch_.all_spheres) {
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
     for (long b = 0; b < nb; ++b) {
       // A frozen grain has no velocity and no load: the drift would leave it, and its sphere,
       // exactly where it was frozen (at its build position).
-      if (any_frozen && !body_active_[b]) continue;
+      if (any_frozen && !scratch_.body_active[b]) continue;
       first_kick_and_drift(static_cast<std::uint32_t>(b));
       st.sphere_x[b] = st.body_x[b];
       moved2 = std::max(moved2, (st.body_x[b] - ref[b]).squaredNorm());
@@ -2769,12 +2769,12 @@ void DemWorld::step(bool next_step_follows) {
     // Clumps in blocks, whose rotations are evaluated together (vectorised). With frozen
     // grains the blocks are made of the active ones only: a frozen grain stays where it was
     // frozen (its rotation would only renormalise its orientation).
-    const long na = any_frozen ? static_cast<long>(active_bodies_.size()) : nb;
+    const long na = any_frozen ? static_cast<long>(scratch_.active_bodies.size()) : nb;
     const long blocks = (na + static_cast<long>(kClumpBlock) - 1) / static_cast<long>(kClumpBlock);
-    reserve_clump_blocks(static_cast<std::size_t>(team));
+    scratch_.reserve_clump_blocks(static_cast<std::size_t>(team));
 #pragma omp parallel num_threads(team) if (team > 1) reduction(max : moved2)
     {
-      ClumpBlock& block = *clump_blocks_[static_cast<std::size_t>(omp_get_thread_num())];
+      ClumpBlock& block = *scratch_.clump_blocks[static_cast<std::size_t>(omp_get_thread_num())];
       std::uint32_t ids[kClumpBlock];
 #pragma omp for schedule(static)
       for (long k = 0; k < blocks; ++k) {
@@ -2782,7 +2782,7 @@ void DemWorld::step(bool next_step_follows) {
         const auto n = static_cast<std::size_t>(std::min(na - first, static_cast<long>(kClumpBlock)));
         const std::uint32_t* bodies = ids;
         if (any_frozen) {
-          bodies = active_bodies_.data() + first;
+          bodies = scratch_.active_bodies.data() + first;
         } else {
           for (std::size_t u = 0; u < n; ++u) ids[u] = static_cast<std::uint32_t>(first) + static_cast<std::uint32_t>(u);
         }
@@ -2850,9 +2850,9 @@ DemStats DemWorld::stats() const {
       }
     }
   }
-  s.max_overlap_ratio = max_overlap_seen_;
-  for (std::uint32_t c : mesh_load_count_) s.mesh_contacts += c;
-  s.frozen_grains = static_cast<std::int64_t>(frozen_);
+  s.max_overlap_ratio = scratch_.max_overlap_seen;
+  for (std::uint32_t c : scratch_.mesh_load_count) s.mesh_contacts += c;
+  s.frozen_grains = static_cast<std::int64_t>(scratch_.frozen);
   return s;
 }
 

@@ -12,11 +12,9 @@
 #include <utility>
 #include <vector>
 
-#include "core/huge_pages.hpp"
-#include "dem/clump_rotation.hpp"
-#include "dem/contact_batch.hpp"
 #include "dem/model.hpp"
 #include "dem/state.hpp"
+#include "dem/world_scratch.hpp"
 
 namespace helica {
 
@@ -60,7 +58,7 @@ class DemWorld {
   const DemState& state() const { return state_; }
   // Whether the fast kernel takes the grain pairs by body pair (grains of one or two spheres, no
   // frozen grains; see BodyPair below) rather than by sphere row.
-  bool grain_pairs_by_body() const { return !body_pair_start_.empty(); }
+  bool grain_pairs_by_body() const { return !scratch_.body_pair_start.empty(); }
   // Replaces the whole state (restart); the neighbour list in it is used as is.
   void set_state(DemState state);
 
@@ -125,8 +123,32 @@ class DemWorld {
     const int t = model_.settings.threads;
     return t > 1 && state_.body_count() >= model_.settings.min_grains_per_thread * static_cast<std::size_t>(t) ? t : 1;
   }
-  void rebuild_neighbours();
+  void require_finished_state(const char* what) const;  // throws std::logic_error after step(true)
+  void check_state() const;
   void init_coupled_state();  // sizes DemState::coupled_* for the model's mesh bodies
+  void update_spheres();
+
+  // Neighbour list (world_neighbours.cpp).
+  void rebuild_neighbours();
+  // Sorts bodies (and their spheres) by cell; new_to_old becomes the spheres' new-to-old index
+  // map, or empty when the order did not change.
+  void reorder_bodies(std::vector<std::uint32_t>& new_to_old);
+  // Scratch derived from the neighbour list; bodies_changed = false (a mesh-only rebuild: same
+  // bodies, same order) keeps what depends on the bodies alone.
+  void prepare_scratch(bool bodies_changed = true);
+  void build_body_pairs();
+  void refresh_body_pair_held();
+  void partition_chunks();  // chunk_body and spill sizes from the current neighbour list
+  // The rebuild's working arrays stay allocated between rebuilds (RebuildScratch) with frozen
+  // grains, or for a bed whose arrays total under RebuildScratch::kKeptBytes: the loads, build
+  // positions and inverse inertias (56 B per body, 24 per sphere) and ~48 B per sphere of
+  // working arrays.
+  bool small_bed() const {
+    return 56 * state_.body_count() + 72 * state_.sphere_count() < RebuildScratch::kKeptBytes;
+  }
+  bool keep_rebuild_buffers() const { return scratch_.frozen > 0 || small_bed(); }
+
+  // Active region (world_active_region.cpp).
   // Active-region flags from the build positions and body poses of the last rebuild (so a
   // restart reproduces them); returns the number of frozen grains.
   std::size_t classify_active();
@@ -134,39 +156,55 @@ class DemWorld {
   // a grain out of every body's reach; returns how many are.
   std::size_t classify_bodies(std::span<const Vec3> x, const std::vector<BodyKinematics>& kin,
                               std::vector<std::uint8_t>& body_active) const;
-  // Scratch derived from the neighbour list; bodies_changed = false (a mesh-only rebuild: same
-  // bodies, same order) keeps what depends on the bodies alone.
-  void prepare_scratch(bool bodies_changed = true);
-  // Sorts bodies (and their spheres) by cell; new_to_old becomes the spheres' new-to-old index
-  // map, or empty when the order did not change.
-  void reorder_bodies(std::vector<std::uint32_t>& new_to_old);
-  void update_spheres();
+  // At a full rebuild: which grains move faster than DemSettings::active_rest_speed
+  // (NeighbourList::moving_at_build).
+  void mark_moving_grains();
+  void freeze_inactive();  // classify_active(), then stop the grains it froze
+  // Zero the frozen grains' loads, and with `velocities` their velocities and spins.
+  void stop_frozen(bool velocities);
+
+  // Walls and mesh bodies (world_mesh_contacts.cpp).
+  void build_mesh_candidates();  // per-entry triangle lists from position_at_build
+  std::vector<SavedMesh> save_mesh_history() const;  // sorted by key
+  // Mesh entries (and their triangle lists) for spheres at positions x, body poses now.
+  void build_mesh_entries(const std::vector<SavedMesh>& saved, std::span<const Vec3> x);
+  // Mesh entries alone, when only the mesh bodies moved too far since the last build.
+  void rebuild_mesh_entries();
+  // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
+  // returns the force and torque on the grain about its body's centre of mass.
+  void mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts, ForceScan& scan,
+                         Vec3& force, Vec3& torque);
+  // The wall entry p of sphere i: force and torque on the grain about its body's centre of mass
+  // (zero, with the history cleared, when the wall is out of reach).
+  void wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& scan, Vec3& force, Vec3& torque);
+  void accumulate_body_loads();
+  // |v| + |omega| mesh_spin_radius per prescribed body, for the largest grain radius now.
+  void refresh_mesh_speed_bounds();
+  double mesh_travel_bound() const;  // max distance a mesh point near a grain moved since the rebuild
+
+  // Force pass (world_forces.cpp).
   // Loads at the current positions (dispatches on DemSettings::kernel); `kick`: then the
   // second half kick of the step, fused into the same pass over the bodies.
   // drift_next: the next step's first kick and drift ride on the finish (can_drift_ahead()).
   void compute_forces(bool kick, bool drift_next = false);
   bool can_drift_ahead() const;
-  void require_finished_state(const char* what) const;  // throws std::logic_error after step(true)
-  void compute_forces_reference();  // per-pair result buffers, then a gather per sphere
-  // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
-  struct ForceScan {
-    double worst = 0;
-    long worst_sphere = -1;
-    long crowded = -1;  // a sphere with more than kMeshSlots regions on one body
-    void note(double overlap, double r_eff, long sphere) { note_ratio(overlap / r_eff, sphere); }
-    void note_ratio(double ratio, long sphere) {
-      if (ratio > worst) {
-        worst = ratio;
-        worst_sphere = sphere;
-      }
-    }
-  };
   template <bool Spheres, RollingModel Rolling, bool Prefetch>
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
   bool prefetch_partners() const;  // DemSettings::prefetch resolved for the current grains
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.
   // Returns the largest squared displacement from the build positions when it drifts too.
   double finish_chunk(std::size_t chunk, bool kick, bool drift_next);
+  void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
+  bool scan_stops(const ForceScan& scan) const;   // whether check_scan would throw
+  ForceScan merged_chunk_scans() const;           // the force chunks' scans as one serial scan's
+
+  // Reference kernel (world_reference.cpp): per-pair result buffers, then a gather per sphere.
+  void compute_forces_reference();
+
+  // Integration and clumps (world_integrate.cpp).
+  // The step's first half kick and drift of every grain that moves, the spheres moved with
+  // their bodies; returns the largest squared displacement since the last rebuild.
+  double drift_grains();
   void first_kick_and_drift(std::uint32_t body);  // velocity Verlet of a one-sphere grain
   // The same for the clumps bodies[0..n) (ascending, n at most kClumpBlock), their rotations and spheres;
   // returns the largest squared displacement of their spheres since the last rebuild.
@@ -180,39 +218,6 @@ class DemWorld {
   // Orientation, spin, torque and principal moments of bodies[0..n) (ascending) into the block.
   void load_clump_block(const std::uint32_t* bodies, std::size_t n, ClumpBlock& block) const;
   void second_kick(std::uint32_t body);
-  void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
-  bool scan_stops(const ForceScan& scan) const;   // whether check_scan would throw
-  ForceScan merged_chunk_scans() const;           // the force chunks' scans as one serial scan's
-  // The mesh entry p of sphere i: contact forces and the per-contact loads on the body;
-  // returns the force and torque on the grain about its body's centre of mass.
-  void mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<MeshContact>& contacts, ForceScan& scan,
-                         Vec3& force, Vec3& torque);
-  // The wall entry p of sphere i: force and torque on the grain about its body's centre of mass
-  // (zero, with the history cleared, when the wall is out of reach).
-  void wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& scan, Vec3& force, Vec3& torque);
-  void partition_chunks();  // chunk_body_ and spill sizes from the current neighbour list
-  void check_state() const;
-  void build_mesh_candidates();  // per-entry triangle lists from position_at_build
-  // Tangential history of a (sphere id, mesh body) entry, carried across rebuilds.
-  struct SavedMesh {
-    std::uint64_t key;  // sphere id << 16 | body index
-    std::array<MeshContactSlot, kMeshSlots> slots;
-  };
-  std::vector<SavedMesh> save_mesh_history() const;  // sorted by key
-  // Mesh entries (and their triangle lists) for spheres at positions x, body poses now.
-  void build_mesh_entries(const std::vector<SavedMesh>& saved, std::span<const Vec3> x);
-  // Mesh entries alone, when only the mesh bodies moved too far since the last build.
-  void rebuild_mesh_entries();
-  // At a full rebuild: which grains move faster than DemSettings::active_rest_speed
-  // (NeighbourList::moving_at_build).
-  void mark_moving_grains();
-  void freeze_inactive();  // classify_active(), then stop the grains it froze
-  // Zero the frozen grains' loads, and with `velocities` their velocities and spins.
-  void stop_frozen(bool velocities);
-  void accumulate_body_loads();
-  // |v| + |omega| mesh_spin_radius per prescribed body, for the largest grain radius now.
-  void refresh_mesh_speed_bounds();
-  double mesh_travel_bound() const;  // max distance a mesh point near a grain moved since the rebuild
 
   DemModel model_;
   DemState state_;
@@ -222,121 +227,13 @@ class DemWorld {
   bool drifted_ahead_ = false;
   double moved2_ahead_ = 0;
   std::int64_t drifts_ahead_ = 0;
-  bool all_spheres_ = true;
-  std::vector<std::uint8_t> body_active_, sphere_active_;  // all 1 without an active region
-  // Frozen spheres whose listed pairs all have frozen partners and that have no mesh entries:
-  // the force pass has nothing to do for them and skips them (prepare_scratch; all 0 without
-  // frozen grains).
-  std::vector<std::uint8_t> sphere_idle_;
-  // The bodies that are not frozen, ascending (prepare_scratch; empty without frozen grains):
-  // the clumps' drift goes through them in full blocks, so that its cost follows the active
-  // grains (in index order a block spans many cells along x and is rarely all frozen).
-  std::vector<std::uint32_t> active_bodies_;
-  // The bodies a force pass can load, ascending (prepare_scratch; empty without frozen grains):
-  // the active ones, those with a sphere that is not idle, and the partners of such spheres.
-  // Every other body's force and torque stay zero, so the pass neither clears nor finishes
-  // them: its cost per step follows the grains near the bodies, not the bed's length.
-  // chunk_loaded_[c] is the first entry of force chunk c (size chunks + 1).
-  std::vector<std::uint32_t> loaded_bodies_, chunk_loaded_;
-  // The spheres that are not idle, ascending, and each chunk's first entry (the same way).
-  std::vector<std::uint32_t> busy_spheres_, chunk_busy_;
-  std::size_t frozen_ = 0;
-  // Per body: frozen at the last full rebuild and at every classification since, so it has
-  // not moved since that build (its sphere positions are those the list was built from). The
-  // next rebuild takes the pairs among such grains from the old list instead of searching
-  // them (rebuild_neighbours); all 0 after set_state, when nothing is known.
-  std::vector<std::uint8_t> frozen_since_build_;
-  std::int64_t carried_rows_ = 0;  // pair rows taken from the old list, for the timing report
-  // rebuild_neighbours' working arrays. While grains are frozen (an active region) they are
-  // kept from one rebuild to the next, and so are the capacities of the loads and build
-  // positions that a rebuild otherwise frees: such a rebuild walks the whole resting bed, and
-  // fresh pages, faulted in again at every rebuild, cost more than the walk (on the 1.35 m
-  // bed of bench/long_bed/, 2.5 of the 3.9 s of rebuilds). They are kept as well while all of
-  // them together stay under kKeptRebuildBytes (a bed of up to ~60,000 one-sphere grains):
-  // too little memory to be worth ~900 fresh pages at every rebuild (a 50,000-grain rebuild
-  // spent 9 of its 45 ms faulting the loads and build positions back in). Otherwise they are
-  // released after each rebuild, which keeps the rebuild's memory peak per grain where it was.
-  struct RebuildScratch {
-    std::vector<std::uint8_t> was_still, still, carry_row, cell_moving, near_moving;
-    std::vector<std::uint32_t> new_to_old, old_to_new, bucket_head, bucket_next, order;
-    std::vector<std::uint32_t> cell_of, cell_start, cell_spheres, cell_fill;
-    std::vector<std::uint64_t> key;
-    std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> carried;  // per thread range
-    std::vector<std::vector<std::uint32_t>> lists;                              // per thread range, the first unused
-    std::vector<double> row_work, chunk_cost;
-    std::vector<std::byte, HugePageAllocator<std::byte>> permute;  // reorder_bodies' gathers
-  };
-  RebuildScratch rebuild_scratch_;
-  static constexpr std::size_t kKeptRebuildBytes = std::size_t{8} << 20;
-  // The bytes those arrays hold between rebuilds when kept: the loads, build positions and
-  // inverse inertias (56 B per body, 24 per sphere) and ~48 B per sphere of working arrays.
-  bool small_bed() const { return 56 * state_.body_count() + 72 * state_.sphere_count() < kKeptRebuildBytes; }
-  bool keep_rebuild_buffers() const { return frozen_ > 0 || small_bed(); }
-  double max_radius_ = 0;
-
-  // Scratch, reused every step (no allocation inside step() except at rebuilds).
-  // Fast kernel: chunk c owns bodies [chunk_body_[c], chunk_body_[c+1]); its loads on later
-  // bodies go to spill_force_/spill_torque_[c] (indexed from chunk_body_[c+1]), added by the
-  // owner after a barrier in chunk order (bit-identical for a fixed thread count).
-  std::vector<std::uint32_t> chunk_body_;
-  std::vector<std::vector<Vec3>> spill_force_, spill_torque_;
-  std::vector<ForceScan> chunk_scan_;
-  std::vector<std::vector<MeshContact>> chunk_contacts_;
-  std::vector<std::unique_ptr<ContactBatch>> chunk_batch_;  // grain-grain contacts in flight
-  std::vector<std::unique_ptr<ContactBatch>> chunk_wall_batch_;  // grain-wall contacts in flight
-  // Clump rotation blocks, one per force chunk for the finish's spin kick and one per thread
-  // for the drift (the two never run at once). On the heap: as a local of the drift's frame,
-  // just above rotate_clumps' then-spilled registers, the drift ran 48 % slower on Zen 5 than
-  // with the block on the heap, at any of 16 placements within a page (BENCHMARKS.md, stop 20).
-  std::vector<std::unique_ptr<ClumpBlock>> clump_blocks_;
-  void reserve_clump_blocks(std::size_t n) {
-    while (clump_blocks_.size() < n) clump_blocks_.push_back(std::make_unique<ClumpBlock>());
-  }
-  // Beds of grains of one or two spheres (bispheres), without frozen grains: the grain pairs of
-  // the neighbour list seen by body pair, so that the force pass tests a pair's (up to) four
-  // sphere pairs at once from the two bodies' contiguous positions instead of one gathered
-  // partner sphere at a time. Derived from the sphere-pair list by prepare_scratch; the list
-  // and its histories stay the state (checkpoints, rebuilds and the reference kernel use them).
-  struct BodyPair {
-    std::uint32_t row_sphere;      // the first sphere of the body whose row this is
-    std::uint32_t partner_sphere;  // the first sphere of the partner, a later body
-    // Per row sphere, the list's pair with the partner's first candidate sphere; a row's two
-    // partner spheres are consecutive in the sorted row, so its second pair follows it.
-    std::uint32_t row_pair[2];
-    std::uint8_t present;  // bit k: slot k (row sphere k / 2, partner sphere k % 2) is a candidate
-    std::uint8_t held;     // bit k: its history may be nonzero (it touched at the last pass)
-    std::uint32_t pair(unsigned k) const { return row_pair[k >> 1] + ((k & 1u) & (present >> (k & 2u))); }
-  };
-
-  std::vector<std::uint32_t> body_pair_start_;  // per body + 1; empty when the bed does not qualify
-  std::vector<BodyPair, HugePageAllocator<BodyPair>> body_pairs_;
-  // The held bits follow the histories only while every force pass goes through the body pairs;
-  // a pass that did not (frozen grains) leaves them to be read again from the histories.
-  bool body_pairs_held_ = false;
-  void build_body_pairs();
-  void refresh_body_pair_held();
-  std::vector<double> body_inv_inertia_;  // 1 / smallest principal moment (rolling-torque cap)
-  int grain_material_ = -1;  // the material of every sphere, or -1 when they differ
-  // Reference kernel only.
-  std::vector<Vec3> pair_force_, pair_torque_i_, pair_torque_j_;
-  std::vector<std::uint32_t> rev_start_, rev_pair_;
-  std::vector<Vec3> wall_force_, wall_torque_;
-  std::vector<Vec3> sphere_force_, sphere_torque_;
-  // Mesh bodies: kinematics at the current force evaluation, per entry cached candidate
-  // triangles, summed force/torque on the grain, and per contact the load on the body.
-  std::vector<BodyKinematics> mesh_kin_;
-  std::vector<double> mesh_speed_bound_;  // per body: bound on the surface speed near grains, m/s (refresh_mesh_speed_bounds)
-  // Entry p's cached triangles: mesh_cand_tris_[mesh_cand_start_[p] .. mesh_cand_start_[p+1]).
-  std::vector<std::uint32_t> mesh_cand_start_, mesh_cand_tris_;
-  std::vector<Vec3> mesh_force_, mesh_torque_;
-  std::vector<std::uint32_t> mesh_load_count_;
-  std::vector<ContactLoad> mesh_loads_;  // kMeshSlots per entry
   std::vector<MeshBodyLoads> body_loads_;
+  WorldScratch scratch_;  // reused every step (no allocation inside step() except at rebuilds)
+  // Timers and counters for benchmarks (not state).
   double rebuild_seconds_ = 0;
   PhaseSeconds phase_seconds_;
   std::int64_t mesh_rebuilds_ = 0;
-  mutable double max_overlap_seen_ = 0;
-  mutable std::uint32_t max_overlap_sphere_ = 0;
+  std::int64_t carried_rows_ = 0;  // pair rows taken from the old list, for the timing report
 };
 
 }  // namespace helica
