@@ -11,6 +11,7 @@
 #include <fmt/ranges.h>
 
 #include "core/error.hpp"
+#include "core/wall_clock.hpp"
 #include "dem/body_summary.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/rft_beside_body.hpp"
@@ -24,10 +25,6 @@ namespace helica {
 namespace fs = std::filesystem;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::vector<std::string> material_names(const DemModel& m) {
   std::vector<std::string> out;
