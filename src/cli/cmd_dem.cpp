@@ -14,17 +14,17 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
-#include "dem/body_summary.hpp"
+#include "app/body_load_summary.hpp"
+#include "app/run_job.hpp"
+#include "app/sweep_job.hpp"
+#include "app/vehicle_figure.hpp"
 #include "dem/checkpoint.hpp"
 #include "dem/lammps_data.hpp"
-#include "dem/runner.hpp"
 #include "dem/setup.hpp"
-#include "dem/sweep.hpp"
 #include "geometry/screw.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
 #include "cli/vehicle_cli.hpp"
-#include "mbd/vehicle_plot.hpp"
 
 namespace helica::cli {
 
@@ -90,19 +90,17 @@ int bed(const DemArgs& a) {
   RunOptions o;
   o.threads_override = a.threads;
   o.quiet = a.quiet;
-  const auto summary = bed_job(s, o);
-  const auto& b = summary["bed"];
+  const BedReport b = bed_job(s, o).bed;
   fmt::print("bed {}\n", s.bed.file);
-  fmt::print("  grains            {}\n", b["grains"].get<long long>());
-  fmt::print("  solid fraction    {:.4f}\n", b["solid_fraction"].get<double>());
-  fmt::print("  bulk density      {:.1f} kg/m^3\n", b["bulk_density_kg_m3"].get<double>());
-  fmt::print("  surface height    {:.5g} m (roughness {:.3g} m over {} columns)\n", b["surface_height_m"].get<double>(),
-             b["surface_roughness_m"].get<double>(), b["surface_columns"].get<long long>());
-  fmt::print("  settled           {} ({}; final rms {:.3g} m/s)\n", b["settled"].get<bool>() ? "yes" : "NO",
-             b["settle_criterion"].get<std::string>(), b["final_rms_speed_m_s"].get<double>());
-  fmt::print("  simulated         {:.4g} s in {} steps, {:.1f} s wall\n", b["settle_time_s"].get<double>(),
-             b["steps"].get<long long>(), b["wall_seconds"].get<double>());
-  if (!b["settled"].get<bool>()) {
+  fmt::print("  grains            {}\n", b.grains);
+  fmt::print("  solid fraction    {:.4f}\n", b.solid_fraction);
+  fmt::print("  bulk density      {:.1f} kg/m^3\n", b.bulk_density);
+  fmt::print("  surface height    {:.5g} m (roughness {:.3g} m over {} columns)\n", b.surface_mean,
+             b.surface_roughness, b.surface_columns);
+  fmt::print("  settled           {} (rms speed < {:.4g} m/s and max speed < {:.4g} m/s; final rms {:.3g} m/s)\n",
+             b.settled ? "yes" : "NO", b.settle_speed, 10 * b.settle_speed, b.rms_speed);
+  fmt::print("  simulated         {:.4g} s in {} steps, {:.1f} s wall\n", b.settle_time, b.steps, b.wall_seconds);
+  if (!b.settled) {
     std::fprintf(stderr, "helica: warning: the bed did not come to rest within settle_time_max; raise it or "
                          "relax settle_speed\n");
     return 4;
@@ -123,23 +121,26 @@ RunOptions run_options(const DemArgs& a) {
 
 // The steady-state summary of each mesh body's loads (results.bodies of summary.json), with a
 // warning for every quantity that did not settle.
-void print_body_loads(const nlohmann::json& summary) {
-  const auto& r = summary["results"];
-  if (r.contains("bodies_error")) {
-    std::fprintf(stderr, "helica: warning: no body-load summary: %s\n", r["bodies_error"].get<std::string>().c_str());
+void print_body_loads(const RunResult& r) {
+  if (!r.bodies_error.empty()) {
+    std::fprintf(stderr, "helica: warning: no body-load summary: %s\n", r.bodies_error.c_str());
   }
-  if (!r.contains("bodies")) return;
-  const auto& o = r["steady_analysis"];
+  if (!r.has_bodies || !r.bodies_error.empty()) return;
+  const SteadyOptions& o = r.steady_analysis;
   fmt::print("  body loads (steady: {:g} s running mean within {:g} % of the previous one; mean over the last {:g} s):\n",
-             o["window_s"].get<double>(), 100 * o["tolerance"].get<double>(), o["average_last_s"].get<double>());
-  for (const auto& [name, b] : r["bodies"].items()) {
-    fmt::print("{}", format_body_load_summary(b, name, "  "));
-    const auto unsteady = unsteady_quantities(b);
+             o.window_s, 100 * o.tolerance, o.average_last_s);
+  // In name order, as summary.json lists them.
+  std::vector<const BodyLoadSummary*> bodies;
+  for (const BodyLoadSummary& b : r.bodies) bodies.push_back(&b);
+  std::sort(bodies.begin(), bodies.end(), [](const auto* a, const auto* b) { return a->name < b->name; });
+  for (const BodyLoadSummary* b : bodies) {
+    fmt::print("{}", format_body_load_summary(*b, "  "));
+    const auto unsteady = b->unsteady_quantities();
     if (!unsteady.empty()) {
       std::fprintf(stderr,
                    "helica: warning: body %s: %s did not reach steady state; the means shown cover the last "
                    "window, for information only (see the notes in summary.json)\n",
-                   name.c_str(), fmt::format("{}", fmt::join(unsteady, ", ")).c_str());
+                   b->name.c_str(), fmt::format("{}", fmt::join(unsteady, ", ")).c_str());
     }
   }
 }
@@ -147,37 +148,34 @@ void print_body_loads(const nlohmann::json& summary) {
 int run(const DemArgs& a) {
   std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
-  const auto cosim = make_vehicle_cosim(vehicle, s);
-  auto summary = run_dem(s, run_options(a), cosim.get());
-  // The vehicle's time-series figure; a missing matplotlib costs the figure, not the run.
-  const std::string figure_note = add_vehicle_figure(
-      summary, s.output.directory, fmt::format("helica run {}", std::filesystem::path(s.config_path).filename().string()));
-  if (!figure_note.empty()) std::fprintf(stderr, "helica: warning: no vehicle figure: %s\n", figure_note.c_str());
-  const auto& t = summary["timing"];
-  const auto& r = summary["results"];
-  fmt::print("run {} ({})\n", s.config_path, summary["status"].get<std::string>());
-  fmt::print("  grains {}  spheres {}  threads {}\n", summary["counts"]["grains"].get<long long>(),
-             summary["counts"]["spheres"].get<long long>(), summary["threads"].get<int>());
-  fmt::print("  simulated {:.4g} s -> {:.4g} s in {} steps of {:.4g} s\n", summary["time"]["start_s"].get<double>(),
-             summary["time"]["end_s"].get<double>(), summary["time"]["steps"].get<long long>(),
+  RunResult r;
+  if (vehicle) {
+    VehicleCoSimulator cosim(*vehicle, s);
+    r = run_vehicle_job(s, cosim, run_options(a));
+    // The vehicle's time-series figure; a missing matplotlib costs the figure, not the run.
+    const std::string figure_note =
+        add_vehicle_figure(r, fmt::format("helica run {}", std::filesystem::path(s.config_path).filename().string()));
+    if (!figure_note.empty()) std::fprintf(stderr, "helica: warning: no vehicle figure: %s\n", figure_note.c_str());
+  } else {
+    r = run_job(s, run_options(a));
+  }
+  const RunTiming& t = r.timing;
+  fmt::print("run {} ({})\n", s.config_path, run_status_name(r.status));
+  fmt::print("  grains {}  spheres {}  threads {}\n", r.grains, r.spheres, r.threads);
+  fmt::print("  simulated {:.4g} s -> {:.4g} s in {} steps of {:.4g} s\n", r.start_time, r.end_time, r.steps,
              s.time_step.time_step);
-  fmt::print("  wall {:.2f} s, {:.3g} particle-steps/s\n", t["wall_seconds"].get<double>(),
-             t["particle_steps_per_second"].get<double>());
-  fmt::print("  kinetic energy {:.4g} J, rms speed {:.3g} m/s, contacts {}\n", r["kinetic_energy_J"].get<double>(),
-             r["rms_speed_m_s"].get<double>(), r["contacts"].get<long long>());
-  if (summary.contains("bed")) {
-    fmt::print("  bed: {} grains, solid fraction {:.4f}, surface {:.5g} m\n", summary["bed"]["grains"].get<long long>(),
-               summary["bed"]["solid_fraction"].get<double>(), summary["bed"]["surface_height_m"].get<double>());
+  fmt::print("  wall {:.2f} s, {:.3g} particle-steps/s\n", t.wall_seconds, t.particle_steps_per_second);
+  fmt::print("  kinetic energy {:.4g} J, rms speed {:.3g} m/s, contacts {}\n", r.final_stats.kinetic_energy,
+             r.final_stats.rms_speed, r.final_stats.contacts);
+  if (r.bed) {
+    fmt::print("  bed: {} grains, solid fraction {:.4f}, surface {:.5g} m\n", r.bed->grains, r.bed->solid_fraction,
+               r.bed->surface_mean);
   }
-  print_body_loads(summary);
-  if (summary.contains("vehicle")) print_vehicle_results(summary["vehicle"]);
-  if (summary.contains("vehicle") && summary["vehicle"].contains("figures")) {
-    fmt::print("  figure {} (and .svg)\n", summary["vehicle"]["figures"][0].get<std::string>());
-  }
-  if (summary["status"] == "stopped") {
-    fmt::print("  stopped early (--stop-after); continue with --restart\n");
-  }
-  if (summary.contains("end_reason")) fmt::print("  ended early, complete: {}\n", summary["end_reason"].get<std::string>());
+  print_body_loads(r);
+  if (r.has_vehicle) print_vehicle_results(r.vehicle ? &*r.vehicle : nullptr, r.vehicle_error);
+  if (r.vehicle && !r.vehicle->figures.empty()) fmt::print("  figure {} (and .svg)\n", r.vehicle->figures[0]);
+  if (r.status == RunStatus::stopped) fmt::print("  stopped early (--stop-after); continue with --restart\n");
+  if (!r.end_reason.empty()) fmt::print("  ended early, complete: {}\n", r.end_reason);
   fmt::print("  outputs in {}\n", s.output.directory);
   return 0;
 }
@@ -199,63 +197,47 @@ int sweep(const SweepArgs& a) {
   o.rpm = a.rpm;
   o.body = a.body;
   o.run = run_options(a.dem);
-  const nlohmann::json result = run_sweep(s, o);
-  fmt::print("sweep {} (body {}) -> {}\n", s.config_path, result["body"].get<std::string>(),
-             result["table"].get<std::string>());
+  const SweepResult result = run_sweep(s, o);
+  fmt::print("sweep {} (body {}) -> {}/sweep.csv\n", s.config_path, result.body, result.output);
   fmt::print("  {:>8} {:>11} {:>10} {:>12} {:>12} {:>10} {:>7} {:>8}\n", "rpm", "thrust N", "sd N", "vertical N",
              "torque N m", "power W", "steady", "wall s");
-  for (const auto& run : result["runs"]) {
-    if (!run.contains("body")) {
-      fmt::print("  {:>8g} failed: {}\n", run["rpm"].get<double>(), run.value("error", std::string("?")));
+  for (const SweepRun& run : result.runs) {
+    if (!run.body) {
+      fmt::print("  {:>8g} failed: {}\n", run.rpm, run.error.empty() ? std::string("?") : run.error);
       continue;
     }
-    const auto& b = run["body"];
-    auto mean = [&](const char* q, const char* key) {
-      const auto& j = b[q];
-      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
-    };
-    fmt::print("  {:>8g} {:>11.5g} {:>10.4g} {:>12.5g} {:>12.5g} {:>10.5g} {:>7} {:>8.1f}\n", run["rpm"].get<double>(),
-               mean("thrust", "mean_N"), mean("thrust", "stddev_N"), mean("vertical_force", "mean_N"),
-               mean("axis_torque", "mean_N_m"), mean("power", "mean_W"), b["steady"].get<bool>() ? "yes" : "NO",
-               run.value("wall_seconds", 0.0));
+    const BodyLoadSummary& b = *run.body;
+    fmt::print("  {:>8g} {:>11.5g} {:>10.4g} {:>12.5g} {:>12.5g} {:>10.5g} {:>7} {:>8.1f}\n", run.rpm, b.thrust.mean,
+               b.thrust.stddev, b.vertical_force.mean, b.axis_torque.mean, b.power.mean, b.steady() ? "yes" : "NO",
+               run.wall_seconds);
   }
   // RFT beside the DEM: the same body at its start pose and speed (docs/s1.md).
   bool rft_header = false;
-  for (const auto& run : result["runs"]) {
-    if (!run.contains("body")) continue;
-    const nlohmann::json rft = run["body"].value("rft", nlohmann::json::object());
-    const auto num = [&](const nlohmann::json& j, const char* key) {
-      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
-    };
-    if (rft.value("status", "") != "ok") {
-      fmt::print("  RFT beside at {:g} rpm: skipped ({})\n", run["rpm"].get<double>(),
-                 rft.value("reason", std::string("no RFT entry in the run's summary")));
+  for (const SweepRun& run : result.runs) {
+    if (!run.body) continue;
+    const BodyLoadSummary& b = *run.body;
+    if (!b.rft || !b.rft->ok) {
+      fmt::print("  RFT beside at {:g} rpm: skipped ({})\n", run.rpm,
+                 b.rft ? b.rft->reason : std::string("no RFT entry in the run's summary"));
       continue;
     }
+    const RftBesideBody& rft = *b.rft;
     if (!rft_header) {
       fmt::print("  RFT beside ({}, zeta {:.4g} N/m^3, the body at its start pose; DEM / RFT in brackets):\n",
-                 rft.value("medium", std::string("?")), num(rft, "zeta_N_m3"));
+                 rft.medium, rft.zeta);
       fmt::print("  {:>8} {:>18} {:>18} {:>20} {:>18}\n", "rpm", "thrust N", "vertical N", "torque N m", "power W");
       rft_header = true;
     }
-    const auto& b = run["body"];
-    const auto dem = [&](const char* q, const char* key) {
-      const auto& j = b[q];
-      return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
-    };
     const auto cell = [](double rft_value, double dem_value) {
       return fmt::format("{:.4g} ({:.2f})", rft_value, dem_value / rft_value);
     };
-    fmt::print("  {:>8g} {:>18} {:>18} {:>20} {:>18}\n", run["rpm"].get<double>(),
-               cell(num(rft, "thrust_N"), dem("thrust", "mean_N")),
-               cell(num(rft, "vertical_force_N"), dem("vertical_force", "mean_N")),
-               cell(num(rft, "axis_torque_N_m"), dem("axis_torque", "mean_N_m")),
-               cell(num(rft, "power_W"), dem("power", "mean_W")));
+    fmt::print("  {:>8g} {:>18} {:>18} {:>20} {:>18}\n", run.rpm, cell(rft.thrust, b.thrust.mean),
+               cell(rft.vertical_force, b.vertical_force.mean), cell(rft.axis_torque, b.axis_torque.mean),
+               cell(rft.power, b.power.mean));
   }
-  const auto failed = result["failed_runs"].get<std::size_t>();
-  if (failed > 0) {
-    throw Error(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", failed, result["runs"].size(),
-                            s.output.directory));
+  if (result.failed_runs > 0) {
+    throw Error(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", result.failed_runs,
+                            result.runs.size(), s.output.directory));
   }
   return 0;
 }

@@ -1,5 +1,5 @@
 // `helica study`: a vehicle config over speeds x gravities (x designs), one MBD-DEM run each,
-// study.csv / study.json and the gravity-variant scaling law side by side (mbd/study.hpp).
+// study.csv / study.json and the gravity-variant scaling law side by side (app/study_job.hpp).
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -11,7 +11,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
-#include "mbd/study.hpp"
+#include "app/study_job.hpp"
 
 namespace helica::cli {
 
@@ -100,68 +100,59 @@ bool print_note(const nlohmann::json& entry) {
   return true;
 }
 
-void print_results(const nlohmann::json& result) {
-  fmt::print("study {} -> {}\n", result["config"].get<std::string>(), result["table"].get<std::string>());
+void print_results(const StudyResult& result) {
+  fmt::print("study {} -> {}\n", result.config_path, result.table());
   fmt::print("  {:<14} {:<7} {:>8} {:>11} {:>10} {:>7} {:>10} {:>10} {:>10} {:>7} {:>8} {:>5}\n", "design", "gravity",
              "rpm", "velocity", "no-slip", "slip", "lateral", "sinkage m", "power W", "steady", "wall s", "seed");
-  for (const auto& run : result["runs"]) {
-    if (!run.value("active_check", std::string()).empty()) continue;  // printed with the check below
-    if (run["status"] != "ok") {
-      fmt::print("  {:<14} {:<7} {:>8.4g} failed: {}\n", run["design"].get<std::string>(),
-                 run["gravity"].get<std::string>(), run["rpm"].get<double>(), run.value("error", std::string("?")));
+  const double nan = std::nan("");
+  for (const StudyRunResult& run : result.runs) {
+    if (!run.active_check.empty()) continue;  // printed with the check below
+    if (!run.ok) {
+      fmt::print("  {:<14} {:<7} {:>8.4g} failed: {}\n", run.design, run.gravity, run.rpm, run.error);
       continue;
     }
-    const auto& v = run["vehicle"];
+    const VehicleResult& v = *run.vehicle;
     fmt::print("  {:<14} {:<7} {:>8.4g} {:>11.4g} {:>10.4g} {:>7.3g} {:>10.3g} {:>10.4g} {:>10.4g} {:>7} {:>8.1f} "
                "{:>5}\n",
-               run["design"].get<std::string>(), run["gravity"].get<std::string>(), run["rpm"].get<double>(),
-               number_or_nan(v, "velocity_m_s"), number_or_nan(v, "no_slip_velocity_m_s"), number_or_nan(v, "slip"),
-               number_or_nan(v, "lateral_velocity_m_s"), number_or_nan(v, "sinkage_m"),
-               number_or_nan(v, "total_power_W"), v.value("steady", false) ? "yes" : "NO",
-               number_or_nan(run, "wall_seconds"), run.value("bed_seed", std::uint64_t{0}));
-    if (run.contains("end_reason")) {
-      fmt::print("    ended after {:.3g} s: {}\n", number_or_nan(run, "simulated_s"), run["end_reason"].get<std::string>());
-    }
-    if (v.value("motor_saturated_fraction", 0.0) > 0) {
+               run.design, run.gravity, run.rpm, v.velocity, v.no_slip_velocity.value_or(nan), v.slip.value_or(nan),
+               v.lateral_velocity, v.sinkage, v.total_power, v.steady ? "yes" : "NO", run.wall_seconds, run.bed_seed);
+    if (!run.end_reason.empty()) fmt::print("    ended after {:.3g} s: {}\n", run.simulated_s, run.end_reason);
+    if (v.motor_saturated_fraction > 0) {
       fmt::print("    a motor at max_motor_torque {:.3g} % of the averaged span: speed not held there\n",
-                 100 * v["motor_saturated_fraction"].get<double>());
+                 100 * v.motor_saturated_fraction);
     }
   }
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
   // when it applies to none for one reason (a wheeled craft's study).
   std::set<std::string> rft_skips;
   bool rft_any = false;
-  for (const auto& run : result["runs"]) {
-    if (run["status"] != "ok" || !run.contains("rft")) continue;
-    if (run["rft"].value("status", "") == "ok") rft_any = true;
-    else rft_skips.insert(run["rft"].value("reason", std::string("?")));
+  for (const StudyRunResult& run : result.runs) {
+    if (!run.ok || !run.vehicle->rft) continue;
+    if (run.vehicle->rft->status == "ok") rft_any = true;
+    else rft_skips.insert(run.vehicle->rft->reason);
   }
   if (!rft_any && rft_skips.size() == 1) fmt::print("RFT beside the runs: not applied ({})\n", *rft_skips.begin());
   bool rft_header = false;
-  for (const auto& run : result["runs"]) {
+  for (const StudyRunResult& run : result.runs) {
     if (!rft_any && rft_skips.size() == 1) break;
-    if (run["status"] != "ok" || !run.contains("rft") || !run.value("active_check", std::string()).empty()) continue;
-    const auto& r = run["rft"];
+    if (!run.ok || !run.vehicle->rft || !run.active_check.empty()) continue;
+    const VehicleRft& r = *run.vehicle->rft;
     if (!rft_header) {
       fmt::print("RFT at each run's sinkage, pitch and speeds (quasi-static, plates independent; columns rft_* of the table)\n");
       fmt::print("  {:<14} {:<7} {:>8} {:>12} {:>12} {:>9} {:>9} {:>9} {:>12} {:>11}\n", "design", "gravity", "rpm",
                  "forward N", "vertical N", "weight N", "P RFT W", "P DEM W", "V free RFT", "V DEM");
       rft_header = true;
     }
-    if (r.value("status", "") != "ok") {
-      fmt::print("  {:<14} {:<7} {:>8.4g} RFT {}: {}\n", run["design"].get<std::string>(), run["gravity"].get<std::string>(),
-                 run["rpm"].get<double>(), r.value("status", std::string("?")), r.value("reason", std::string("?")));
+    if (r.status != "ok") {
+      fmt::print("  {:<14} {:<7} {:>8.4g} RFT {}: {}\n", run.design, run.gravity, run.rpm, r.status, r.reason);
       continue;
     }
     fmt::print("  {:<14} {:<7} {:>8.4g} {:>12.4g} {:>12.4g} {:>9.4g} {:>9.4g} {:>9.4g} {:>12.4g} {:>11.4g}\n",
-               run["design"].get<std::string>(), run["gravity"].get<std::string>(), run["rpm"].get<double>(),
-               number_or_nan(r, "forward_force_N"), number_or_nan(r, "vertical_force_N"), number_or_nan(r, "weight_N"),
-               number_or_nan(r, "power_W"), number_or_nan(run["vehicle"], "total_power_W"),
-               number_or_nan(r, "free_velocity_m_s"), number_or_nan(run["vehicle"], "velocity_m_s"));
+               run.design, run.gravity, run.rpm, r.forward_force, r.vertical_force, r.weight, r.power,
+               run.vehicle->total_power, r.free_velocity.value_or(nan), run.vehicle->velocity);
   }
-  const auto& cmp = result["scaling_comparison"];
-  fmt::print("scaling law, predicted from the Earth runs against simulated -> {}\n",
-             result["comparison_table"].get<std::string>());
+  const auto& cmp = result.scaling_comparison;
+  fmt::print("scaling law, predicted from the Earth runs against simulated -> {}\n", result.comparison_table());
   for (const auto& note : cmp["notes"]) fmt::print("  {}\n", note.get<std::string>());
   if (cmp.contains("replicates")) {
     fmt::print("  means of {} replicates (bed seeds); errors +- their standard error over the replicates\n",
@@ -185,12 +176,12 @@ void print_results(const nlohmann::json& result) {
     }
     if (e.contains("warning")) fmt::print("    {}\n", e["warning"].get<std::string>());
   }
-  if (result.contains("active_check")) {
-    fmt::print("active region check, against the run at the config's active_distance -> {}\n",
-               result["active_check_table"].get<std::string>());
+  if (result.has_active_check && !result.runs.empty()) {
+    fmt::print("active region check, against the run at the config's active_distance -> {}/active_check.csv\n",
+               result.output);
     fmt::print("  {:<14} {:<7} {:>8} {:>10} {:>11} {:>10} {:>10} {:>12} {:>9}\n", "design", "gravity", "rpm",
                "distance m", "velocity", "V change", "P change", "sinkage dmm", "frozen");
-    for (const auto& e : result["active_check"]["entries"]) {
+    for (const auto& e : result.active_check["entries"]) {
       if (e.contains("note") || e["status"] != "ok") {
         fmt::print("  {:<14} {:<7} {:>8.4g} {:>10.4g} {}\n", e["design"].get<std::string>(), e["gravity"].get<std::string>(),
                    e["rpm"].get<double>(), e["active_distance_m"].get<double>(),
@@ -203,12 +194,12 @@ void print_results(const nlohmann::json& result) {
                  100 * number_or_nan(e, "velocity_change"), 100 * number_or_nan(e, "power_change"),
                  1e3 * number_or_nan(e, "sinkage_change_m"), e["frozen_grains"].get<long long>());
     }
-    fmt::print("  {}\n", result["active_check"]["note"].get<std::string>());
+    fmt::print("  {}\n", result.active_check["note"].get<std::string>());
   }
-  if (!result.contains("design_comparison")) return;
-  fmt::print("design pairs, fixed-gravity law from the base's runs against the companion's -> {}\n",
-             result["design_comparison_table"].get<std::string>());
-  for (const auto& e : result["design_comparison"]["entries"]) {
+  if (!result.has_pairs || result.runs.empty()) return;
+  fmt::print("design pairs, fixed-gravity law from the base's runs against the companion's -> {}/design_comparison.csv\n",
+             result.output);
+  for (const auto& e : result.design_comparison["entries"]) {
     fmt::print("  {} -> {} at {}", e["base"].get<std::string>(), e["companion"].get<std::string>(),
                e["gravity"].get<std::string>());
     if (e.contains("law_factors")) {
@@ -252,12 +243,11 @@ int study(const StudyArgs& a) {
     print_plan(s, plan_study(s, o));
     return 0;
   }
-  const nlohmann::json result = run_study(s, o);
+  const StudyResult result = run_study(s, o);
   print_results(result);
-  const auto failed = result["failed_runs"].get<std::size_t>();
-  if (failed > 0) {
-    throw Error(fmt::format("{} of {} study runs failed (errors in {}/study.json)", failed, result["runs"].size(),
-                            s.output));
+  if (result.failed_runs > 0) {
+    throw Error(fmt::format("{} of {} study runs failed (errors in {}/study.json)", result.failed_runs,
+                            result.runs.size(), s.output));
   }
   return 0;
 }

@@ -283,12 +283,13 @@ std::string serialize_state(const DemState& state) {
 }
 
 void save_checkpoint(const std::string& path, const CheckpointData& data) {
-  save_checkpoint(path, data.state, data.shapes, data.material_names, data.metadata_json, data.coupling_state);
+  save_checkpoint(path, data.state, data.shapes, data.material_names, data.metadata_json, data.coupling_state,
+                  data.job_state);
 }
 
 void save_checkpoint(const std::string& path, const DemState& state, const std::vector<ParticleShape>& shapes,
                      const std::vector<std::string>& material_names, const std::string& metadata_json,
-                     const std::string& coupling_state) {
+                     const std::string& coupling_state, const std::string& job_state) {
   const auto payload = [&](Writer& w) {
     w.pod<std::uint64_t>(shapes.size());
     for (const auto& sh : shapes) {
@@ -304,6 +305,7 @@ void save_checkpoint(const std::string& path, const DemState& state, const std::
     w.str(metadata_json);
     write_state(w, state);
     w.str(coupling_state);
+    w.str(job_state);
   };
   // The header holds the payload's size, so it is counted first; then the bytes are streamed.
   Writer counted = Writer::counting();
@@ -372,6 +374,7 @@ CheckpointData load_checkpoint(const std::string& path) {
   d.metadata_json = r.str();
   d.state = read_state(r, version);
   if (version >= 3) d.coupling_state = r.str();
+  if (version >= 5) d.job_state = r.str();
   if (!r.done()) r.fail("trailing bytes after the state");
   for (std::uint32_t s : d.state.body_shape) {
     if (s >= d.shapes.size()) r.fail("body refers to a missing shape");

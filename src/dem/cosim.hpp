@@ -5,8 +5,6 @@
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 namespace helica {
 
 class DemWorld;
@@ -29,9 +27,6 @@ class CoSimulator {
   // Extra series.csv columns (names with units) and their values now.
   virtual std::vector<std::string> series_columns() const = 0;
   virtual void append_series(const DemWorld& world, std::vector<double>& row) const = 0;
-  // Results for summary.json from the finished series (the whole run, restarts included).
-  virtual nlohmann::json summary(const std::string& series_path) const = 0;
-  virtual std::string name() const = 0;  // key of summary.json that holds summary()
 };
 
 }  // namespace helica

@@ -73,24 +73,6 @@ TimeSeriesWriter::TimeSeriesWriter(std::string path, std::vector<std::string> co
   check_columns(path_, columns_);
 }
 
-TimeSeriesWriter TimeSeriesWriter::resume(const std::string& path,
-                                          std::vector<std::string> columns, double t_max) {
-  if (!std::filesystem::exists(path))
-    throw Error(fmt::format("{}: cannot resume time series: file not found (flush time series "
-                            "whenever a checkpoint is written)",
-                            path));
-  std::vector<std::string> found;
-  const auto rows = read_time_series(path, &found);
-  if (found != columns)
-    throw Error(fmt::format("{}: cannot resume time series: file has columns [{}] but the run "
-                            "writes [{}]",
-                            path, join(found), join(columns)));
-  TimeSeriesWriter writer(path, std::move(columns));
-  for (const auto& row : rows)
-    if (row[0] <= t_max) writer.append(row);
-  return writer;
-}
-
 void TimeSeriesWriter::append(const std::vector<double>& row) {
   if (row.size() != columns_.size())
     throw Error(fmt::format("{}: row has {} values but the time series has {} columns ({})",
@@ -160,5 +142,7 @@ std::vector<std::vector<double>> read_time_series(const std::string& path,
   if (columns) *columns = std::move(names);
   return rows;
 }
+
+std::string csv_number(double v) { return std::isfinite(v) ? fmt::format("{}", v) : std::string(); }
 
 }  // namespace helica

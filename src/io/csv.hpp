@@ -17,15 +17,8 @@ class TimeSeriesWriter {
  public:
   TimeSeriesWriter(std::string path, std::vector<std::string> columns);
 
-  // Reopens a file written by an earlier run that is being restarted from a checkpoint at
-  // t_max: rows with time <= t_max are kept, later ones (written after the checkpoint) are
-  // dropped. Throws if the file is missing or its columns differ from `columns`.
-  static TimeSeriesWriter resume(const std::string& path, std::vector<std::string> columns,
-                                 double t_max);
-
   // Throws if the row size differs from the column count, or the time value is not finite or
-  // not later than the previous row's (after resume(path, columns, t_max) the first new row
-  // must therefore come after t_max). Other values may be NaN or infinite.
+  // not later than the previous row's. Other values may be NaN or infinite.
   void append(const std::vector<double>& row);
   // Rewrites the file (temporary + rename).
   void flush();
@@ -46,5 +39,9 @@ class TimeSeriesWriter {
 // other line holds the column names). Throws naming file and line on malformed input.
 std::vector<std::vector<double>> read_time_series(const std::string& path,
                                                   std::vector<std::string>* columns = nullptr);
+
+// A number as a CSV cell: the shortest text that reads back as the same double, or an empty
+// cell for NaN and infinities (a value that does not exist in that row).
+std::string csv_number(double v);
 
 }  // namespace helica

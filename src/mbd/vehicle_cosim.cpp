@@ -9,7 +9,6 @@
 
 #include "core/error.hpp"
 #include "dem/world.hpp"
-#include "mbd/vehicle_summary.hpp"
 
 namespace helica {
 
@@ -106,16 +105,15 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
   saturated_s_.assign(n, 0.0);
   sum_force_.assign(body_.size(), Vec3::Zero());
   sum_torque_.assign(body_.size(), Vec3::Zero());
-  summary_info_.reserve(n);
+  motor_info_.reserve(n);
   for (const MotorSpec& mo : spec_.motors) {
     const MeshBodySpec& mb = setup.model.mesh_bodies[mo.mesh_body];
     // No-slip advance per radian: a screw moves one pitch per turn, a wheel rolls on its rim.
     double advance = 0;
     if (mb.shape_kind == "screw") advance = mb.pitch / (2 * kPi);
     if (mb.shape_kind == "wheel") advance = mb.rim_radius;
-    summary_info_.push_back({mb.name, mb.shape_kind, advance, mo.omega()});
+    motor_info_.push_back({mb.name, mb.shape_kind, advance, mo.omega()});
   }
-  rft_inputs_ = rft_beside_inputs(setup, spec_);
 }
 
 double VehicleCoSimulator::motor_speed(std::size_t i) const { return system_.dof_velocity(dof_[i]); }
@@ -364,7 +362,7 @@ std::vector<std::string> VehicleCoSimulator::series_columns() const {
                                 "vehicle_forward_m",   "vehicle_lateral_m",   "vehicle_v_forward_m_s",
                                 "vehicle_v_lateral_m_s", "vehicle_v_vertical_m_s", "vehicle_pitch_deg",
                                 "vehicle_roll_deg",    "vehicle_sinkage_m"};
-  for (const auto& info : summary_info_) {
+  for (const auto& info : motor_info_) {
     for (const char* q :
          {"speed_rad_s", "set_speed_rad_s", "motor_torque_Nm", "motor_power_W", "sinkage_m", "motor_saturated_s"}) {
       c.push_back(fmt::format("{}_{}", info.body, q));
@@ -416,18 +414,6 @@ void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double
     row.insert(row.end(), {w, spec_.motors[i].set_speed(t), torque_[i], torque_[i] * w, sink[i], saturated_s_[i]});
   }
   for (std::size_t i = dof_.size(); i < body_.size(); ++i) row.push_back(sink[i]);
-}
-
-nlohmann::json VehicleCoSimulator::summary(const std::string& series_path) const {
-  nlohmann::json v =
-      vehicle_summary(series_path, summary_info_, spec_.steady, system_.subtree_mass(chassis_), bed_surface_);
-  // RFT at the run's operating point; its failure costs the comparison, not the summary.
-  try {
-    v["rft"] = rft_beside_vehicle_run(rft_inputs_, v);
-  } catch (const std::exception& e) {
-    v["rft"] = {{"status", "failed"}, {"reason", e.what()}};
-  }
-  return v;
 }
 
 }  // namespace helica

@@ -9,15 +9,21 @@
 #include "dem/cosim.hpp"
 #include "dem/setup.hpp"
 #include "mbd/mujoco_system.hpp"
-#include "mbd/rft_beside.hpp"
 #include "mbd/vehicle_spec.hpp"
-#include "mbd/vehicle_summary.hpp"
 
 namespace helica {
 
 // The MJCF text of a generated vehicle (chassis with free joint, optional welded weight box,
 // one hinge child per motor placed at its body's initial pose), gravity and time step set.
 std::string vehicle_mjcf(const CraftSpec& spec, const DemSetup& setup);
+
+// A motor as the vehicle's results see it: series columns are "<body>_speed_rad_s", ...
+struct VehicleMotorInfo {
+  std::string body;
+  std::string kind;               // "screw", "wheel" or "mesh"
+  double advance_per_radian = 0;  // no-slip travel per radian: pitch / 2 pi, or rim radius; 0: none
+  double set_speed = 0;           // full set speed, rad/s
+};
 
 // Coupling scheme (docs/mbd.md): at the start of each interval of k = coupling_interval DEM
 // steps the multibody pose and velocity of every motor body go to the DEM, whose geometry then
@@ -36,8 +42,6 @@ class VehicleCoSimulator final : public CoSimulator {
   std::string end_reason(const DemWorld& world) const override;  // CraftSpec::end_of_bed_margin
   std::vector<std::string> series_columns() const override;
   void append_series(const DemWorld& world, std::vector<double>& row) const override;
-  nlohmann::json summary(const std::string& series_path) const override;
-  std::string name() const override { return "vehicle"; }
 
   const CraftSpec& spec() const { return spec_; }
   const MujocoSystem& system() const { return system_; }
@@ -47,6 +51,9 @@ class VehicleCoSimulator final : public CoSimulator {
   const std::vector<double>& motor_saturated_seconds() const { return saturated_s_; }
   double motor_speed(std::size_t motor) const;  // joint speed relative to the chassis, rad/s
   double multibody_time() const;                // s since the run started
+  const std::vector<VehicleMotorInfo>& motor_info() const { return motor_info_; }
+  double craft_mass() const { return system_.subtree_mass(chassis_); }  // kg, the chassis' subtree
+  double bed_surface() const { return bed_surface_; }  // the undisturbed surface height, m
 
  private:
   void hand_poses(DemWorld& world);
@@ -73,8 +80,7 @@ class VehicleCoSimulator final : public CoSimulator {
   std::vector<double> envelope_radius_;  // largest vertex distance from the spin axis, m
   std::vector<double> bound_radius_;     // largest vertex distance from the body origin, m
   std::vector<double> kp_, ki_;   // servo gains, N m s and N m
-  std::vector<MotorSummaryInfo> summary_info_;
-  RftBesideInputs rft_inputs_;    // for the RFT beside the summary (rft_beside.hpp)
+  std::vector<VehicleMotorInfo> motor_info_;
   // Mutable coupling state (checkpointed).
   double bed_surface_ = 0;
   double start_time_ = 0;         // DEM time at which the run (and the multibody clock) started

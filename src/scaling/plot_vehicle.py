@@ -4,7 +4,7 @@ run of `helica study`).
 
 Usage: plot_vehicle.py SPEC.json PREFIX
 
-SPEC.json (written by src/mbd/vehicle_plot.cpp) names the run's series.csv, the title, the
+SPEC.json (written by src/app/vehicle_figure.cpp) names the run's series.csv, the title, the
 steady/averaging window, whether it was steady, the motors (series column prefixes and set
 speeds) and the summary numbers. Writes PREFIX.png and PREFIX.svg: forward position and
 velocity, sinkage, pitch and roll, and per motor speed, torque and power against time, with the

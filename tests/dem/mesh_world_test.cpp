@@ -8,7 +8,6 @@
 
 #include "core/error.hpp"
 #include "dem/checkpoint.hpp"
-#include "dem/runner.hpp"
 #include "dem/setup.hpp"
 #include "dem_test_util.hpp"
 #include "io/config.hpp"
@@ -300,66 +299,6 @@ TEST(MeshWorld, BodiesReadFromConfig) {
   const std::string unknown = error_of("colour = 3"), cheese = error_of("material = \"cheese\"");
   EXPECT_NE(unknown.find("colour"), std::string::npos) << unknown;
   EXPECT_NE(cheese.find("cheese"), std::string::npos) << cheese;
-}
-
-TEST(MeshWorld, RunPlacesBodyInBedAndWritesItsColumns) {
-  // A small screw half buried in a 740-grain bed: the run carves out the grains it would
-  // overlap (else the first step would stop on an overlap of ~R*), spins it, and series.csv
-  // gets its force/torque/power and slice columns.
-  const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "dem" / "mesh_run";
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  {
-    std::ofstream(dir / "run.toml") << R"(
-[medium]
-material = "glass_beads"
-shape = "sphere"
-diameter = 0.002
-[container]
-type = "box"
-max = [0.03, 0.02, 0.05]
-material = "abs"
-[bed]
-fill_height = 0.01
-settle_time_max = 0.03
-settle_drag_rate = 30.0
-file = "bed.ckpt"
-[simulation]
-threads = 2
-duration = 0.003
-[output]
-directory = "out"
-series_interval = 0.001
-[[bodies]]
-name = "screw"
-slices = 3
-[bodies.screw]
-pitch = 0.01
-outer_radius = 0.005
-length = 0.02
-[bodies.pose]
-position = [0.005, 0.01, 0.012]
-axis = [1, 0, 0]
-[bodies.motion]
-rpm = 60
-)";
-  }
-  const DemSetup setup = read_dem_setup(ConfigDocument::from_file((dir / "run.toml").string()));
-  RunOptions opt;
-  opt.quiet = true;
-  run_dem(setup, opt);
-  std::ifstream series(dir / "out" / "series.csv");
-  std::string line, header;
-  while (std::getline(series, line)) {
-    if (!line.empty() && line[0] != '#') {
-      header = line;
-      break;
-    }
-  }
-  for (const char* col : {"screw_fx_N", "screw_tz_Nm", "screw_axis_torque_Nm", "screw_power_W",
-                          "screw_rolling_power_W", "screw_contacts", "screw_slice2_axial_N"}) {
-    EXPECT_NE(header.find(col), std::string::npos) << col << " missing in: " << header;
-  }
 }
 
 }  // namespace

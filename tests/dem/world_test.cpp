@@ -10,7 +10,6 @@
 #include "core/error.hpp"
 #include "dem/bed.hpp"
 #include "dem/checkpoint.hpp"
-#include "dem/runner.hpp"
 #include "dem/setup.hpp"
 #include "dem_test_util.hpp"
 #include "io/config.hpp"
@@ -152,7 +151,7 @@ TEST(Checkpoint, RoundTripContinuesBitIdentically) {
   DemWorld a = poured_world(2);
   a.run(1500);
   const std::string path = scratch("roundtrip.ckpt");
-  CheckpointData cp{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", ""};
+  CheckpointData cp{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", "", ""};
   save_checkpoint(path, cp);
   a.run(1500);
   CheckpointData loaded = load_checkpoint(path);
@@ -170,7 +169,7 @@ TEST(Checkpoint, StreamedFileHoldsTheInMemorySerialisation) {
   DemWorld a = poured_world(2);
   a.run(300);
   const std::string copied = scratch("copied.ckpt"), streamed = scratch("streamed.ckpt");
-  save_checkpoint(copied, CheckpointData{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{\"k\":1}", "xyz"});
+  save_checkpoint(copied, CheckpointData{a.state(), a.model().shapes, {"glass_beads", "abs"}, "{\"k\":1}", "xyz", ""});
   save_checkpoint(streamed, a.state(), a.model().shapes, {"glass_beads", "abs"}, "{\"k\":1}", "xyz");
   auto bytes_of = [](const std::string& p) {
     std::ifstream in(p, std::ios::binary);
@@ -180,10 +179,11 @@ TEST(Checkpoint, StreamedFileHoldsTheInMemorySerialisation) {
   EXPECT_TRUE(file == bytes_of(copied));
   const std::string state = serialize_state(a.state());
   ASSERT_GT(state.size(), 100000u);
-  // magic, version, size, payload (shapes, names, metadata, state, coupling), checksum
+  // magic, version, size, payload (shapes, names, metadata, state, coupling, job), checksum
   const std::size_t at = file.find(state);
   ASSERT_NE(at, std::string::npos);
-  EXPECT_EQ(file.size(), at + state.size() + 8 + 3 + 8);  // the coupling string (size, "xyz"), the sum
+  // The coupling string (size, "xyz"), the empty job string (size), the sum.
+  EXPECT_EQ(file.size(), at + state.size() + 8 + 3 + 8 + 8);
   EXPECT_EQ(file.compare(at + state.size() + 8, 3, "xyz"), 0);
   const CheckpointData loaded = load_checkpoint(streamed);
   EXPECT_TRUE(serialize_state(loaded.state) == state);
@@ -215,7 +215,7 @@ TEST(Checkpoint, StateWithoutBuildPositionsIsRefused) {
 TEST(Checkpoint, CorruptTruncatedAndForeignFilesAreRefused) {
   DemWorld a = poured_world(1);
   const std::string path = scratch("corrupt.ckpt");
-  save_checkpoint(path, {a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", ""});
+  save_checkpoint(path, {a.state(), a.model().shapes, {"glass_beads", "abs"}, "{}", "", ""});
   std::string bytes;
   {
     std::ifstream in(path, std::ios::binary);

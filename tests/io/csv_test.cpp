@@ -138,43 +138,6 @@ TEST(TimeSeriesWriter, FlushRewritesWholeFileWithNewRows) {
   EXPECT_EQ(rows[2], (std::vector<double>{2.0, 3.0}));
 }
 
-TEST(TimeSeriesWriter, ResumeKeepsRowsUpToCheckpointTime) {
-  const Scratch dir("resume");
-  const std::string path = (dir / "x.csv").string();
-  {
-    TimeSeriesWriter w(path, {"time_s", "v"});
-    for (int i = 0; i < 10; ++i) w.append({0.1 * i, 10.0 * i});
-    w.flush();
-  }
-  // The checkpoint time is computed exactly as row 5's time was, so row 5 is kept (<= t_max).
-  auto r = TimeSeriesWriter::resume(path, {"time_s", "v"}, 0.1 * 5);
-  EXPECT_EQ(r.rows(), 6u);
-  EXPECT_THROW(r.append({0.5, -1.0}), Error);  // the checkpoint's row is already there
-  r.append({0.6, -1.0});
-  r.flush();
-  const auto rows = read_time_series(path);
-  ASSERT_EQ(rows.size(), 7u);
-  EXPECT_EQ(rows[5][1], 50.0);
-  EXPECT_EQ(rows[6][1], -1.0);
-}
-
-TEST(TimeSeriesWriter, ResumeRejectsDifferentColumnsOrMissingFile) {
-  const Scratch dir("resume_bad");
-  const std::string path = (dir / "x.csv").string();
-  TimeSeriesWriter w(path, {"time_s", "v"});
-  w.append({0.0, 1.0});
-  w.flush();
-  try {
-    TimeSeriesWriter::resume(path, {"time_s", "force_x_N"}, 1.0);
-    FAIL() << "column mismatch accepted";
-  } catch (const Error& e) {
-    const std::string msg = e.what();
-    EXPECT_NE(msg.find("force_x_N"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("time_s,v"), std::string::npos) << msg;
-  }
-  EXPECT_THROW(TimeSeriesWriter::resume((dir / "missing.csv").string(), {"time_s"}, 1.0), Error);
-}
-
 TEST(ReadTimeSeries, ReportsFileLineAndColumnOfBadNumbers) {
   const Scratch dir("bad");
   const std::string path = (dir / "bad.csv").string();

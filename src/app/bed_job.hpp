@@ -1,5 +1,5 @@
-// Drives a DEM run from a setup: reuses or builds the bed, steps to the end time, and writes
-// the time series, ParaView snapshots, periodic checkpoints and summary.json in the run folder.
+// Settled beds as jobs see them: built once and saved with the inputs that made them, reused by
+// every run whose inputs match (or refused naming what changed), and the `helica bed` job.
 #pragma once
 
 #include <string>
@@ -7,21 +7,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "app/run_options.hpp"
 #include "dem/bed.hpp"
-#include "dem/cosim.hpp"
 #include "dem/setup.hpp"
 #include "dem/world.hpp"
 
 namespace helica {
-
-struct RunOptions {
-  bool restart = false;       // continue from <output>/checkpoint.ckpt
-  int threads_override = 0;   // > 0 replaces [simulation] threads
-  double duration_override = -1;
-  bool quiet = false;         // no progress lines
-  bool rebuild_bed = false;   // ignore an existing bed file
-  double stop_after = -1;     // > 0: stop after this much simulated time; --restart continues
-};
 
 // The inputs that determine a settled bed, as canonical JSON of the resolved values: gravity,
 // time step and rolling model, the grain and container materials and their interactions, the
@@ -46,17 +37,30 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials
 // mapped onto it (materials by name), and the checkpoint's state.
-// coupling_state (optional) receives the co-simulator's saved bytes.
+// coupling_state (optional) receives the co-simulator's saved bytes, job_state the job's.
 DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, nlohmann::json* metadata,
-                               std::string* coupling_state = nullptr);
+                               std::string* coupling_state = nullptr, std::string* job_state = nullptr);
 
-// The whole `helica run` job; returns the summary that was written to summary.json.
-// With a co-simulator, the coupled mesh bodies (MeshBodySpec::coupled) move as it says.
-nlohmann::json run_dem(const DemSetup& setup, const RunOptions& options, CoSimulator* cosim = nullptr);
+// The names of a model's materials, in index order (what a checkpoint stores).
+std::vector<std::string> material_names(const DemModel& m);
+// A ParaView frame of the grains: spheres with velocity, speed, body id and material.
+void write_particles(const std::string& path, const DemWorld& world);
 
-// The whole `helica bed` job; writes bed.vtp and bed_summary.json next to the bed file.
-nlohmann::json bed_job(const DemSetup& setup, const RunOptions& options);
+struct BedJobResult {
+  std::string config_path, config_hash;
+  std::string bed_file;
+  int threads = 1;
+  TimeStepReport time_step;
+  BedReport bed;
+  std::size_t spheres = 0;
+  double wall_seconds = 0;
+};
 
+// The whole `helica bed` job: builds the bed again, writes bed.vtp and bed_summary.json next to
+// the bed file (from the returned result).
+BedJobResult bed_job(const DemSetup& setup, const RunOptions& options);
+
+nlohmann::json bed_job_json(const BedJobResult& r);
 nlohmann::json bed_report_json(const BedReport& r);
 nlohmann::json time_step_json(const TimeStepReport& r);
 

@@ -1,4 +1,4 @@
-// `helica study` (mbd/study.hpp): the gravity-variant scaling comparison on runs that follow the
+// `helica study` (app/study_job.hpp): the gravity-variant scaling comparison on runs that follow the
 // law exactly or miss it by a known amount, the plan (speeds and times scaled with gravity, one
 // bed per gravity, each motor keeping its sign), [study] config errors, and a tiny wheeled craft
 // run end to end at two speeds on Earth and the Moon.
@@ -16,8 +16,8 @@
 #include "core/error.hpp"
 #include "core/types.hpp"
 #include "dem/checkpoint.hpp"
-#include "dem/runner.hpp"
-#include "mbd/study.hpp"
+#include "app/run_job.hpp"
+#include "app/study_job.hpp"
 #include "scaling/tables.hpp"
 #include "tiny_craft_config.hpp"
 
@@ -317,7 +317,7 @@ scale_speed_with_gravity = true
 )")));
   StudyOptions o;
   o.run.quiet = true;
-  const nlohmann::json result = run_study(s, o);
+  const nlohmann::json result = study_json(run_study(s, o));
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
   // The predicted-against-simulated figure of the lunar comparison, unless matplotlib is absent
   // (then the study says why instead of failing).
@@ -414,7 +414,7 @@ scale_speed_with_gravity = true
   StudyOptions again = o;
   again.run.restart = true;
   again.run_figures = false;
-  const nlohmann::json second = run_study(s, again);
+  const nlohmann::json second = study_json(run_study(s, again));
   ASSERT_EQ(second["runs"].size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
     const auto& r = second["runs"][i];
@@ -439,7 +439,7 @@ TEST(StudyRun, DrivenTimeLeavesOutTheSettlingBeforeTheMotorsStart) {
   StudyOptions o;
   o.run.quiet = true;
   o.run_figures = false;
-  const nlohmann::json result = run_study(s, o);
+  const nlohmann::json result = study_json(run_study(s, o));
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
   const scaling::CsvFile table = scaling::read_csv(result["table"].get<std::string>());
   ASSERT_EQ(table.rows.size(), 2u);
@@ -494,16 +494,26 @@ TEST(StudyRun, ActiveRegionCheckRunsTheSlowestSpeedAtTwiceAndNoDistance) {
   EXPECT_EQ(plan.runs[3].active_distance, 0.0);
   // The check's table from finished runs (the comparison alone, without running them).
   auto finished = [](const StudyRun& r, const std::string& variant, double v, double p, double sink) {
-    nlohmann::json j{{"design", "craft"}, {"gravity", "earth"}, {"gravity_m_s2", 9.81}, {"rpm", r.rpm}, {"replicate", 0},
-                     {"status", "ok"},     {"wall_seconds", 1.0}, {"frozen_grains", 7},
-                     {"active_distance_m", r.active_distance < 0 ? 0.008 : r.active_distance},
-                     {"vehicle", {{"velocity_m_s", v}, {"total_power_W", p}, {"sinkage_m", sink}, {"steady", true}}}};
-    if (!variant.empty()) j["active_check"] = variant;
+    StudyRunResult j;
+    j.design = "craft";
+    j.gravity = "earth";
+    j.gravity_m_s2 = 9.81;
+    j.rpm = r.rpm;
+    j.ran = j.ok = true;
+    j.wall_seconds = 1.0;
+    j.frozen_grains = 7;
+    j.active_distance = r.active_distance < 0 ? 0.008 : r.active_distance;
+    j.active_check = variant;
+    j.vehicle = VehicleResult{};
+    j.vehicle->velocity = v;
+    j.vehicle->total_power = p;
+    j.vehicle->sinkage = sink;
+    j.vehicle->steady = true;
     return j;
   };
-  const nlohmann::json runs = nlohmann::json::array(
-      {finished(plan.runs[0], "", 0.05, 0.5, 0.01), finished(plan.runs[1], "", 0.02, 0.2, 0.010),
-       finished(plan.runs[2], "2d", 0.021, 0.19, 0.0105), finished(plan.runs[3], "0", 0.02, 0.22, 0.0112)});
+  const std::vector<StudyRunResult> runs = {
+      finished(plan.runs[0], "", 0.05, 0.5, 0.01), finished(plan.runs[1], "", 0.02, 0.2, 0.010),
+      finished(plan.runs[2], "2d", 0.021, 0.19, 0.0105), finished(plan.runs[3], "0", 0.02, 0.22, 0.0112)};
   const nlohmann::json check = study_active_check(runs);
   ASSERT_EQ(check["entries"].size(), 2u);
   const auto& twice = check["entries"][0];
@@ -528,7 +538,7 @@ TEST(StudyRun, ActiveRegionCheckEndToEnd) {
   o.run.quiet = true;
   o.run_figures = false;
   o.active_check = true;  // as --active-check
-  const nlohmann::json result = run_study(s, o);
+  const nlohmann::json result = study_json(run_study(s, o));
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
   ASSERT_EQ(result["runs"].size(), 3u);
   EXPECT_GT(result["runs"][0]["frozen_grains"].get<long long>(), 0);  // the region freezes grains here
@@ -558,7 +568,7 @@ TEST(StudyRun, AFailedRunIsRecordedAndTheStudyGoesOn) {
   StudyOptions o;
   o.run.quiet = true;
   o.run_figures = false;
-  const nlohmann::json result = run_study(s, o);
+  const nlohmann::json result = study_json(run_study(s, o));
   EXPECT_EQ(result["failed_runs"].get<std::size_t>(), 1u);
   ASSERT_EQ(result["runs"].size(), 2u);
   EXPECT_EQ(result["runs"][0]["status"], "failed");
@@ -883,7 +893,7 @@ replicates = 2
   StudyOptions o;
   o.run.quiet = true;
   o.run_figures = false;
-  const nlohmann::json result = run_study(s, o);
+  const nlohmann::json result = study_json(run_study(s, o));
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
   EXPECT_EQ(result["replicates"], 2u);
   const auto& runs = result["runs"];

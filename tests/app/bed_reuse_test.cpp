@@ -1,4 +1,4 @@
-// Reusing a settled bed file (dem/runner.hpp prepare_bed): identical inputs reuse it; a changed
+// Reusing a settled bed file (app/run_job.hpp prepare_bed): identical inputs reuse it; a changed
 // medium, container or gravity is refused naming the file, the inputs that differ and
 // --rebuild-bed; bodies, speeds, threads and output do not enter; a bed file from before the
 // check (no stored inputs) is reused with a warning.
@@ -10,7 +10,7 @@
 
 #include "core/error.hpp"
 #include "dem/checkpoint.hpp"
-#include "dem/runner.hpp"
+#include "app/run_job.hpp"
 #include "dem/setup.hpp"
 #include "io/config.hpp"
 

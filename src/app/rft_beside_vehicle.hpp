@@ -79,9 +79,31 @@ struct RftBesideInputs {
 };
 RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicle);
 
-// RFT beside one finished vehicle run (its summary "vehicle" object): the craft at the run's
-// mean sinkage, pitch, speed and motor speeds. Returns {"status": "ok", ...} with the loads
-// there and the free-running speed, or {"status": "skipped", "reason": ...}.
-nlohmann::json rft_beside_vehicle_run(const RftBesideInputs& inputs, const nlohmann::json& run_vehicle);
+// RFT beside one finished vehicle run: the loads there and RFT's own free-running speed, or why
+// it was not applied (status "skipped", or "failed" when RFT itself threw).
+struct VehicleRft {
+  std::string status = "skipped";  // "ok", "skipped", "failed"
+  std::string reason;
+  std::string medium;
+  double zeta = 0;  // N/m^3
+  std::string zeta_note;
+  int roll_steps = 0;
+  std::vector<double> sinkage;  // per screw, m
+  double pitch_deg = 0, velocity = 0;
+  double weight = 0;           // N
+  double forward_force = 0;    // N, what RFT says the screws push the craft with
+  double vertical_force = 0;   // N, what RFT says the medium carries
+  double lateral_force = 0;    // N
+  double power = 0;            // W, the motors' spin power
+  std::vector<double> screw_forward_force, screw_power;
+  std::optional<double> power_error;  // RFT / DEM - 1
+  std::optional<double> free_velocity, free_slip, free_power, free_vertical_force, free_velocity_error;
+  std::string free_velocity_note;  // when RFT's forward force keeps its sign
+};
+
+struct VehicleResult;
+// The craft at the run's mean sinkage, pitch, speed and motor speeds.
+VehicleRft rft_beside_vehicle_run(const RftBesideInputs& inputs, const VehicleResult& run);
+nlohmann::json vehicle_rft_json(const VehicleRft& r);
 
 }  // namespace helica

@@ -1,4 +1,4 @@
-#include "dem/rft_beside_body.hpp"
+#include "app/rft_beside_body.hpp"
 
 #include <cmath>
 #include <set>
@@ -38,8 +38,12 @@ RftMedium rft_medium_of(const DemSetup& setup) {
   return m;
 }
 
-nlohmann::json rft_beside_body(const DemSetup& setup, const MeshBodySpec& body, double surface_z) {
-  const auto skipped = [](const std::string& reason) { return nlohmann::json{{"status", "skipped"}, {"reason", reason}}; };
+RftBesideBody rft_beside_body(const DemSetup& setup, const MeshBodySpec& body, double surface_z) {
+  const auto skipped = [](const std::string& reason) {
+    RftBesideBody r;
+    r.reason = reason;
+    return r;
+  };
   if (body.coupled) return skipped("the body is driven by the vehicle (see vehicle.rft)");
   if (!body.mesh) return skipped("the body has no mesh");
   const PrescribedMotion& motion = body.motion;
@@ -57,22 +61,40 @@ nlohmann::json rft_beside_body(const DemSetup& setup, const MeshBodySpec& body, 
   const double omega = motion.omega();
   const SpinRollAverage turn = spin_roll_average(evaluator, body.initial_pose, axis, motion.axis_point, omega,
                                                  motion.velocity, FreeSurface::plane(surface_z), kRollSteps);
+  RftBesideBody r;
+  r.ok = true;
+  r.medium = medium.medium;
+  r.zeta = settings.zeta;
+  r.zeta_note = medium.zeta_note;
+  r.roll_steps = kRollSteps;
+  r.surface_z = surface_z;
+  r.rpm = motion.rpm;
+  r.thrust = turn.force.dot(axis);
+  r.vertical_force = turn.force.z();
+  r.force = turn.force;
+  r.axis_torque = turn.axial_torque;
   // As the DEM's power: the spin drive's (-(M . a) omega); towing is reported apart.
-  const double power = -turn.axial_torque * omega;
+  r.power = -turn.axial_torque * omega;
+  r.tow_power = -turn.force.dot(motion.velocity);
+  return r;
+}
+
+nlohmann::json rft_beside_body_json(const RftBesideBody& r) {
+  if (!r.ok) return {{"status", "skipped"}, {"reason", r.reason}};
   return {{"status", "ok"},
           {"model", "treers2021"},
-          {"medium", medium.medium},
-          {"zeta_N_m3", settings.zeta},
-          {"zeta_note", medium.zeta_note},
-          {"roll_steps", kRollSteps},
-          {"surface_z_m", surface_z},
-          {"rpm", motion.rpm},
-          {"thrust_N", turn.force.dot(axis)},
-          {"vertical_force_N", turn.force.z()},
-          {"force_N", {turn.force.x(), turn.force.y(), turn.force.z()}},
-          {"axis_torque_N_m", turn.axial_torque},
-          {"power_W", power},
-          {"tow_power_W", -turn.force.dot(motion.velocity)},
+          {"medium", r.medium},
+          {"zeta_N_m3", r.zeta},
+          {"zeta_note", r.zeta_note},
+          {"roll_steps", r.roll_steps},
+          {"surface_z_m", r.surface_z},
+          {"rpm", r.rpm},
+          {"thrust_N", r.thrust},
+          {"vertical_force_N", r.vertical_force},
+          {"force_N", {r.force.x(), r.force.y(), r.force.z()}},
+          {"axis_torque_N_m", r.axis_torque},
+          {"power_W", r.power},
+          {"tow_power_W", r.tow_power},
           {"note", "quasi-static RFT: the loads do not depend on the speed (the power scales with it); the body "
                    "is at its start pose in an undisturbed bed, against a flat surface at the bed's mean height"}};
 }

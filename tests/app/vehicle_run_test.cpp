@@ -12,7 +12,7 @@
 #include <mujoco/mujoco.h>
 
 #include "core/error.hpp"
-#include "dem/runner.hpp"
+#include "app/run_job.hpp"
 #include "dem/world.hpp"
 #include "io/config.hpp"
 #include "io/csv.hpp"
@@ -202,7 +202,7 @@ StandRun run_wheel_stand(const std::string& out, const std::string& vehicle_keys
   VehicleCoSimulator cosim(l.vehicle, l.setup);
   o.quiet = true;
   StandRun r;
-  r.summary = run_dem(l.setup, o, &cosim);
+  r.summary = run_summary_json(run_vehicle_job(l.setup, cosim, o));
   r.time_step = l.setup.time_step.time_step;
   r.saturated_s = cosim.motor_saturated_seconds();
   return r;
@@ -335,21 +335,21 @@ rpm = 30
   {
     Loaded l = load(bed_config("earth", craft, a));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
-    run_dem(l.setup, o, &cosim);
+    run_summary_json(run_vehicle_job(l.setup, cosim, o));
   }
   {
     Loaded l = load(bed_config("earth", craft, b));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     RunOptions first = o;
     first.stop_after = 0.033;  // not a multiple of anything: mid-way between checkpoints
-    run_dem(l.setup, first, &cosim);
+    run_summary_json(run_vehicle_job(l.setup, cosim, first));
   }
   {
     Loaded l = load(bed_config("earth", craft, b));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
     RunOptions again = o;
     again.restart = true;
-    run_dem(l.setup, again, &cosim);
+    run_summary_json(run_vehicle_job(l.setup, cosim, again));
   }
   std::vector<std::string> na, nb;
   const auto ra = series(a, &na), rb = series(b, &nb);
@@ -371,7 +371,7 @@ TEST(Vehicle, DroppedBoxComesToRestWhereTheBedCarriesItsWeight) {
   RunOptions o;
   o.quiet = true;
   o.duration_override = 0.25;
-  const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+  const nlohmann::json summary = run_summary_json(run_vehicle_job(l.setup, cosim, o));
   ASSERT_EQ(summary["status"], "completed");
   std::vector<std::string> names;
   const auto rows = series(out, &names);
@@ -622,7 +622,7 @@ TEST(Vehicle, RunEndedAtTheEndOfTheBedIsCompleteAndStaysEnded) {
   nlohmann::json summary;
   {
     VehicleCoSimulator cosim(l.vehicle, l.setup);
-    summary = run_dem(l.setup, o, &cosim);
+    summary = run_summary_json(run_vehicle_job(l.setup, cosim, o));
   }
   ASSERT_EQ(summary["status"], "completed");
   ASSERT_TRUE(summary.contains("end_reason")) << summary.dump();
@@ -641,7 +641,7 @@ TEST(Vehicle, RunEndedAtTheEndOfTheBedIsCompleteAndStaysEnded) {
   RunOptions again = o;
   again.restart = true;
   VehicleCoSimulator cosim(l.vehicle, l.setup);
-  const nlohmann::json resumed = run_dem(l.setup, again, &cosim);
+  const nlohmann::json resumed = run_summary_json(run_vehicle_job(l.setup, cosim, again));
   EXPECT_EQ(resumed["status"], "completed");
   EXPECT_EQ(resumed["time"]["steps"], 0);
   EXPECT_EQ(resumed["time"]["end_s"].get<double>(), end);
@@ -677,7 +677,7 @@ rpm = 30
   for (const auto& d : {a, b}) {
     Loaded l = load(bed_config("earth", craft, d));
     VehicleCoSimulator cosim(l.vehicle, l.setup);
-    run_dem(l.setup, o, &cosim);
+    run_summary_json(run_vehicle_job(l.setup, cosim, o));
   }
   std::vector<std::string> na, nb;
   const auto ra = series(a, &na), rb = series(b, &nb);
@@ -711,7 +711,7 @@ TEST(Vehicle, ActiveRegionDoublingCheckTellsAConvergedRegionFromATooSmallOne) {
     RunOptions o;
     o.quiet = true;
     o.duration_override = 0.25;
-    const nlohmann::json summary = run_dem(l.setup, o, &cosim);
+    const nlohmann::json summary = run_summary_json(run_vehicle_job(l.setup, cosim, o));
     std::vector<std::string> names;
     const auto rows = series(out, &names);
     const double t0 = rows.back()[0] - 0.05;

@@ -1,24 +1,18 @@
-#include "mbd/rft_beside.hpp"
+#include "app/rft_beside_vehicle.hpp"
+
+#include "app/vehicle_result.hpp"
 
 #include <cmath>
 
 #include <fmt/format.h>
 
 #include "core/error.hpp"
-#include "dem/rft_beside_body.hpp"
+#include "app/rft_beside_body.hpp"
 #include "rft/analysis.hpp"
 #include "rft/coefficients.hpp"
 #include "rft/surface.hpp"
 
 namespace helica {
-
-namespace {
-
-double number_or_nan(const nlohmann::json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>() : std::nan("");
-}
-
-}  // namespace
 
 RftCraft::RftCraft(std::vector<RftCraftScrew> screws, Vec3 forward, double surface_z, RftSettings settings,
                    int roll_steps)
@@ -133,24 +127,25 @@ RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicl
   return in;
 }
 
-nlohmann::json rft_beside_vehicle_run(const RftBesideInputs& in, const nlohmann::json& run_vehicle) {
-  const auto skipped = [](const std::string& reason) { return nlohmann::json{{"status", "skipped"}, {"reason", reason}}; };
+VehicleRft rft_beside_vehicle_run(const RftBesideInputs& in, const VehicleResult& run) {
+  const auto skipped = [](const std::string& reason) {
+    VehicleRft r;
+    r.reason = reason;
+    return r;
+  };
   if (!in.skip_reason.empty()) return skipped(in.skip_reason);
-  const nlohmann::json motors = run_vehicle.value("motors", nlohmann::json::array());
-  if (motors.size() != in.screws.size()) return skipped("the run's summary lacks per-motor results");
+  if (run.motors.size() != in.screws.size()) return skipped("the run's summary lacks per-motor results");
   RftCraftState state;
-  for (std::size_t i = 0; i < in.screws.size(); ++i) {
-    state.sinkage.push_back(number_or_nan(motors[i], "sinkage_m"));
+  for (const VehicleMotorResult& m : run.motors) {
+    state.sinkage.push_back(m.sinkage);
     // The measured mean speed, with the sign of the set speed (the servo turns it that way).
-    const double speed = number_or_nan(motors[i], "speed_rad_s");
-    const double set = number_or_nan(motors[i], "set_speed_rad_s");
-    state.omega.push_back(std::copysign(std::abs(speed), set));
+    state.omega.push_back(std::copysign(std::abs(m.speed), m.set_speed));
   }
-  state.pitch_rad = number_or_nan(run_vehicle, "pitch_deg") * kPi / 180.0;
-  state.velocity = number_or_nan(run_vehicle, "velocity_m_s");
-  const double surface = number_or_nan(run_vehicle, "bed_surface_z_m");
-  const double no_slip = number_or_nan(run_vehicle, "no_slip_velocity_m_s");
-  const double mass = number_or_nan(run_vehicle, "craft_mass_kg");
+  state.pitch_rad = run.pitch_deg * kPi / 180.0;
+  state.velocity = run.velocity;
+  const double surface = run.bed_surface_z;
+  const double no_slip = run.no_slip_velocity.value_or(std::nan(""));
+  const double mass = run.craft_mass;
   for (double x : state.sinkage) {
     if (!std::isfinite(x)) return skipped("the run's summary lacks a motor's sinkage");
   }
@@ -168,38 +163,68 @@ nlohmann::json rft_beside_vehicle_run(const RftBesideInputs& in, const nlohmann:
   const int roll_steps = 24;
   const RftCraft craft(in.screws, in.forward, surface, settings, roll_steps);
   const RftCraftLoads at = craft.loads(state);
-  const double weight = mass * in.gravity;
-  nlohmann::json j{{"status", "ok"},
-                   {"model", "treers2021"},
-                   {"medium", in.medium},
-                   {"zeta_N_m3", settings.zeta},
-                   {"zeta_note", in.zeta_note},
-                   {"roll_steps", roll_steps},
-                   {"sinkage_m", state.sinkage},
-                   {"pitch_deg", state.pitch_rad * 180.0 / kPi},
-                   {"velocity_m_s", state.velocity},
-                   {"weight_N", weight},
-                   {"forward_force_N", at.forward_force},
-                   {"forward_force_over_weight", at.forward_force / weight},
-                   {"vertical_force_N", at.vertical_force},
-                   {"vertical_force_over_weight", at.vertical_force / weight},
-                   {"lateral_force_N", at.lateral_force},
-                   {"power_W", at.power},
-                   {"screw_forward_force_N", at.screw_forward_force},
-                   {"screw_power_W", at.screw_power}};
-  const double dem_power = number_or_nan(run_vehicle, "total_power_W");
-  if (std::isfinite(dem_power) && dem_power != 0) j["power_error"] = at.power / dem_power - 1.0;
+  VehicleRft r;
+  r.status = "ok";
+  r.medium = in.medium;
+  r.zeta = settings.zeta;
+  r.zeta_note = in.zeta_note;
+  r.roll_steps = roll_steps;
+  r.sinkage = state.sinkage;
+  r.pitch_deg = state.pitch_rad * 180.0 / kPi;
+  r.velocity = state.velocity;
+  r.weight = mass * in.gravity;
+  r.forward_force = at.forward_force;
+  r.vertical_force = at.vertical_force;
+  r.lateral_force = at.lateral_force;
+  r.power = at.power;
+  r.screw_forward_force = at.screw_forward_force;
+  r.screw_power = at.screw_power;
+  const double dem_power = run.total_power;
+  if (std::isfinite(dem_power) && dem_power != 0) r.power_error = at.power / dem_power - 1.0;
   if (const std::optional<double> v = craft.free_velocity(state, no_slip)) {
     RftCraftState free = state;
     free.velocity = *v;
     const RftCraftLoads there = craft.loads(free);
-    j["free_velocity_m_s"] = *v;
-    j["free_slip"] = 1.0 - *v / no_slip;
-    j["free_power_W"] = there.power;
-    j["free_vertical_force_N"] = there.vertical_force;
-    if (state.velocity != 0) j["free_velocity_error"] = *v / state.velocity - 1.0;
+    r.free_velocity = *v;
+    r.free_slip = 1.0 - *v / no_slip;
+    r.free_power = there.power;
+    r.free_vertical_force = there.vertical_force;
+    if (state.velocity != 0) r.free_velocity_error = *v / state.velocity - 1.0;
   } else {
-    j["free_velocity_note"] = "the screws' RFT forward force does not change sign between -1 and 2 no-slip speeds";
+    r.free_velocity_note = "the screws' RFT forward force does not change sign between -1 and 2 no-slip speeds";
+  }
+  return r;
+}
+
+nlohmann::json vehicle_rft_json(const VehicleRft& r) {
+  if (r.status != "ok") return {{"status", r.status}, {"reason", r.reason}};
+  nlohmann::json j{{"status", "ok"},
+                   {"model", "treers2021"},
+                   {"medium", r.medium},
+                   {"zeta_N_m3", r.zeta},
+                   {"zeta_note", r.zeta_note},
+                   {"roll_steps", r.roll_steps},
+                   {"sinkage_m", r.sinkage},
+                   {"pitch_deg", r.pitch_deg},
+                   {"velocity_m_s", r.velocity},
+                   {"weight_N", r.weight},
+                   {"forward_force_N", r.forward_force},
+                   {"forward_force_over_weight", r.forward_force / r.weight},
+                   {"vertical_force_N", r.vertical_force},
+                   {"vertical_force_over_weight", r.vertical_force / r.weight},
+                   {"lateral_force_N", r.lateral_force},
+                   {"power_W", r.power},
+                   {"screw_forward_force_N", r.screw_forward_force},
+                   {"screw_power_W", r.screw_power}};
+  if (r.power_error) j["power_error"] = *r.power_error;
+  if (r.free_velocity) {
+    j["free_velocity_m_s"] = *r.free_velocity;
+    j["free_slip"] = *r.free_slip;
+    j["free_power_W"] = *r.free_power;
+    j["free_vertical_force_N"] = *r.free_vertical_force;
+    if (r.free_velocity_error) j["free_velocity_error"] = *r.free_velocity_error;
+  } else {
+    j["free_velocity_note"] = r.free_velocity_note;
   }
   j["note"] =
       "RFT (quasi-static, each plate alone) at the DEM run's mean sinkage, pitch, speed and motor speeds on a flat "

@@ -1,7 +1,7 @@
 // Steady-state summary of mesh-body loads (S1 thrust stand): thrust along the spin axis,
 // slices over the thrust's samples, rows before the motion start left out, unsteady runs
 // flagged; [analysis], [sweep] and top_below_surface read and checked from the config.
-#include "dem/body_summary.hpp"
+#include "app/body_load_summary.hpp"
 
 #include <gtest/gtest.h>
 
@@ -59,7 +59,7 @@ TEST(BodySummary, ThrustAlongTheSpinAxisAndSlicesOverTheSameSamples) {
   // Rows before the motion start (the body at rest in the bed) must not count.
   rows.insert(rows.begin(), {0.5, 1e3, 1e3, 1e3, 1e3, 1e3, 1e3, 1e3});
   const SteadyOptions opt{1.0, 0.01, 2.0};
-  const auto sum = summarise_body_loads(kColumns, rows, {stand_body(axis, t0)}, opt);
+  const auto sum = summarise_body_loads(SeriesRecord{kColumns, rows}, {stand_body(axis, t0)}, opt);
   ASSERT_EQ(sum.size(), 1u);
   const BodyLoadSummary& s = sum[0];
   // Mean of 2 (1 - exp(-t / 0.5)) over t in (5, 7] s: 2 - (2 / 2) 0.5 (e^-10 - e^-14).
@@ -80,8 +80,8 @@ TEST(BodySummary, ThrustAlongTheSpinAxisAndSlicesOverTheSameSamples) {
   EXPECT_EQ(j["thrust"]["mean_N"].get<double>(), s.thrust.mean);
   EXPECT_EQ(j["axis_torque"]["mean_N_m"].get<double>(), s.axis_torque.mean);
   EXPECT_EQ(j["slices"]["mean_axial_N"].size(), 2u);
-  EXPECT_TRUE(unsteady_quantities(j).empty());
-  const std::string text = format_body_load_summary(j, "s", "  ");
+  EXPECT_TRUE(s.unsteady_quantities().empty());
+  const std::string text = format_body_load_summary(s, "  ");
   EXPECT_NE(text.find("axial thrust"), std::string::npos) << text;
   EXPECT_EQ(text.find("NOT steady"), std::string::npos) << text;
 }
@@ -89,7 +89,7 @@ TEST(BodySummary, ThrustAlongTheSpinAxisAndSlicesOverTheSameSamples) {
 TEST(BodySummary, RunThatNeverSettlesIsFlaggedAndStillAveraged) {
   const Vec3 axis = Vec3::UnitX();
   const auto rows = stand_rows(axis, Vec3::UnitY(), 0.0, 3.0, 1e-3, ramp);
-  const auto sum = summarise_body_loads(kColumns, rows, {stand_body(axis, 0.0)}, {1.0, 0.01, 2.0});
+  const auto sum = summarise_body_loads(SeriesRecord{kColumns, rows}, {stand_body(axis, 0.0)}, {1.0, 0.01, 2.0});
   const BodyLoadSummary& s = sum[0];
   EXPECT_FALSE(s.thrust.steady);
   EXPECT_FALSE(s.steady());
@@ -97,8 +97,8 @@ TEST(BodySummary, RunThatNeverSettlesIsFlaggedAndStillAveraged) {
   const nlohmann::json j = body_load_summary_json(s);
   EXPECT_FALSE(j["steady"].get<bool>());
   // The vertical force is zero throughout here (thrust along x, side force along y): steady.
-  EXPECT_EQ(unsteady_quantities(j), (std::vector<std::string>{"thrust", "axis_torque", "power"}));
-  EXPECT_NE(format_body_load_summary(j, "s", "").find("NOT steady"), std::string::npos);
+  EXPECT_EQ(s.unsteady_quantities(), (std::vector<std::string>{"thrust", "axis_torque", "power"}));
+  EXPECT_NE(format_body_load_summary(s, "").find("NOT steady"), std::string::npos);
 }
 
 TEST(BodySummary, SeriesOfOtherBodiesIsRefusedNamingTheColumn) {
@@ -106,7 +106,7 @@ TEST(BodySummary, SeriesOfOtherBodiesIsRefusedNamingTheColumn) {
   MeshBodySpec other = stand_body(Vec3::UnitX(), 0.0);
   other.name = "wheel";
   try {
-    summarise_body_loads(kColumns, rows, {other}, {});
+    summarise_body_loads(SeriesRecord{kColumns, rows}, {other}, {});
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("wheel_fx_N"), std::string::npos) << e.what();

@@ -1,5 +1,5 @@
 // The vehicle time-series figure (PNG + SVG via plot_vehicle.py): drawn from a series.csv and
-// its vehicle summary where matplotlib is importable, and a missing matplotlib costing the
+// the run's vehicle results where matplotlib is importable, and a missing matplotlib costing the
 // figure (with a note in summary.json), not the run.
 #include <gtest/gtest.h>
 
@@ -11,8 +11,9 @@
 #include "analysis/steady_state.hpp"
 #include "core/error.hpp"
 #include "io/csv.hpp"
-#include "mbd/vehicle_plot.hpp"
-#include "mbd/vehicle_summary.hpp"
+#include "app/vehicle_figure.hpp"
+#include "app/run_result.hpp"
+#include "app/vehicle_result.hpp"
 #include "scaling/plot.hpp"
 
 namespace helica {
@@ -20,8 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A two-wheel craft accelerating to 0.1 m/s, then steady: what VehicleCoSimulator writes.
-std::string write_series(const fs::path& dir) {
+// A two-wheel craft accelerating to 0.1 m/s, then steady: what VehicleCoSimulator writes, as
+// the run job records it (in memory and in series.csv).
+SeriesRecord write_series(const fs::path& dir) {
   fs::create_directories(dir);
   const std::vector<std::string> wheels = {"rear", "front"};
   std::vector<std::string> cols = {"time_s",           "vehicle_forward_m", "vehicle_lateral_m",
@@ -34,6 +36,7 @@ std::string write_series(const fs::path& dir) {
   }
   const std::string path = (dir / "series.csv").string();
   TimeSeriesWriter w(path, cols);
+  SeriesRecord record{cols, {}};
   double x = 0;
   for (int i = 0; i <= 400; ++i) {
     const double t = 0.005 * i;
@@ -42,18 +45,26 @@ std::string write_series(const fs::path& dir) {
     std::vector<double> row = {t, x, 1e-4 * t, v, 0.004, -1.0, 0.2};
     for (int k = 0; k < 2; ++k) row.insert(row.end(), {3.14, 3.14, 0.05 + 0.01 * k, 0.157 + 0.0314 * k, 0.004});
     w.append(row);
+    record.rows.push_back(row);
   }
   w.flush();
-  return path;
+  return record;
 }
 
-nlohmann::json summary_for(const std::string& series) {
+// The run's results as the run job makes them for this series.
+RunResult run_for(const fs::path& dir) {
+  RunResult r;
+  r.output_directory = dir.string();
+  r.series = write_series(dir);
+  r.series_path = (dir / "series.csv").string();
   SteadyOptions o;
   o.window_s = 0.2;
   o.tolerance = 0.01;
   o.average_last_s = 0.5;
-  const std::vector<MotorSummaryInfo> motors = {{"rear", "wheel", 0.0375, 3.14}, {"front", "wheel", 0.0375, 3.14}};
-  return {{"vehicle", vehicle_summary(series, motors, o, 1.5, 0.04)}};
+  const std::vector<VehicleMotorInfo> motors = {{"rear", "wheel", 0.0375, 3.14}, {"front", "wheel", 0.0375, 3.14}};
+  r.has_vehicle = true;
+  r.vehicle = vehicle_result(r.series, motors, o, 1.5, 0.04);
+  return r;
 }
 
 bool have_matplotlib() {
@@ -68,32 +79,35 @@ bool have_matplotlib() {
 TEST(VehicleFigure, MissingMatplotlibCostsTheFigureNotTheRun) {
   const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "mbd" / "figure_missing";
   fs::remove_all(dir);
-  nlohmann::json summary = summary_for(write_series(dir));
+  RunResult run = run_for(dir);
   // An interpreter that does not exist stands for one without matplotlib.
   const std::string none = (dir / "no_such_python3").string();
-  EXPECT_THROW(write_vehicle_figure((dir / "series.csv").string(), summary["vehicle"], (dir / "f").string(), "t", none),
+  EXPECT_THROW(write_vehicle_figure((dir / "series.csv").string(), *run.vehicle, (dir / "f").string(), "t", none),
                Error);
-  const std::string note = add_vehicle_figure(summary, dir.string(), "test craft", none);
+  const std::string note = add_vehicle_figure(run, "test craft", none);
   EXPECT_NE(note.find("python3-matplotlib"), std::string::npos) << note;
-  EXPECT_EQ(summary["vehicle"]["figure_note"].get<std::string>(), note);
-  EXPECT_FALSE(summary["vehicle"].contains("figures"));
+  EXPECT_EQ(run.vehicle->figure_note, note);
+  EXPECT_TRUE(run.vehicle->figures.empty());
   EXPECT_FALSE(fs::exists(dir / "vehicle_series.png"));
   // summary.json is rewritten with the note.
   std::ifstream in(dir / "summary.json");
   EXPECT_EQ(nlohmann::json::parse(in)["vehicle"]["figure_note"].get<std::string>(), note);
-  // A summary without a vehicle result draws nothing and says nothing.
-  nlohmann::json failed{{"vehicle", {{"error", "too few rows"}}}};
-  EXPECT_EQ(add_vehicle_figure(failed, dir.string(), "t", none), "");
+  // A run without vehicle results draws nothing and says nothing.
+  RunResult failed;
+  failed.output_directory = dir.string();
+  failed.has_vehicle = true;
+  failed.vehicle_error = "too few rows";
+  EXPECT_EQ(add_vehicle_figure(failed, "t", none), "");
 }
 
 TEST(VehicleFigure, PngAndSvgFromTheSeries) {
   if (!have_matplotlib()) GTEST_SKIP() << "no python3 with matplotlib: figure not tested";
   const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "mbd" / "figure";
   fs::remove_all(dir);
-  nlohmann::json summary = summary_for(write_series(dir));
-  ASSERT_TRUE(summary["vehicle"]["steady"].get<bool>()) << summary.dump(1);
-  ASSERT_EQ(add_vehicle_figure(summary, dir.string(), "test craft"), "");
-  ASSERT_EQ(summary["vehicle"]["figures"].size(), 2u);
+  RunResult run = run_for(dir);
+  ASSERT_TRUE(run.vehicle->steady) << run_summary_json(run).dump(1);
+  ASSERT_EQ(add_vehicle_figure(run, "test craft"), "");
+  ASSERT_EQ(run.vehicle->figures.size(), 2u);
   EXPECT_GT(fs::file_size(dir / "vehicle_series.png"), 10000u);
   EXPECT_GT(fs::file_size(dir / "vehicle_series.svg"), 10000u);
   std::ifstream svg(dir / "vehicle_series.svg");

@@ -6,7 +6,8 @@
 
 #include "geometry/screw.hpp"
 #include "io/config.hpp"
-#include "mbd/rft_beside.hpp"
+#include "app/rft_beside_vehicle.hpp"
+#include "app/vehicle_result.hpp"
 #include "rft/analysis.hpp"
 #include "rft/coefficients.hpp"
 #include "rft/surface.hpp"
@@ -177,11 +178,21 @@ rpm = -120
     ASSERT_EQ(in.screws.size(), 2u);
     EXPECT_NEAR(in.zeta, *rft_zeta_preset("glass_beads") * setup.model.settings.gravity.norm() / 9.81, 1e-6);
     const double w = 120 * 2 * kPi / 60;
-    nlohmann::json run = {{"velocity_m_s", 0.02},       {"no_slip_velocity_m_s", 0.04}, {"pitch_deg", 1.0},
-                          {"bed_surface_z_m", 0.02},    {"craft_mass_kg", 0.3},         {"total_power_W", 0.05},
-                          {"motors", {{{"sinkage_m", 0.006}, {"speed_rad_s", w}, {"set_speed_rad_s", w}},
-                                      {{"sinkage_m", 0.006}, {"speed_rad_s", -w}, {"set_speed_rad_s", -w}}}}};
-    const nlohmann::json r = rft_beside_vehicle_run(in, run);
+    VehicleResult run;
+    run.velocity = 0.02;
+    run.no_slip_velocity = 0.04;
+    run.pitch_deg = 1.0;
+    run.bed_surface_z = 0.02;
+    run.craft_mass = 0.3;
+    run.total_power = 0.05;
+    for (const double speed : {w, -w}) {
+      VehicleMotorResult m;
+      m.sinkage = 0.006;
+      m.speed = speed;
+      m.set_speed = speed;
+      run.motors.push_back(m);
+    }
+    const nlohmann::json r = vehicle_rft_json(rft_beside_vehicle_run(in, run));
     ASSERT_EQ(r["status"], "ok") << r.dump();
     EXPECT_GT(r["vertical_force_N"].get<double>(), 0.0);
     EXPECT_GT(r["power_W"].get<double>(), 0.0);
@@ -189,12 +200,12 @@ rpm = -120
     // Mirrored screws turning opposite ways: their lateral forces cancel.
     EXPECT_LT(std::abs(r["lateral_force_N"].get<double>()), 1e-6 * std::abs(r["vertical_force_N"].get<double>()));
     EXPECT_TRUE(r.contains("free_velocity_m_s")) << r.dump();
-    run["motors"] = nlohmann::json::array();
-    EXPECT_EQ(rft_beside_vehicle_run(in, run)["status"], "skipped");
+    run.motors.clear();
+    EXPECT_EQ(rft_beside_vehicle_run(in, run).status, "skipped");
   }
   RftBesideInputs none;
   none.skip_reason = "no motor turns a screw";
-  const nlohmann::json r = rft_beside_vehicle_run(none, nlohmann::json::object());
+  const nlohmann::json r = vehicle_rft_json(rft_beside_vehicle_run(none, VehicleResult{}));
   EXPECT_EQ(r["status"], "skipped");
   EXPECT_EQ(r["reason"], "no motor turns a screw");
 }
