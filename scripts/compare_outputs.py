@@ -4,12 +4,13 @@ what legitimately differs between two runs of the same inputs: wall-clock timing
 folders' own absolute paths.
 
     scripts/compare_outputs.py REFERENCE_DIR OUTPUT_DIR [--rel-tol 1e-9] [--files a.csv,b.json]
+                               [--roots REFERENCE_ROOT,OUTPUT_ROOT]
 
 Compared: every *.csv and *.json below REFERENCE_DIR (or the --files list, paths relative to
 both folders) against the same path below OUTPUT_DIR. JSON keys and CSV columns that hold wall
 times (names ending in "seconds" or "_s" with "wall" in them, "steps_per_second",
-"particle_steps_per_second") are skipped; strings have each folder's absolute path replaced by
-"<out>". Numbers must agree exactly (--rel-tol 0, the default: the same bits, as the shortest
+"particle_steps_per_second") are skipped; strings have each folder's absolute path (or the
+--roots given for each side) replaced by "<out>". Numbers must agree exactly (--rel-tol 0, the default: the same bits, as the shortest
 round-trip text Helica writes) or to the relative tolerance given. Exit status 0 when all
 agree, 1 with one line per difference (at most 20 per file) otherwise, 2 on bad arguments.
 """
@@ -124,11 +125,18 @@ def main():
     p.add_argument("output")
     p.add_argument("--rel-tol", type=float, default=0.0)
     p.add_argument("--files", default="", help="comma-separated paths relative to both folders")
+    p.add_argument("--roots", default="", help="the paths standing for <out> in each side's strings")
     a = p.parse_args()
     if not os.path.isdir(a.reference) or not os.path.isdir(a.output):
         print("both arguments must be folders", file=sys.stderr)
         return 2
     roots = (os.path.abspath(a.reference), os.path.abspath(a.output))
+    if a.roots:
+        parts = a.roots.split(",")
+        if len(parts) != 2:
+            print("--roots takes two paths, comma-separated", file=sys.stderr)
+            return 2
+        roots = (parts[0], parts[1])
     if a.files:
         files = [f.strip() for f in a.files.split(",") if f.strip()]
     else:

@@ -86,6 +86,18 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     COMMAND ${CMAKE_COMMAND} -DBINARY_DIR=${PROJECT_BINARY_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/compile_checks/batch_law_vectorises.cmake)
   set_tests_properties(Build.BatchLawVectorisesInEveryClone PROPERTIES LABELS dem)
 endif()
+# CI-sized cases through the real program against committed reference results (summary.json,
+# series.csv, sweep.csv/json, study.csv/json, scaling_comparison.csv): a change that moves results
+# shows here; one that does so on purpose regenerates them with --update (tests/reference/).
+find_program(HELICA_PYTHON3_REF python3)
+if(HELICA_PYTHON3_REF)
+  foreach(case IN ITEMS tiny_run s2_ci_run p4_ci_sweep tiny_study)
+    add_test(NAME reference_outputs_${case}
+      COMMAND ${HELICA_PYTHON3_REF} ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_reference.py $<TARGET_FILE:helica>
+              ${case} ${PROJECT_BINARY_DIR}/test_scratch/reference/${case})
+    set_tests_properties(reference_outputs_${case} PROPERTIES LABELS examples)
+  endforeach()
+endif()
 # The benchmark comparison script on two committed variant tables (stop 19 against stop 20):
 # the bisphere rows' 8-9 % gain must be found and marked, and a table that is not one refused.
 find_program(HELICA_PYTHON3 python3)
