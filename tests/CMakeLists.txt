@@ -98,18 +98,19 @@ if(HELICA_PYTHON3_REF)
     set_tests_properties(reference_outputs_${case} PROPERTIES LABELS examples)
   endforeach()
 endif()
-# The benchmark comparison script on two committed variant tables (stop 19 against stop 20):
-# the bisphere rows' 8-9 % gain must be found and marked, and a table that is not one refused.
+# The benchmark comparison script on two variant tables kept as fixtures (an engine before and
+# after a bisphere change): the bisphere rows' 8-9 % gain must be found and marked, and a table
+# that is not one refused.
 find_program(HELICA_PYTHON3 python3)
 if(HELICA_PYTHON3)
   add_test(NAME bench_compare_marks_the_bisphere_gain
     COMMAND ${HELICA_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/bench_compare.py
-      ${PROJECT_SOURCE_DIR}/bench/variants_2026-12-24_stop19.tsv ${PROJECT_SOURCE_DIR}/bench/variants_2026-12-24_stop20b.tsv)
+      ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bench_compare_before.tsv ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bench_compare_after.tsv)
   set_tests_properties(bench_compare_marks_the_bisphere_gain PROPERTIES LABELS scripts
     PASS_REGULAR_EXPRESSION "bisphere50k_relaxed\t1\t5.979\t6.463\t1.081\t[^\n]*<-\n.*# 2 of 12 rows moved")
   add_test(NAME bench_compare_refuses_other_tables
     COMMAND ${HELICA_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/bench_compare.py
-      ${PROJECT_SOURCE_DIR}/bench/results_2026-12-24_stop19.tsv ${PROJECT_SOURCE_DIR}/bench/variants_2026-12-24_stop20b.tsv)
+      ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bench_compare_not_variants.tsv ${CMAKE_CURRENT_SOURCE_DIR}/scripts/bench_compare_after.tsv)
   set_tests_properties(bench_compare_refuses_other_tables PROPERTIES LABELS scripts
-    PASS_REGULAR_EXPRESSION "results_2026-12-24_stop19.tsv: not a bench_variants.sh table")
+    PASS_REGULAR_EXPRESSION "bench_compare_not_variants.tsv: not a bench_variants.sh table")
 endif()

@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "app/rft_beside_body.hpp"
+#include "core/units.hpp"
 #include "rft/analysis.hpp"
 #include "rft/coefficients.hpp"
 #include "rft/surface.hpp"
@@ -101,7 +102,7 @@ RftBesideInputs rft_beside_inputs(const DemSetup& setup, const CraftSpec& vehicl
   in.gravity = setup.model.settings.gravity.norm();
   for (const MotorSpec& m : vehicle.motors) {
     const MeshBodySpec& mb = setup.model.mesh_bodies.at(m.mesh_body);
-    if (mb.shape_kind != "screw" || !mb.mesh) continue;
+    if (mb.shape_kind != BodyKind::screw || !mb.mesh) continue;
     RftCraftScrew s;
     s.body = m.body;
     s.mesh = mb.mesh;
@@ -141,7 +142,7 @@ VehicleRft rft_beside_vehicle_run(const RftBesideInputs& in, const VehicleResult
     // The measured mean speed, with the sign of the set speed (the servo turns it that way).
     state.omega.push_back(std::copysign(std::abs(m.speed), m.set_speed));
   }
-  state.pitch_rad = run.pitch_deg * kPi / 180.0;
+  state.pitch_rad = deg_to_rad(run.pitch_deg);
   state.velocity = run.velocity;
   const double surface = run.bed_surface_z;
   const double no_slip = run.no_slip_velocity.value_or(std::nan(""));
@@ -170,7 +171,7 @@ VehicleRft rft_beside_vehicle_run(const RftBesideInputs& in, const VehicleResult
   r.zeta_note = in.zeta_note;
   r.roll_steps = roll_steps;
   r.sinkage = state.sinkage;
-  r.pitch_deg = state.pitch_rad * 180.0 / kPi;
+  r.pitch_deg = rad_to_deg(state.pitch_rad);
   r.velocity = state.velocity;
   r.weight = mass * in.gravity;
   r.forward_force = at.forward_force;

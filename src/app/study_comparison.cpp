@@ -55,7 +55,7 @@ std::vector<scaling::Run> scaling_runs(const std::vector<StudyPoint>& points, in
                          : static_cast<std::size_t>(motor) < p.motor_power_W.size()
                              ? p.motor_power_W[static_cast<std::size_t>(motor)]
                              : std::nan("");
-    runs.push_back({p.design, scaling::rpm_to_rad_s(p.rpm), power, p.velocity_m_s, "",
+    runs.push_back({p.design, rpm_to_rad_s(p.rpm), power, p.velocity_m_s, "",
                     fmt::format("{} at {}, {:g} rpm", p.design, p.gravity_label, p.rpm)});
   }
   return runs;
@@ -310,7 +310,7 @@ nlohmann::json scaling_comparison_of(const std::vector<StudyPoint>& points, cons
       base.kind = kind;
       base.name = name;
       base.gravity = kStudyEarthGravity;
-      base.omega = scaling::rpm_to_rad_s(own_rpm);
+      base.omega = rpm_to_rad_s(own_rpm);
       const bool steady = all_steady(earth, other);
       try {
         const scaling::Scalars sc{1.0, 1.0, q};
@@ -320,8 +320,8 @@ nlohmann::json scaling_comparison_of(const std::vector<StudyPoint>& points, cons
         for (std::size_t i = 0; i < c.rows.size(); ++i) {
           const scaling::ComparisonRow& r = c.rows[i];
           // Fits: rows follow the base design's speeds, earth_rpm (kept exact, not via rad/s).
-          e["rows"].push_back({{"earth_rpm", fits ? own_rpm[i] : scaling::rad_s_to_rpm(r.p.base_omega)},
-                               {"rpm", scaling::rad_s_to_rpm(r.p.target_omega)},
+          e["rows"].push_back({{"earth_rpm", fits ? own_rpm[i] : rad_s_to_rpm(r.p.base_omega)},
+                               {"rpm", rad_s_to_rpm(r.p.target_omega)},
                                {"earth_power_W", r.p.base_power},
                                {"predicted_power_W", r.p.predicted_power},
                                {"simulated_power_W", r.actual_power},
@@ -445,8 +445,8 @@ nlohmann::json design_comparison_of(const std::vector<StudyPoint>& points, const
                 {{"motor", total ? std::string("total") : fmt::format("motor{}", m + 1)},
                  {"base_motor", total ? std::string() : b->motors[mi]},
                  {"companion_motor", total ? std::string() : c->motors[mi]},
-                 {"base_rpm", scaling::rad_s_to_rpm(r.p.base_omega)},
-                 {"companion_rpm", scaling::rad_s_to_rpm(r.p.target_omega)},
+                 {"base_rpm", rad_s_to_rpm(r.p.base_omega)},
+                 {"companion_rpm", rad_s_to_rpm(r.p.target_omega)},
                  {"base_power_W", r.p.base_power},
                  {"companion_power_W", r.actual_power},
                  {"power_ratio", r.power_ratio},
@@ -544,8 +544,10 @@ std::vector<StudyPairDesign> study_pair_designs(const Study& study, const StudyP
     const StudyDesign& d = study.designs[i];
     StudyPairDesign p{d.name, d.law_kind, 0.0, d.vehicle.craft_mass(), plan.design_rpm[i], {}};
     const auto& body = d.setup.model.mesh_bodies[d.vehicle.motors.front().mesh_body];
-    p.length = body.shape_kind == "screw" ? body.pitch : body.shape_kind == "wheel" ? body.rim_radius : 0.0;
-    if (body.shape_kind == "screw" && d.law_kind != scaling::VehicleKind::screw) p.length = 0;
+    p.length = body.shape_kind == BodyKind::screw  ? body.pitch
+               : body.shape_kind == BodyKind::wheel ? body.rim_radius
+                                                    : 0.0;
+    if (body.shape_kind == BodyKind::screw && d.law_kind != scaling::VehicleKind::screw) p.length = 0;
     for (const auto& m : d.vehicle.motors) p.motors.push_back(m.body);
     out.push_back(p);
   }

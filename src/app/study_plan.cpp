@@ -25,7 +25,6 @@ namespace {
 constexpr long long kMaxReplicates = 100;
 
 bool same_gravity(double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); }
-bool is_earth(double g) { return same_gravity(g, kStudyEarthGravity); }
 
 StudyGravity gravity_of_magnitude(double g, const std::string& what) {
   if (!(g > 0.0) || g > 1000.0) {
@@ -67,10 +66,10 @@ std::string gravity_problem(const std::vector<StudyGravity>& gravities) {
 // (speed sqrt(q), power q^1.5, velocity sqrt(q)), so other bodies use GSL, with a note.
 void choose_law(StudyDesign& d) {
   std::set<std::string> kinds;
-  for (const auto& m : d.vehicle.motors) kinds.insert(d.setup.model.mesh_bodies[m.mesh_body].shape_kind);
-  if (kinds == std::set<std::string>{"screw"}) {
+  for (const auto& m : d.vehicle.motors) kinds.insert(body_kind_name(d.setup.model.mesh_bodies[m.mesh_body].shape_kind));
+  if (kinds == std::set<std::string>{body_kind_name(BodyKind::screw)}) {
     d.law_kind = scaling::VehicleKind::screw;
-  } else if (kinds == std::set<std::string>{"wheel"}) {
+  } else if (kinds == std::set<std::string>{body_kind_name(BodyKind::wheel)}) {
     d.law_kind = scaling::VehicleKind::wheel;
   } else {
     d.law_kind = scaling::VehicleKind::wheel;
@@ -87,7 +86,7 @@ StudyDesign design_from(const ConfigDocument& doc) {
     throw Error(fmt::format("{}: has no [vehicle]: a study sets the speeds of a co-simulated vehicle's motors "
                             "(for a prescribed body use `helica sweep`)", d.setup.config_path));
   }
-  d.vehicle = read_vehicle(*vt, d.setup, doc.directory());
+  d.vehicle = read_craft(*vt, d.setup);
   check_top_level(doc.root());
   if (d.vehicle.motors.empty()) {
     throw Error(fmt::format("{}: [vehicle] has no [[vehicle.motors]], so there is no speed to study",
@@ -127,7 +126,7 @@ StudyGravity study_gravity(const std::string& text, const std::string& what) {
   return study_gravity(std::variant<double, std::string>(text), what);
 }
 
-StudySpec read_study_spec(const ConfigTable& t, const std::string& config_dir, double config_gravity) {
+StudySpec read_study_spec(const ConfigTable& t, double config_gravity) {
   StudySpec s;
   if (t.has("rpm")) {
     if (!t.is_array("rpm")) t.fail("rpm", "must be a list of speeds, e.g. rpm = [30, 75]");
@@ -159,9 +158,8 @@ StudySpec read_study_spec(const ConfigTable& t, const std::string& config_dir, d
   }
   s.scale_speed_with_gravity = t.get_bool("scale_speed_with_gravity", false);
   s.scale_time_with_gravity = t.get_bool("scale_time_with_gravity", false);
-  for (const std::string& d : t.get_strings("designs")) {
-    fs::path p = d;
-    if (p.is_relative()) p = fs::path(config_dir) / p;
+  for (const std::string& d : t.get_paths("designs")) {
+    const fs::path p = d;
     if (!fs::exists(p)) t.fail("designs", fmt::format("design config '{}' does not exist", p.string()));
     s.designs.push_back(fs::absolute(p).lexically_normal().string());
   }
@@ -198,10 +196,10 @@ Study load_study(const std::string& config_path, const std::string& output_overr
                                          : fs::absolute(output_override).lexically_normal().string();
   const double g = own.setup.model.settings.gravity.norm();
   if (auto st = doc.root().table("study")) {
-    study.spec = read_study_spec(*st, doc.directory(), g);
+    study.spec = read_study_spec(*st, g);
   } else {
     // No [study]: speeds must come from the command line; the gravity is the config's.
-    study.spec = read_study_spec(ConfigDocument::from_string("", config_path).root(), doc.directory(), g);
+    study.spec = read_study_spec(ConfigDocument::from_string("", config_path).root(), g);
   }
   if (study.spec.per_design_rpm) study.designs.front().own_rpm = study.spec.rpm;
   for (const std::string& path : study.spec.designs) {
@@ -214,7 +212,7 @@ Study load_study(const std::string& config_path, const std::string& output_overr
         throw Error(fmt::format("{}: [study] per_design_rpm = true, but design {} has no [study] rpm = [...] "
                                 "(its own speeds)", study.config_path, path));
       }
-      d.own_rpm = read_study_spec(*st, design_doc.directory(), d.setup.model.settings.gravity.norm()).rpm;
+      d.own_rpm = read_study_spec(*st, d.setup.model.settings.gravity.norm()).rpm;
     }
     for (const auto& other : study.designs) {
       if (other.name == d.name) {

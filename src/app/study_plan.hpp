@@ -61,8 +61,9 @@ struct StudySpec {
 };
 
 // Reads [study]; every key is checked (errors name file, line and key). Relative design paths
-// resolve against `config_dir`; `config_gravity` (m/s^2) is the default gravity list.
-StudySpec read_study_spec(const ConfigTable& study, const std::string& config_dir, double config_gravity);
+// resolve against the config file that names them; `config_gravity` (m/s^2) is the default
+// gravity list.
+StudySpec read_study_spec(const ConfigTable& study, double config_gravity);
 
 // One vehicle config as the study runs it.
 struct StudyDesign {

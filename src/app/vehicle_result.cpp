@@ -145,7 +145,7 @@ VehicleResult vehicle_result(const SeriesRecord& s, const std::vector<VehicleMot
 nlohmann::json vehicle_result_json(const VehicleResult& v) {
   nlohmann::json motors = nlohmann::json::array();
   for (const VehicleMotorResult& m : v.motors) {
-    nlohmann::json mj{{"body", m.body},       {"kind", m.kind},         {"set_speed_rad_s", m.set_speed},
+    nlohmann::json mj{{"body", m.body},       {"kind", body_kind_name(m.kind)},         {"set_speed_rad_s", m.set_speed},
                       {"speed_rad_s", m.speed}, {"speed_sd_rad_s", m.speed_sd}, {"torque_N_m", m.torque},
                       {"torque_sd_N_m", m.torque_sd}, {"power_W", m.power}, {"power_sd_W", m.power_sd},
                       {"sinkage_m", m.sinkage}, {"sinkage_sd_m", m.sinkage_sd}};

@@ -16,7 +16,8 @@
 namespace helica {
 
 struct VehicleMotorResult {
-  std::string body, kind;
+  std::string body;
+  BodyKind kind = BodyKind::mesh;
   double set_speed = 0;                  // full set speed, rad/s
   double speed = 0, speed_sd = 0;        // joint speed over the window, rad/s
   double torque = 0, torque_sd = 0;      // servo torque, N m

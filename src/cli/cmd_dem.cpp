@@ -10,6 +10,7 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.hpp"
@@ -21,6 +22,7 @@
 #include "dem/checkpoint.hpp"
 #include "dem/lammps_data.hpp"
 #include "dem/setup.hpp"
+#include "geometry/body_kind.hpp"
 #include "geometry/screw.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
@@ -39,6 +41,7 @@ struct DemArgs {
   bool restart = false;
   bool rebuild_bed = false;
   bool quiet = false;
+  bool resolved = false;  // info: print the config with its bases merged in
 };
 
 // With [vehicle], its motors' bodies become co-simulated and `vehicle` receives it.
@@ -54,6 +57,13 @@ DemSetup load_setup(const DemArgs& a, std::optional<CraftSpec>* vehicle = nullpt
 int info(const DemArgs& a) {
   std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
+  if (a.resolved) {
+    // The config as it runs: its bases (`extends`) merged in, as TOML; checked first, as above.
+    const ConfigDocument doc = ConfigDocument::from_file(a.config);
+    fmt::print("# {} resolved from {}\n", a.config, fmt::join(doc.files(), " <- "));
+    fmt::print("{}", doc.resolved_toml());
+    return 0;
+  }
   const auto& ts = s.time_step;
   fmt::print("config            {}\n", s.config_path);
   fmt::print("gravity           ({:.4g}, {:.4g}, {:.4g}) m/s^2\n", s.model.settings.gravity.x(),
@@ -269,7 +279,7 @@ struct BenchArgs {
   std::string kernel = "fast";
   std::string prefetch = "auto";
   std::string shape = "sphere";
-  double screw_rpm = 0;  // > 0: a spinning P6 screw mesh in the bed (issue 7's mesh cost)
+  double screw_rpm = 0;  // > 0: a spinning P6 screw mesh in the bed (what a mesh body costs)
   // A bed relaxed once and reused (the bisphere bed needs ~10^4 steps to come to rest):
   double relax_drag = 0;    // 1/s, velocity drag during the warm-up only
   std::string save_state;   // checkpoint written after the warm-up
@@ -289,7 +299,7 @@ int bench(const BenchArgs& a) {
     DemModel m;
     m.materials = {lib.material("bench_glass")};
     m.build_pair_table(lib);
-    // The bisphere variant (issue 7's clump cost): every grain becomes a randomly oriented
+    // The bisphere variant (what clumps cost): every grain becomes a randomly oriented
     // bisphere of aspect 1.1 inscribed in it (length d, width d / 1.1), so that the bed starts
     // without overlaps, about 14 % looser by volume, and comes to rest after short falls. (A
     // bisphere of the sphere's volume pokes 0.024 d out of it at each end: that bed starts
@@ -329,7 +339,7 @@ int bench(const BenchArgs& a) {
       Pose pose;
       pose.position = screw_centre;
       pose.orientation = Quat::FromTwoVectors(Vec3::UnitZ(), Vec3::UnitX());
-      m.mesh_bodies.push_back(make_mesh_body("screw", make_screw_mesh(screw), 0, pose, motion));
+      m.mesh_bodies.push_back(make_mesh_body(body_kind_name(BodyKind::screw), make_screw_mesh(screw), 0, pose, motion));
     }
     DemWorld w(std::move(m));
     std::mt19937_64 rng(1);
@@ -453,6 +463,8 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     auto a = std::make_shared<DemArgs>();
     auto* sub = app.add_subcommand("info", "print the model, the Rayleigh time and the safe time step for a config");
     sub->add_option("config", a->config, "TOML config file")->required()->check(CLI::ExistingFile);
+    sub->add_flag("--resolved", a->resolved,
+                  "print the config with the bases it extends merged in (TOML), instead of the report");
     commands.add(sub, [a] { return info(*a); });
   }
   {

@@ -30,7 +30,7 @@ struct GeometryArgs {
 int run_geometry(const GeometryArgs& a) {
   const ConfigDocument doc = ConfigDocument::from_file(a.config);
   check_top_level(doc.root());
-  const BodyShape body = read_body_shape(doc.root(), doc.directory());
+  const BodyShape body = read_body_shape(doc.root());
   const std::optional<double> slip = a.slip >= 0.0 ? std::optional<double>(a.slip) : std::nullopt;
   const std::optional<double> sinkage =
       a.sinkage >= 0.0 ? std::optional<double>(a.sinkage) : std::nullopt;

@@ -12,6 +12,7 @@
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "core/types.hpp"
+#include "core/units.hpp"
 #include "io/atomic_file.hpp"
 #include "materials/gravity.hpp"
 #include "scaling/check.hpp"
@@ -366,7 +367,7 @@ json fit_json(const LinearFit& f, const char* unit) {
 void print_fits(const std::string& who, const FitSet& f) {
   const auto one = [&](const char* what, const LinearFit& l, const char* unit) {
     fmt::print("  {:<18} {:<8} n {:>2}  {} = {} + {} per rpm  R^2 {:.4f}  RMSE {} {}  speeds {}-{} rpm\n", who, what, l.n,
-               what, num(l.intercept), num(l.slope * 2.0 * kPi / 60.0), l.r2, num(l.rmse), unit,
+               what, num(l.intercept), num(rpm_to_rad_s(l.slope))  /* per rpm: d/d(rpm) = d/d(omega) x 2 pi / 60 */, l.r2, num(l.rmse), unit,
                num(rad_s_to_rpm(l.x_min)), num(rad_s_to_rpm(l.x_max)));
   };
   one("power", f.power, "W");

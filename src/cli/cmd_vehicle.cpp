@@ -9,7 +9,7 @@
 namespace helica::cli {
 
 std::optional<CraftSpec> read_vehicle_section(const ConfigDocument& doc, DemSetup& setup) {
-  if (auto vt = doc.root().table("vehicle")) return read_vehicle(*vt, setup, doc.directory());
+  if (auto vt = doc.root().table("vehicle")) return read_craft(*vt, setup);
   return std::nullopt;
 }
 

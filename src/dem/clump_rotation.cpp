@@ -56,7 +56,7 @@ template <bool Exact>
   double c, s;  // cos(angle/2), sin(angle/2)/angle
   const double h2 = 0.25 * angle2;
   // The series' coefficients as products: a division each was 10 of the 27 per body (the
-  // vectorised loop is bound by the chain of its divisions; BENCHMARKS.md, stop 21).
+  // vectorised loop is bound by the chain of its divisions).
   c = 1.0 - h2 * 0.5 + h2 * h2 * (1.0 / 24.0) - h2 * h2 * h2 * (1.0 / 720.0);
   s = 0.5 * (1.0 - h2 * (1.0 / 6.0) + h2 * h2 * (1.0 / 120.0) - h2 * h2 * h2 * (1.0 / 5040.0));
   if constexpr (Exact) {

@@ -11,8 +11,7 @@ namespace helica {
 
 // 16 bodies (a 2.9 KB block), the fastest size measured for the finish's walk, whose loops take
 // the same bodies' lines one after the other (bisphere bed, finish and drift per 500 steps on 1
-// thread: 0.45 s at 16, 0.50 at 32, 0.58 at 8; at 64 and 128 slower than 32; BENCHMARKS.md,
-// stop 22).
+// thread: 0.45 s at 16, 0.50 at 32, 0.58 at 8; at 64 and 128 slower than 32).
 inline constexpr std::size_t kClumpBlock = 16;
 
 // Inputs per body: orientation q (body -> world, principal axes), angular velocity w (world)
@@ -30,7 +29,7 @@ struct ClumpBlock {
   // type in rotate_clumps' loop sets how many bodies GCC vectorises at once: 4 bytes make it
   // two vectors of doubles per value, whose chains of divisions and square roots overlap; 1
   // byte made it 32 bodies at once, whose live values spilled. Bisphere drift per 500 steps,
-  // 1 thread: 0.78 s (1 byte), 0.61 (8 bytes), 0.54 (4 bytes; BENCHMARKS.md, stop 20).
+  // 1 thread: 0.78 s (1 byte), 0.61 (8 bytes), 0.54 (4 bytes).
   alignas(64) std::uint32_t large[kClumpBlock];
 };
 static_assert(sizeof(ClumpBlock::large[0]) * 2 == sizeof(double), "two vectors of doubles per flag vector");

@@ -13,6 +13,7 @@
 #include "dem/motion.hpp"
 #include "dem/shape.hpp"
 #include "dem/wall.hpp"
+#include "geometry/body_kind.hpp"
 #include "materials/material.hpp"
 
 namespace helica {
@@ -23,8 +24,7 @@ namespace helica {
 enum class ForceKernel { fast, reference };
 
 // Whether the force pass prefetches each candidate partner's data a few pairs ahead. It pays
-// once the grains' arrays outgrow the caches and costs instructions below that (BENCHMARKS.md,
-// stop 16); `automatic` decides by the sphere count (kPrefetchFromSpheres). Results do not
+// once the grains' arrays outgrow the caches and costs instructions below that; `automatic` decides by the sphere count (kPrefetchFromSpheres). Results do not
 // depend on it.
 enum class PartnerPrefetch { automatic, on, off };
 
@@ -75,7 +75,7 @@ struct MeshBodySpec {
   bool coupled = false;
   // What the shape is, for the no-slip speed of vehicle parts: screws advance `pitch` per
   // turn, wheels roll on `rim_radius` (0 when not a screw / wheel).
-  std::string shape_kind;  // "screw", "wheel" or "mesh"
+  BodyKind shape_kind = BodyKind::mesh;
   double pitch = 0;        // m
   double rim_radius = 0;   // m
   SliceSpec slices;         // axial slices for the per-body force output

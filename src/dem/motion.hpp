@@ -3,6 +3,7 @@
 #pragma once
 
 #include "core/types.hpp"
+#include "core/units.hpp"
 #include "geometry/pose.hpp"
 
 namespace helica {
@@ -21,7 +22,7 @@ struct PrescribedMotion {
   double ramp_time = 0;             // s, linear ramp of both spin and translation
   Vec3 velocity = Vec3::Zero();     // translation at full speed, m/s
 
-  double omega() const { return rpm * 2.0 * kPi / 60.0; }  // full-speed spin rate, rad/s
+  double omega() const { return rpm_to_rad_s(rpm); }  // full-speed spin rate, rad/s
 };
 
 // Reads [motion]: rpm (default 0), ramp_time (s, default 0: rotation starts instantly, as the

@@ -389,7 +389,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
                                           na, bmat, na, bmat));
         }
       }
-      const BodyShape shape = read_body_shape(bt, dir);
+      const BodyShape shape = read_body_shape(bt);
       Pose pose;
       if (auto pt = bt.table("pose")) pose = read_pose(*pt, shape.spin_axis);
       PrescribedMotion motion;
@@ -513,7 +513,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   const std::string stem = fs::path(root.file()).stem().string();
   auto& out = s.output;
   if (auto ot = root.table("output")) {
-    out.directory = resolve(dir, ot->get_string("directory", "out/" + stem));
+    out.directory = ot->get_path("directory", "out/" + stem);
     out.series_interval = ot->get_in_range("series_interval", 1e-3, 0, 1e6, true, false);
     out.vtk_interval = ot->get_in_range("vtk_interval", 0, 0, 1e6, false, false);
     out.checkpoint_interval = ot->get_in_range("checkpoint_interval", 0.05, 0, 1e6, false, false);
@@ -533,7 +533,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   }
   // The default bed lives in the config's own output folder, so runs sent elsewhere with
   // --output still share (and reuse) one settled bed.
-  bed.file = bt.has("file") ? resolve(dir, bt.get_string("file", "")) : (fs::path(out.directory) / "bed.ckpt").string();
+  bed.file = bt.has("file") ? bt.get_path("file") : (fs::path(out.directory) / "bed.ckpt").string();
   const long long seed = bt.get_int("seed", 1);
   if (seed < 0) bt.fail("seed", "must be >= 0");
   bed.seed = static_cast<std::uint64_t>(seed);

@@ -56,8 +56,7 @@ inline unsigned lane_bits(LaneMask4 m) {
 }
 // PartnerPrefetch::automatic prefetches from this many spheres on. On the Zen 5 bench VM the
 // 50k sphere bed ran 6.6 % faster without, the 50k bisphere bed (100k spheres) 3.2 %, and the
-// 200k sphere bed the same within 1 %; on the Zen 3 VM the prefetch paid at 200k (BENCHMARKS.md,
-// stops 8 and 16).
+// 200k sphere bed the same within 1 %; on a Zen 3 VM the prefetch paid at 200k (+26 %).
 constexpr std::size_t kPrefetchFromSpheres = 150000;
 
 // A batch slot's material-pair parameters (grain pairs of a mixed bed, walls).
@@ -102,8 +101,7 @@ struct PartnerArrays {
   b.inv_ii[k] = inv_ii;
   b.inv_ij[k] = partner.inv_inertia[bj];
   // The row side's velocities as scalars and the partner's read in place: Vec3 copies went
-  // through the stack (a 16-byte store, then 8-byte loads), ~3 % of the sphere bed's loop
-  // (BENCHMARKS.md, stop 23).
+  // through the stack (a 16-byte store, then 8-byte loads), ~3 % of the sphere bed's loop.
   const double* const vj = partner.v[bj].data();
   b.vx[k] = vix - vj[0];
   b.vy[k] = viy - vj[1];
@@ -418,7 +416,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
         if constexpr (Prefetch) {
           // The partner a few pairs ahead: its lines in the six arrays the pair reads and the
           // two its loads go to. Beyond the caches (200k grains and up) each of those is a miss
-          // that the loop otherwise waits for (BENCHMARKS.md, stop 8).
+          // that the loop otherwise waits for.
           const std::uint32_t ja = pair_j[std::min(p + kPrefetchPairsAhead, p_last)];
           __builtin_prefetch(sx + ja);
           __builtin_prefetch(sr + ja);

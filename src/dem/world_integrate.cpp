@@ -45,7 +45,7 @@ double DemWorld::finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_
   // as step by step): the linear part in one walk over the chunk, then the spins in blocks
   // loaded once for both half kicks and the rotation (kick_and_rotate_clumps), the spheres
   // placed as each block is done. Bisphere bed: finish and drift 0.45 s against 0.66 s per 500
-  // steps on 1 thread, 0.28 s against 0.38 on 2 (BENCHMARKS.md, stop 22).
+  // steps on 1 thread, 0.28 s against 0.38 on 2.
   auto& st = state_;
   const Vec3 g = model_.settings.gravity;
   const double dt = model_.settings.time_step;
@@ -223,7 +223,7 @@ double DemWorld::place_clumps(const std::uint32_t* bodies, std::size_t n, ClumpB
   const Vec3* const ref = st.neighbours.position_at_build.data();
   double moved2 = 0;
   // One body at a time: walks over the block's spheres vectorised with their bodies' rotations
-  // gathered or laid out per sphere were slower (BENCHMARKS.md, stop 22).
+  // gathered or laid out per sphere were slower.
   for (std::size_t k = 0; k < n; ++k) {
     const std::uint32_t b = bodies[k];
     double r[9];

@@ -33,7 +33,7 @@ namespace {
 // lower whenever the two ran at once, on either thread (2-3 % apart one after the other; the
 // cause is not known); with two per thread each thread's run took its serial time and the
 // 2-thread step was 1.165x faster, with 3 about the same, 4 1.14x, 8 1.05x, 16 0.99x
-// (spill sums; BENCHMARKS.md, stop 9).
+// (spill sums).
 constexpr std::size_t kForceChunksPerThread = 2;
 
 // Runs body(t, first, last) on each thread t of a team of `team`, [first, last) its contiguous

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/types.hpp"
+#include "core/units.hpp"
 #include "io/config.hpp"
 
 namespace helica {
@@ -66,7 +67,7 @@ inline Pose read_pose(const ConfigTable& pose_table, const Vec3& body_spin_axis)
   if (!(body_spin_axis.norm() > 1e-12)) {
     pose_table.fail("", "the body has no spin axis to orient");
   }
-  return make_pose(position, body_spin_axis, axis, roll_deg * kPi / 180.0);
+  return make_pose(position, body_spin_axis, axis, deg_to_rad(roll_deg));
 }
 
 }  // namespace helica

@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
 #include "geometry/primitives.hpp"
 #include "io/config.hpp"
 
@@ -90,7 +91,7 @@ ScrewParams read_screw(const ConfigTable& t) {
 }
 
 double helix_angle_deg(const ScrewParams& s) {
-  return std::atan(2.0 * kPi * s.outer_radius / s.pitch) * 180.0 / kPi;
+  return rad_to_deg(std::atan(2.0 * kPi * s.outer_radius / s.pitch));
 }
 
 Vec3 helicoid_normal(double pitch, double r, double theta) {

@@ -29,8 +29,8 @@ ShapeSummary summarize_shape(const BodyShape& body, std::optional<double> slip,
   const MeshCheck c = check_mesh(body.mesh);
   const BoundingBox b = bounding_box(body.mesh);
 
-  j["kind"] = body.kind;
-  row("kind", body.kind);
+  j["kind"] = body_kind_name(body.kind);
+  row("kind", body_kind_name(body.kind));
   j["triangles"] = c.triangles;
   j["vertices"] = c.vertices;
   row("triangles", fmt::format("{} ({} vertices)", c.triangles, c.vertices));
@@ -57,7 +57,7 @@ ShapeSummary summarize_shape(const BodyShape& body, std::optional<double> slip,
 
   if (body.screw) {
     const ScrewParams& p = *body.screw;
-    auto& k = j["screw"];
+    auto& k = j[body_kind_name(BodyKind::screw)];
     k["name"] = p.name;
     k["pitch_m"] = p.pitch;
     k["outer_radius_m"] = p.outer_radius;
@@ -76,7 +76,7 @@ ShapeSummary summarize_shape(const BodyShape& body, std::optional<double> slip,
     const double sag = p.outer_radius * (1.0 - std::cos(kPi / p.segments_per_turn));
     k["tip_chord_sag_m"] = sag;
     if (!p.name.empty()) row("name", p.name);
-    row("screw", fmt::format("pitch {:.4g} cm, r_o {:.4g} cm, r_i {:.4g} cm, length {:.4g} cm, {} "
+    row(body_kind_name(BodyKind::screw), fmt::format("pitch {:.4g} cm, r_o {:.4g} cm, r_i {:.4g} cm, length {:.4g} cm, {} "
                              "blade(s) {:.3g} mm thick, "
                              "{}-handed{}{}",
                              p.pitch * 100, p.outer_radius * 100, p.inner_radius * 100,
@@ -102,13 +102,13 @@ ShapeSummary summarize_shape(const BodyShape& body, std::optional<double> slip,
     throw Error("give both --slip and --sinkage for the grouser-spacing condition");
   if (body.wheel) {
     const WheelParams& w = *body.wheel;
-    auto& k = j["wheel"];
+    auto& k = j[body_kind_name(BodyKind::wheel)];
     k["name"] = w.name;
     k["diameter_m"] = w.diameter;
     k["width_m"] = w.width;
     k["grousers"] = to_string(w.grousers);
     if (!w.name.empty()) row("name", w.name);
-    row("wheel", fmt::format("diameter {:.4g} cm, width {:.4g} cm, {} segments around",
+    row(body_kind_name(BodyKind::wheel), fmt::format("diameter {:.4g} cm, width {:.4g} cm, {} segments around",
                              w.diameter * 100, w.width * 100, w.circumferential_segments));
     if (grousered) {
       k["grouser_count"] = w.grouser_count;
@@ -147,8 +147,8 @@ ShapeSummary summarize_shape(const BodyShape& body, std::optional<double> slip,
       }
     }
   }
-  if (body.kind == "mesh") {
-    j["mesh"] = {{"file", body.mesh_file}, {"scale", body.mesh_scale}};
+  if (body.kind == BodyKind::mesh) {
+    j[body_kind_name(BodyKind::mesh)] = {{"file", body.mesh_file}, {"scale", body.mesh_scale}};
     row("file", fmt::format("{} (scale {:g})", body.mesh_file, body.mesh_scale));
   }
   return s;

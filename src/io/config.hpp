@@ -1,5 +1,6 @@
 // Checked access to TOML configuration files: every key read is recorded, and finish()
 // rejects keys nobody asked for, naming file, line and key and suggesting the closest one.
+// A config may name a base to inherit from (`extends = "base.toml"`, relative to the config).
 #pragma once
 
 #include <memory>
@@ -21,9 +22,20 @@ class node;
 
 namespace helica {
 
+// One file's part of a table: a config that extends a base sees its own table first, then the
+// base's (and the base's base's) under the same path.
+struct ConfigLayer {
+  const toml::table* table;
+  std::shared_ptr<const std::string> file;
+};
+
 class ConfigTable {
  public:
   ConfigTable(const toml::table* table, std::shared_ptr<const std::string> file, std::string path);
+  // Layers in order of precedence: a key is read from the first layer that has it; a table is
+  // the union of the layers' tables of that name (merged key by key the same way); an array,
+  // arrays of tables ([[bodies]]) included, is taken whole from the first layer that has it.
+  ConfigTable(std::vector<ConfigLayer> layers, std::string path);
 
   bool has(std::string_view key) const;
   std::vector<std::string> keys() const;
@@ -66,17 +78,25 @@ class ConfigTable {
   // Throws helica::Error for every key present but never read or accepted.
   void finish() const;
 
-  // "file:line:col: [section] key" for messages about a key (or the table itself).
+  // A file path: relative ones resolve against the folder of the config file that gives the
+  // key (a base's own folder for a key it holds), `fallback` against this config's folder;
+  // absolute and lexically normal. `fallback` empty and the key absent: "".
+  std::string get_path(std::string_view key, const std::string& fallback = "") const;
+  // An array of file paths (designs = ["a.toml", ...]), each resolved as get_path's. Empty if absent.
+  std::vector<std::string> get_paths(std::string_view key) const;
+
+  // "file:line:col: [section] key" for messages about a key (or the table itself), naming the
+  // file that holds it.
   std::string where(std::string_view key = {}) const;
   [[noreturn]] void fail(std::string_view key, const std::string& reason) const;
 
-  const std::string& file() const { return *file_; }
+  const std::string& file() const { return *layers_.front().file; }  // the config itself
   const std::string& path() const { return path_; }
 
  private:
   const toml::node* node(std::string_view key) const;
-  const toml::table* table_;
-  std::shared_ptr<const std::string> file_;
+  const ConfigLayer* layer_of(std::string_view key) const;  // the first layer with the key
+  std::vector<ConfigLayer> layers_;
   std::string path_;
   mutable std::shared_ptr<std::set<std::string>> known_;
 };
@@ -93,12 +113,22 @@ class ConfigDocument {
   const ConfigTable& root() const { return *root_; }
   // Directory of the file, so that relative paths in it resolve against it.
   const std::string& directory() const { return directory_; }
-  // Hash of the file's bytes (FNV-1a 64, hex), recorded in summaries.
+  // Hash of the file's bytes and its bases' (FNV-1a 64, hex), recorded in summaries.
   const std::string& content_hash() const { return hash_; }
+  // The files it is made of: the config, then its base, then the base's base, ...
+  const std::vector<std::string>& files() const { return files_; }
+  // The config with its bases merged in, as TOML text (what `helica info --resolved` prints).
+  std::string resolved_toml() const;
 
  private:
   ConfigDocument() = default;
-  std::unique_ptr<toml::table> table_;
+  // The config at `path` and its bases; `chain` holds the configs that extend this one (a
+  // base met again is a cycle).
+  static ConfigDocument load(const std::string& path, std::vector<std::string>& chain);
+  std::vector<std::unique_ptr<toml::table>> tables_;  // one per file, the config first
+  std::vector<std::shared_ptr<const std::string>> names_;
+  std::vector<std::string> files_;
+  std::string hashed_text_;  // the texts the content hash is of
   std::unique_ptr<ConfigTable> root_;
   std::string directory_;
   std::string hash_;

@@ -8,6 +8,7 @@
 #include <mujoco/mujoco.h>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
 #include "dem/world.hpp"
 
 namespace helica {
@@ -110,8 +111,8 @@ VehicleCoSimulator::VehicleCoSimulator(CraftSpec spec, const DemSetup& setup)
     const MeshBodySpec& mb = setup.model.mesh_bodies[mo.mesh_body];
     // No-slip advance per radian: a screw moves one pitch per turn, a wheel rolls on its rim.
     double advance = 0;
-    if (mb.shape_kind == "screw") advance = mb.pitch / (2 * kPi);
-    if (mb.shape_kind == "wheel") advance = mb.rim_radius;
+    if (mb.shape_kind == BodyKind::screw) advance = mb.pitch / (2 * kPi);
+    if (mb.shape_kind == BodyKind::wheel) advance = mb.rim_radius;
     motor_info_.push_back({mb.name, mb.shape_kind, advance, mo.omega()});
   }
 }
@@ -404,7 +405,7 @@ void VehicleCoSimulator::append_series(const DemWorld& world, std::vector<double
   const std::size_t count = dof_.empty() ? body_.size() : dof_.size();  // motors, else attached parts
   double mean_sink = 0;
   for (std::size_t i = 0; i < count; ++i) mean_sink += sink[i] / static_cast<double>(count);
-  const double deg = 180.0 / kPi;
+  const double deg = kDegreesPerRadian;
   row.insert(row.end(), {com.x(), com.y(), com.z(), d.dot(start_forward_), d.dot(start_lateral_), v.dot(fwd_level),
                          v.dot(lat_level), v.z(), deg * std::asin(std::clamp(fwd.z(), -1.0, 1.0)),
                          deg * std::asin(std::clamp(lat.z(), -1.0, 1.0)), mean_sink});

@@ -20,7 +20,7 @@ std::string vehicle_mjcf(const CraftSpec& spec, const DemSetup& setup);
 // A motor as the vehicle's results see it: series columns are "<body>_speed_rad_s", ...
 struct VehicleMotorInfo {
   std::string body;
-  std::string kind;               // "screw", "wheel" or "mesh"
+  BodyKind kind = BodyKind::mesh;
   double advance_per_radian = 0;  // no-slip travel per radian: pitch / 2 pi, or rim radius; 0: none
   double set_speed = 0;           // full set speed, rad/s
 };

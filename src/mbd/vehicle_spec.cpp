@@ -71,12 +71,11 @@ BoxMass read_box(const ConfigTable& t, bool need_mass) {
 
 }  // namespace
 
-CraftSpec read_vehicle(const ConfigTable& vt, DemSetup& setup, const std::string& config_dir) {
+CraftSpec read_craft(const ConfigTable& vt, DemSetup& setup) {
   CraftSpec v;
   auto& bodies = setup.model.mesh_bodies;
   if (vt.has("mjcf")) {
-    fs::path p = vt.require_string("mjcf");
-    if (p.is_relative()) p = fs::path(config_dir) / p;
+    const fs::path p = vt.get_path("mjcf");
     if (!fs::exists(p)) vt.fail("mjcf", fmt::format("file '{}' does not exist", p.string()));
     v.mjcf_file = fs::absolute(p).lexically_normal().string();
   }

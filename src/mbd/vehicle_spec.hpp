@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "core/units.hpp"
 #include "dem/setup.hpp"
 #include "analysis/steady_state.hpp"
 #include "geometry/mass_properties.hpp"
@@ -30,7 +31,7 @@ struct MotorSpec {
   Vec3 axis_body = Vec3::UnitZ();        // joint axis in the body frame (unit)
   Vec3 axis_point_body = Vec3::Zero();   // a point of the joint axis in the body frame, m
 
-  double omega() const { return rpm * 2.0 * kPi / 60.0; }
+  double omega() const { return rpm_to_rad_s(rpm); }
   // Radius of the part's envelope of revolution about the joint axis: the farthest vertex of
   // its mesh (body frame) from the axis, m (the sinkage's lowest point).
   double envelope_radius(const TriangleMesh& mesh) const;
@@ -80,6 +81,6 @@ struct CraftSpec {
 // motors' mesh bodies as co-simulated in setup.model. Every key is checked; errors name file,
 // line and key (a motor naming no [[bodies]] entry, a part that also has [bodies.motion], a
 // craft mass below the parts' mass, an open mesh without an explicit mass, ...).
-CraftSpec read_vehicle(const ConfigTable& vehicle, DemSetup& setup, const std::string& config_dir);
+CraftSpec read_craft(const ConfigTable& vehicle, DemSetup& setup);
 
 }  // namespace helica

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
 #include "rft/alpha.hpp"
 
 namespace helica {
@@ -69,7 +70,7 @@ RftBody::RftBody(TriangleMesh mesh, bool two_sided) : mesh_(std::move(mesh)), tw
   for (std::size_t t = 0; t < nt; ++t) {
     for (int k = 0; k < 3; ++k) incident[fill[mesh_.triangles[t][k]]++] = static_cast<std::uint32_t>(t);
   }
-  const double cos_crease = std::cos(kCreaseDeg * kPi / 180.0);
+  const double cos_crease = std::cos(deg_to_rad(kCreaseDeg));
   normals_.resize(nt);
   for (std::size_t t = 0; t < nt; ++t) {
     const Vec3& nf = facet_normals_[t];

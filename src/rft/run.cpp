@@ -8,6 +8,7 @@
 
 #include "core/error.hpp"
 #include "core/text.hpp"
+#include "core/units.hpp"
 #include "geometry/body.hpp"
 #include "geometry/pose.hpp"
 #include "io/atomic_file.hpp"
@@ -24,7 +25,6 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kRpmToRadS = 2.0 * kPi / 60.0;
 
 json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
 
@@ -32,7 +32,7 @@ std::vector<double> read_list(const ConfigTable& t, const char* key) { return t.
 
 }  // namespace
 
-RftConfig read_rft_config(const ConfigTable* t, const std::string& config_dir) {
+RftConfig read_rft_config(const ConfigTable* t) {
   RftConfig c;
   c.zeta_source = "preset glass_beads (default medium)";
   if (!t) return c;
@@ -44,8 +44,7 @@ RftConfig read_rft_config(const ConfigTable* t, const std::string& config_dir) {
   }
   std::map<std::string, double> table_zeta;
   if (t->has("coefficients_file")) {
-    std::filesystem::path p(t->get_string("coefficients_file", ""));
-    if (p.is_relative()) p = std::filesystem::path(config_dir) / p;
+    const std::filesystem::path p(t->get_path("coefficients_file"));
     try {
       const RftTable tab = read_rft_table(p.string());
       c.settings.coefficients = tab.coefficients;
@@ -111,7 +110,7 @@ RftConfig read_rft_config(const ConfigTable* t, const std::string& config_dir) {
     if (!(a >= 0.0) || a > 10.0) t->fail("in_plane_alpha", fmt::format("must be in [0, 10] (dimensionless), got {}", a));
     c.settings.in_plane_alpha = a;
   }
-  c.surface = read_free_surface(*t, config_dir);
+  c.surface = read_free_surface(*t);
   c.two_sided = t->get_bool("two_sided", false);
   c.screw_surface = t->get_string("screw_surface", "solid");
   if (c.screw_surface != "solid" && c.screw_surface != "blades") {
@@ -295,7 +294,7 @@ void run_screw(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
   j["slices"] = slices;
   json roll = json::array();
   for (std::size_t k = 0; k < curve.roll_rad.size(); ++k) {
-    roll.push_back({{"roll_deg", curve.roll_rad[k] * 180.0 / kPi},
+    roll.push_back({{"roll_deg", rad_to_deg(curve.roll_rad[k])},
                     {"full_thrust_N", curve.full[k].axial_force},
                     {"full_vertical_N", curve.full[k].force.z()},
                     {"full_axial_torque_Nm", curve.full[k].axial_torque},
@@ -335,7 +334,7 @@ void run_screw(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
     json rows = json::array();
     double dev_full = 0.0, dev_study = 0.0;
     for (std::size_t k = 0; k < f1.size(); ++k) {
-      rows.push_back({{"roll_deg", c1.roll_rad[k] * 180.0 / kPi},
+      rows.push_back({{"roll_deg", rad_to_deg(c1.roll_rad[k])},
                       {"n1_full_N", f1[k]}, {"n2_full_N", c2.full[k].axial_force}, {"n1_shifted_sum_full_N", f1s[k]},
                       {"n1_study_N", st1[k]}, {"n2_study_N", c2.study[k].thrust}, {"n1_shifted_sum_study_N", st1s[k]}});
       dev_full = std::max(dev_full, std::abs(f1s[k] - c2.full[k].axial_force));
@@ -432,7 +431,7 @@ void run_screw(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
     rep += "  speed sweep (at the given pose; turn means):\n    rpm      full thrust [N]  spin torque [N m]  spin power [W]  study thrust [N]\n";
     for (double rpm : cfg.sweep_rpm) {
       SpinMotion mm = m;
-      mm.omega = rpm * kRpmToRadS;
+      mm.omega = rpm_to_rad_s(rpm);
       const ScrewCurve c = sweep_screw(b, pose, mm, cfg, s);
       rrows.push_back({{"rpm", rpm}, {"turn_average", curve_means_json(c)}});
       rep += fmt::format("    {:7.2f}  {:15.5g}  {:17.5g}  {:14.5g}  {:16.5g}\n", rpm, c.full_mean.axial_force,
@@ -473,7 +472,7 @@ void run_screw(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
     out["convergence"] = {{"method", "regenerated screw at 1x, 2x, 4x segments_per_turn and radial_segments"},
                           {"levels", levels}};
   }
-  out["screw"] = j;
+  out[body_kind_name(BodyKind::screw)] = j;
   out["result"] = axis_load_json(al);
   keep.emplace(std::move(b.full));
   vtk_body = &*keep;
@@ -546,7 +545,7 @@ void run_wheel(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
   j["operating_point"] = wheel_state_json(st);
   rep += fmt::format("Wheel {} (diameter {:.4g} m, width {:.4g} m, grousers {} x{} h {:.4g} m) at {:.4g} rpm\n",
                      w.name.empty() ? "(unnamed)" : w.name, w.diameter, w.width, to_string(w.grousers),
-                     w.grouser_count, w.grouser_height, m.omega / kRpmToRadS);
+                     w.grouser_count, w.grouser_height, rad_s_to_rpm(m.omega));
   rep += fmt::format("  {}: slip {:.3f}, sinkage {:.5g} m, speed {:.5g} m/s\n", j["mode"].get<std::string>(), slip,
                      st.sinkage, st.speed);
   rep += fmt::format("  drawbar pull {:+.5g} N, vertical load {:.5g} N, lateral {:+.4g} N, motor torque {:.5g} N m, "
@@ -592,7 +591,7 @@ void run_wheel(const BodyShape& body, const Pose& pose, const SpinMotion& m, con
     }
     out["convergence"] = {{"method", "regenerated wheel at 1x, 2x, 4x circumferential_segments"}, {"levels", levels}};
   }
-  out["wheel"] = j;
+  out[body_kind_name(BodyKind::wheel)] = j;
   out["result"] = axis_load_json(axis_load(L, mv));
   out["result"]["note"] = "single evaluation at roll 0 (the field written to --vtk); wheel.operating_point is roll-averaged";
 }
@@ -605,7 +604,7 @@ void run_mesh(const BodyShape& body, const Pose& pose, const SpinMotion& m, cons
   const AxisLoad a = axis_load(L, m);
   vtk_body = &*keep;
   out["result"] = axis_load_json(a);
-  out["mesh"] = {{"file", body.mesh_file}, {"scale", body.mesh_scale}, {"two_sided", cfg.two_sided}};
+  out[body_kind_name(BodyKind::mesh)] = {{"file", body.mesh_file}, {"scale", body.mesh_scale}, {"two_sided", cfg.two_sided}};
   rep += fmt::format("Mesh {} ({} triangles{})\n", body.mesh_file, body.mesh.size(), cfg.two_sided ? ", two-sided" : "");
   rep += load_lines(a, "  ");
   if (cfg.convergence) {
@@ -649,7 +648,7 @@ RftRunOutput run_rft(const RftRunOptions& opt) {
   const ConfigTable& root = doc.root();
   check_top_level(root);
   auto rft_t = root.table("rft");
-  RftConfig cfg = read_rft_config(rft_t ? &*rft_t : nullptr, doc.directory());
+  RftConfig cfg = read_rft_config(rft_t ? &*rft_t : nullptr);
   if (opt.model) {
     auto m = parse_rft_model(*opt.model);
     if (!m) throw Error(fmt::format("--model: must be \"li2013_2d\" or \"treers2021\", got \"{}\"", *opt.model));
@@ -667,7 +666,7 @@ RftRunOutput run_rft(const RftRunOptions& opt) {
     gravity_note = fmt::format("  note: [environment] gravity is {:.4g} m/s^2 but zeta is used as given (an Earth "
                                "value); set [rft] gravity_scaling = true to scale it by |g| / 9.81\n", gravity);
   }
-  const BodyShape body = read_body_shape(root, doc.directory());
+  const BodyShape body = read_body_shape(root);
   Pose pose;
   if (auto pt = root.table("pose")) {
     pose = read_pose(*pt, body.spin_axis);
@@ -677,9 +676,9 @@ RftRunOutput run_rft(const RftRunOptions& opt) {
   const MotionConfig mc = read_motion(root);
   SpinMotion m;
   m.axis = pose.rotate(body.spin_axis).normalized();
-  m.omega = mc.rpm * kRpmToRadS;
+  m.omega = rpm_to_rad_s(mc.rpm);
   m.velocity = mc.velocity;
-  if (body.kind != "wheel" && (mc.slip || mc.sinkage || mc.load)) {
+  if (body.kind != BodyKind::wheel && (mc.slip || mc.sinkage || mc.load)) {
     root.require_table("motion").fail(mc.slip ? "slip" : (mc.sinkage ? "sinkage" : "load"),
                                       "is only used for a [wheel] body");
   }
@@ -704,7 +703,7 @@ RftRunOutput run_rft(const RftRunOptions& opt) {
   } else {
     out["surface"] = {{"kind", "height_field"}, {"nx", cfg.surface.nx()}, {"ny", cfg.surface.ny()}};
   }
-  out["body"] = {{"kind", body.kind}, {"triangles", body.mesh.size()}, {"area_m2", body.mesh.total_area()},
+  out["body"] = {{"kind", body_kind_name(body.kind)}, {"triangles", body.mesh.size()}, {"area_m2", body.mesh.total_area()},
                  {"spin_axis_body", vec_json(body.spin_axis)}};
   out["pose"] = {{"position_m", vec_json(pose.position)}, {"spin_axis_world", vec_json(m.axis)},
                  {"orientation_wxyz", json::array({pose.orientation.w(), pose.orientation.x(),
@@ -724,9 +723,9 @@ RftRunOutput run_rft(const RftRunOptions& opt) {
   RftBody* vtk_body = nullptr;
   std::optional<RftBody> keep;
   Pose vtk_pose = pose;
-  if (body.kind == "screw") {
+  if (body.kind == BodyKind::screw) {
     run_screw(body, pose, m, cfg, out, rep, plates, vtk_body, keep);
-  } else if (body.kind == "wheel") {
+  } else if (body.kind == BodyKind::wheel) {
     run_wheel(body, pose, m, mc, root, cfg, out, rep, plates, vtk_pose, vtk_body, keep);
   } else {
     run_mesh(body, pose, m, cfg, out, rep, plates, vtk_body, keep);

@@ -37,7 +37,7 @@ struct RftConfig {
 };
 
 // Reads [rft] (may be absent: pass nullptr) and calls finish() on it and its sub-tables.
-RftConfig read_rft_config(const ConfigTable* rft_table, const std::string& config_dir);
+RftConfig read_rft_config(const ConfigTable* rft_table);
 
 struct RftRunOptions {
   std::string config_path;

@@ -90,15 +90,14 @@ FreeSurface read_height_field_csv(const std::string& path, double x0, double y0,
   return FreeSurface::grid(x0, y0, dx, dy, nx, ny, std::move(values));
 }
 
-FreeSurface read_free_surface(const ConfigTable& rft, const std::string& config_dir) {
+FreeSurface read_free_surface(const ConfigTable& rft) {
   auto hf = rft.table("height_field");
   if (!hf) return FreeSurface::plane(rft.get_double("surface_z", 0.0));
   if (rft.has("surface_z")) {
     rft.fail("surface_z", "give either surface_z (a plane) or [rft.height_field], not both");
   }
   const std::string file = hf->require_string("file");
-  std::filesystem::path p(file);
-  if (p.is_relative()) p = std::filesystem::path(config_dir) / p;
+  const std::filesystem::path p(hf->get_path("file"));
   const double x0 = hf->get_double("x0", 0.0);
   const double y0 = hf->get_double("y0", 0.0);
   const double dx = hf->require_positive("dx");

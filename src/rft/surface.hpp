@@ -44,7 +44,7 @@ FreeSurface read_height_field_csv(const std::string& path, double x0, double y0,
                                   double dy);
 
 // From the [rft] table: `surface_z` (m, default 0) for a plane, or a sub-table
-// [rft.height_field] with file (relative to config_dir), x0, y0, dx, dy. Not both.
-FreeSurface read_free_surface(const ConfigTable& rft_table, const std::string& config_dir);
+// [rft.height_field] with file (relative to the config file that gives it), x0, y0, dx, dy. Not both.
+FreeSurface read_free_surface(const ConfigTable& rft_table);
 
 }  // namespace helica

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
 #include "io/atomic_file.hpp"
 
 namespace helica {
@@ -66,8 +67,8 @@ void write_rft_vtp(const std::string& path, const TriangleMesh& mesh, const Pose
   scalar_array("stress_magnitude_Pa", "Float64", [&](std::size_t i) { return stress(i).norm(); });
   scalar_array("depth_area_m3", "Float64", [&](std::size_t i) { return plates[i].depth_area; });
   scalar_array("submerged_area_m2", "Float64", [&](std::size_t i) { return plates[i].submerged_area; });
-  scalar_array("beta_deg", "Float64", [&](std::size_t i) { return plates[i].beta * 180.0 / kPi; });
-  scalar_array("gamma_deg", "Float64", [&](std::size_t i) { return plates[i].gamma * 180.0 / kPi; });
+  scalar_array("beta_deg", "Float64", [&](std::size_t i) { return rad_to_deg(plates[i].beta); });
+  scalar_array("gamma_deg", "Float64", [&](std::size_t i) { return rad_to_deg(plates[i].gamma); });
   scalar_array("leading", "Int32", [&](std::size_t i) { return plates[i].leading ? 1 : 0; });
   out += "      </CellData>\n    </Piece>\n  </PolyData>\n</VTKFile>\n";
   write_file_atomic(path, out);

@@ -23,18 +23,6 @@ double loading_group(const Design& d, double rho) {
 
 }  // namespace
 
-double rpm_to_rad_s(double rpm) { return rpm * 2.0 * kPi / 60.0; }
-double rad_s_to_rpm(double omega) { return omega * 60.0 / (2.0 * kPi); }
-std::vector<double> rpm_to_rad_s(const std::vector<double>& rpm) {
-  std::vector<double> out;
-  for (double v : rpm) out.push_back(rpm_to_rad_s(v));
-  return out;
-}
-std::vector<double> rad_s_to_rpm(const std::vector<double>& omega) {
-  std::vector<double> out;
-  for (double v : omega) out.push_back(rad_s_to_rpm(v));
-  return out;
-}
 
 const char* span_key(VehicleKind kind) { return kind == VehicleKind::wheel ? "width" : "length"; }
 const char* characteristic_key(VehicleKind kind) {

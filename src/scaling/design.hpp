@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/units.hpp"
 #include "scaling/law.hpp"
 
 namespace helica::scaling {
@@ -35,11 +36,8 @@ struct Design {
   std::optional<double> bulk_density;
 };
 
-// Speeds are rad/s inside; rev/min is converted where files and tables are read or written.
-double rpm_to_rad_s(double rpm);
-double rad_s_to_rpm(double omega);
-std::vector<double> rpm_to_rad_s(const std::vector<double>& rpm);
-std::vector<double> rad_s_to_rpm(const std::vector<double>& omega);
+// Speeds are rad/s inside; rev/min is converted where files and tables are read or written
+// (core/units.hpp).
 
 inline constexpr double kReferenceDensity = 1500.0;  // kg/m^3, typical loose sand / regolith
 

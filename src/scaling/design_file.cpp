@@ -11,6 +11,8 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/units.hpp"
+#include "geometry/body_kind.hpp"
 #include "io/config.hpp"
 #include "io/config_sections.hpp"
 #include "materials/gravity.hpp"
@@ -65,7 +67,7 @@ Design design_of_wheel(const WheelParams& w) {
   if (w.grousers == GrouserType::bihelix) {
     // Axial proportions and the wrap angle define the bihelix shape across the width.
     d.shape.emplace_back("bihelix_band_width/width", ratio_tag(w.bihelix_band_width / w.width));
-    d.shape.emplace_back("bihelix wrap (deg)", ratio_tag(bihelix_wrap_rad(w) * 180.0 / kPi));
+    d.shape.emplace_back("bihelix wrap (deg)", ratio_tag(rad_to_deg(bihelix_wrap_rad(w))));
   }
   return d;
 }
@@ -85,7 +87,9 @@ DesignSource parse_design_config(const std::string& text, const std::string& pat
   const ConfigDocument doc = ConfigDocument::from_string(text, path);
   const ConfigTable& root = doc.root();
   check_top_level(root);
-  const bool has_screw = root.has("screw"), has_wheel = root.has("wheel");
+  const char* const screw = body_kind_name(BodyKind::screw);
+  const char* const wheel = body_kind_name(BodyKind::wheel);
+  const bool has_screw = root.has(screw), has_wheel = root.has(wheel);
   if (has_screw == has_wheel) {
     root.fail("", has_screw ? "has both [screw] and [wheel]: a scaling design is one body"
                             : "a scaling design needs a [screw] or a [wheel] section");
@@ -95,11 +99,11 @@ DesignSource parse_design_config(const std::string& text, const std::string& pat
   src.text = text;
   std::string name;
   if (has_screw) {
-    src.screw = read_screw(root.require_table("screw"));
+    src.screw = read_screw(root.require_table(screw));
     src.design = design_of_screw(*src.screw);
     name = src.screw->name;
   } else {
-    src.wheel = read_wheel(root.require_table("wheel"));
+    src.wheel = read_wheel(root.require_table(wheel));
     src.design = design_of_wheel(*src.wheel);
     name = src.wheel->name;
   }
@@ -110,7 +114,7 @@ DesignSource parse_design_config(const std::string& text, const std::string& pat
     if (!(g > 0.0)) env->fail("gravity", "the scaling laws need gravity > 0");
   }
   src.design.gravity = g;
-  const VehicleSpec v = read_vehicle(root.require_table("vehicle"));
+  const VehicleSpec v = read_scaling_vehicle(root.require_table("vehicle"));
   src.design.mass = v.mass;
   src.design.omega = v.omega;
   if (name.empty()) name = v.name;

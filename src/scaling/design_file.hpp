@@ -22,7 +22,7 @@ struct DesignSource {
   std::optional<WheelParams> wheel;
 };
 
-// Reads a config: gravity from [environment], mass and speeds from [vehicle] (read_vehicle), the
+// Reads a config: gravity from [environment], mass and speeds from [vehicle] (read_scaling_vehicle), the
 // body from [screw] or [wheel] (exactly one), bulk_density (kg/m^3) from the optional
 // [scaling]. Other sections ([medium], [simulation], ...) are left to their owners.
 DesignSource read_design_config(const std::string& path);

@@ -3,11 +3,12 @@
 #include <fmt/format.h>
 
 #include "core/types.hpp"
+#include "core/units.hpp"
 #include "io/config.hpp"
 
 namespace helica {
 
-VehicleSpec read_vehicle(const ConfigTable& t) {
+VehicleSpec read_scaling_vehicle(const ConfigTable& t) {
   VehicleSpec v;
   v.name = t.get_string("name", "");
   v.mass = t.require_positive("mass");
@@ -17,7 +18,7 @@ VehicleSpec read_vehicle(const ConfigTable& t) {
   for (double w : t.get_doubles(key)) {
     if (!(w > 0.0)) t.fail(key, fmt::format("every speed must be > 0, got {}", w));
     // rev/min is the unit of the study's tables; inside everything is rad/s.
-    v.omega.push_back(rpm ? w * 2.0 * kPi / 60.0 : w);
+    v.omega.push_back(rpm ? rpm_to_rad_s(w) : w);
   }
   t.finish();
   return v;

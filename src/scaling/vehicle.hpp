@@ -17,6 +17,6 @@ struct VehicleSpec {
 
 // Reads [vehicle] and calls finish(). `mass` is required and > 0; the speed list may be empty but
 // every entry must be > 0, and only one of "rpm" / "omega_rad_s" may be given.
-VehicleSpec read_vehicle(const ConfigTable& vehicle);
+VehicleSpec read_scaling_vehicle(const ConfigTable& vehicle);
 
 }  // namespace helica

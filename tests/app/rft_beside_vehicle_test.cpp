@@ -172,7 +172,7 @@ rpm = -120
     bed.gravity = gravity;
     ConfigDocument doc = ConfigDocument::from_string(test::tiny_bed_toml(bed) + twin, "./twin.toml");
     DemSetup setup = read_dem_setup(doc);
-    const CraftSpec vehicle = read_vehicle(*doc.root().table("vehicle"), setup, doc.directory());
+    const CraftSpec vehicle = read_craft(*doc.root().table("vehicle"), setup);
     const RftBesideInputs in = rft_beside_inputs(setup, vehicle);
     ASSERT_TRUE(in.skip_reason.empty()) << in.skip_reason;
     ASSERT_EQ(in.screws.size(), 2u);

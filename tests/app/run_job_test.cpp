@@ -147,6 +147,30 @@ TEST(RunJob, ACheckpointWithoutTheRunsTimeSeriesIsRefusedForARestart) {
   }
 }
 
+TEST(RunJob, AConfigThatExtendsABaseRunsAsTheMergedConfig) {
+  // The stand as a base in its own folder, and a config beside the run that extends it with a
+  // shorter run, a faster screw and its own output; the base's relative bed file stays the base's.
+  const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "app" / "extends_run";
+  fs::remove_all(dir);
+  fs::create_directories(dir / "stand");
+  std::ofstream(dir / "stand" / "base.toml") << stand_config();
+  std::ofstream(dir / "short.toml") << "extends = \"stand/base.toml\"\n"
+                                       "[simulation]\nduration = 0.002\n"
+                                       "[output]\ndirectory = \"short_out\"\n";
+  const ConfigDocument doc = ConfigDocument::from_file((dir / "short.toml").string());
+  const DemSetup setup = read_dem_setup(doc);
+  EXPECT_EQ(setup.output.directory, (dir / "short_out").string());
+  EXPECT_EQ(setup.bed.file, (dir / "bed.ckpt").string());  // "../bed.ckpt" from stand/
+  EXPECT_EQ(setup.model.mesh_bodies.size(), 1u);             // the base's [[bodies]]
+  RunOptions quiet;
+  quiet.quiet = true;
+  const RunResult r = run_job(setup, quiet);
+  ASSERT_EQ(r.status, RunStatus::completed);
+  EXPECT_NEAR(r.end_time - r.start_time, 0.002, setup.model.settings.time_step);  // whole steps
+  EXPECT_TRUE(fs::exists(dir / "short_out" / "summary.json"));
+  EXPECT_NE(r.config_hash, ConfigDocument::from_file((dir / "stand" / "base.toml").string()).content_hash());
+}
+
 TEST(SeriesRecord, RoundTripsThroughBytesAndRefusesOtherBytes) {
   SeriesRecord r{{"time_s", "a_N"}, {{0.0, 1.5}, {1e-3, -2.25}, {2e-3, std::nan("")}}};
   const SeriesRecord back = SeriesRecord::deserialize(r.serialize());

@@ -61,7 +61,7 @@ RunResult run_for(const fs::path& dir) {
   o.window_s = 0.2;
   o.tolerance = 0.01;
   o.average_last_s = 0.5;
-  const std::vector<VehicleMotorInfo> motors = {{"rear", "wheel", 0.0375, 3.14}, {"front", "wheel", 0.0375, 3.14}};
+  const std::vector<VehicleMotorInfo> motors = {{"rear", BodyKind::wheel, 0.0375, 3.14}, {"front", BodyKind::wheel, 0.0375, 3.14}};
   r.has_vehicle = true;
   r.vehicle = vehicle_result(r.series, motors, o, 1.5, 0.04);
   return r;

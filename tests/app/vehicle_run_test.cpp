@@ -48,7 +48,7 @@ struct Loaded {
 Loaded load(const std::string& text, const std::string& dir = ".") {
   ConfigDocument doc = ConfigDocument::from_string(text, dir + "/vehicle.toml");
   Loaded l{read_dem_setup(doc), {}};
-  l.vehicle = read_vehicle(*doc.root().table("vehicle"), l.setup, doc.directory());
+  l.vehicle = read_craft(*doc.root().table("vehicle"), l.setup);
   return l;
 }
 

@@ -1,6 +1,6 @@
 # Compiles src/dem/contact_batch.cpp again with the build's own command (compile_commands.json)
 # plus GCC's vectoriser report, and fails if a clone of the batch law kept its branches (it then
-# runs scalar: 3-4x slower, BENCHMARKS.md stop 10). Run by CTest: -DBINARY_DIR=<build folder>.
+# runs scalar: 3-4x slower). Run by CTest: -DBINARY_DIR=<build folder>.
 file(READ "${BINARY_DIR}/compile_commands.json" commands)
 string(JSON count LENGTH "${commands}")
 math(EXPR last "${count} - 1")

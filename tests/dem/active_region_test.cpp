@@ -89,7 +89,7 @@ TEST(ActiveRegion, RestartFromACheckpointKeepsTheVerdicts) {
     FarGrains straight = far_grains(0.01, threads);
     straight.world.run(1234);
     ASSERT_FALSE(straight.world.state().neighbours.moving_at_build.empty());
-    save_checkpoint(path, {straight.world.state(), straight.world.model().shapes, {"grain", "wall"}, "{}", ""});
+    save_checkpoint(path, {straight.world.state(), straight.world.model().shapes, {"grain", "wall"}, "{}", "", ""});
     FarGrains restarted = far_grains(0.01, threads);
     restarted.world.set_state(load_checkpoint(path).state);
     EXPECT_EQ(restarted.world.stats().frozen_grains, straight.world.stats().frozen_grains);

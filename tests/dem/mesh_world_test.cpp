@@ -202,7 +202,7 @@ TEST(MeshWorld, CheckpointRoundTripContinuesBitIdentically) {
   const fs::path path =
       fs::path(HELICA_BINARY_DIR) / "test_scratch" / "dem" / "mesh_roundtrip.ckpt";
   fs::create_directories(path.parent_path());
-  save_checkpoint(path.string(), {a.state(), a.model().shapes, {"grain", "wall"}, "{}", ""});
+  save_checkpoint(path.string(), {a.state(), a.model().shapes, {"grain", "wall"}, "{}", "", ""});
   DemWorld b(a.model());
   b.set_state(load_checkpoint(path.string()).state);
   EXPECT_EQ(serialize_state(a.state()), serialize_state(b.state()));

@@ -10,7 +10,7 @@ namespace {
 
 BodyShape from(const std::string& toml) {
   const ConfigDocument doc = ConfigDocument::from_string(toml, "s.toml");
-  return read_body_shape(doc.root(), ".");
+  return read_body_shape(doc.root());
 }
 
 TEST(Summary, ScrewFigures) {

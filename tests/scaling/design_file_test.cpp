@@ -187,12 +187,12 @@ TEST(DesignFile, BadConfigsNameFileAndKey) {
 
 TEST(Vehicle, ReadsMassAndSpeeds) {
   auto doc = ConfigDocument::from_string("[vehicle]\nmass = 2.5\nomega_rad_s = [1.0, 2.0]\nname = 'craft'\n", "v.toml");
-  const VehicleSpec v = read_vehicle(doc.root().require_table("vehicle"));
+  const VehicleSpec v = read_scaling_vehicle(doc.root().require_table("vehicle"));
   EXPECT_DOUBLE_EQ(v.mass, 2.5);
   EXPECT_EQ(v.omega, (std::vector<double>{1.0, 2.0}));
   EXPECT_EQ(v.name, "craft");
   auto both = ConfigDocument::from_string("[vehicle]\nmass = 2.5\nrpm = [1]\nomega_rad_s = [1.0]\n", "v.toml");
-  EXPECT_NE(error_of([&] { read_vehicle(both.root().require_table("vehicle")); }).find("not both"), std::string::npos);
+  EXPECT_NE(error_of([&] { read_scaling_vehicle(both.root().require_table("vehicle")); }).find("not both"), std::string::npos);
 }
 
 TEST(DesignFile, GravityLabels) {
