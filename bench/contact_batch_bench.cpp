@@ -6,6 +6,7 @@
 #include <random>
 
 #include "dem/contact_batch.hpp"
+#include "dem/contact_models.hpp"
 
 namespace {
 
@@ -40,6 +41,7 @@ ContactBatch reference_batch(bool clumps) {
     b.e_star[k] = 3.8e7, b.g_star[k] = 1.5e7, b.damping[k] = 0.02;
     b.friction[k] = k % 5 == 0 ? 0.001 : 0.16;
     b.rolling[k] = 2.5e-5;
+    b.cohesion[k] = 0.0;
   }
   b.size = kContactBatch;
   return b;
@@ -55,7 +57,7 @@ void BM_Batch(benchmark::State& state) {
     b = input;
     benchmark::DoNotOptimize(b);
     if constexpr (WithLaw) {
-      hertz_mindlin_batch<Clumps, true>(b, 5e-6);
+      hertz_mindlin_batch<Clumps, RollingConstantTorqueModel, CohesionNoneModel>(b, 5e-6);
       benchmark::DoNotOptimize(b);
     }
     benchmark::ClobberMemory();

@@ -226,7 +226,7 @@ nlohmann::json bed_inputs_json(const DemSetup& setup) {
   return {{"simulation",
            {{"gravity_m_s2", vec_json(m.settings.gravity)},
             {"time_step_s", m.settings.time_step},
-            {"rolling_model", m.settings.rolling == RollingModel::none ? "none" : "constant_torque"}}},
+            {"rolling_model", rolling_model_name(m.settings.rolling)}}},
           {"materials", materials},
           {"interactions", interactions},
           {"medium", {{"components", components}}},

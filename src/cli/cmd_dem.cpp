@@ -308,7 +308,7 @@ int bench(const BenchArgs& a) {
     m.settings.time_step = a.dt;
     m.settings.skin = a.skin;
     m.settings.threads = a.threads;
-    m.settings.rolling = a.rolling == "none" ? RollingModel::none : RollingModel::constant_torque;
+    m.settings.rolling = *rolling_model_named(a.rolling);
     m.settings.kernel = a.kernel == "reference" ? ForceKernel::reference : ForceKernel::fast;
     m.settings.prefetch = a.prefetch == "on"    ? PartnerPrefetch::on
                           : a.prefetch == "off" ? PartnerPrefetch::off

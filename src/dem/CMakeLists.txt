@@ -1,4 +1,4 @@
-add_library(helica_dem STATIC shape.cpp contact.cpp contact_batch.cpp clump_rotation.cpp model.cpp world.cpp
+add_library(helica_dem STATIC shape.cpp contact.cpp contact_models.cpp contact_batch.cpp clump_rotation.cpp model.cpp world.cpp
             world_neighbours.cpp world_active_region.cpp world_mesh_contacts.cpp world_forces.cpp world_reference.cpp
             world_integrate.cpp checkpoint.cpp setup.cpp bed.cpp lammps_data.cpp mesh_collider.cpp motion.cpp body_loads.cpp)
 target_link_libraries(helica_dem PUBLIC helica_core helica_io helica_materials helica_geometry helica_analysis OpenMP::OpenMP_CXX)

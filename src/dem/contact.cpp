@@ -13,6 +13,7 @@ PairParams make_pair_params(const Material& a, const Material& b, const Interact
   p.damping_factor = -2.0 * std::sqrt(5.0 / 6.0) * beta;
   p.friction = i.friction;
   p.rolling_friction = i.rolling_friction;
+  p.cohesion_energy_density = i.cohesion_energy_density;
   return p;
 }
 

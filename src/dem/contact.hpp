@@ -1,5 +1,5 @@
-// The contact-law interface: a law is a small pure function from contact kinematics and its
-// history to a force and a rolling torque. Laws are chosen once per run, never per contact.
+// Contacts as the engine prepares them: the material pair's parameters, one contact's
+// kinematics, its history and its result, evaluated by the one contact law (contact_law.hpp).
 #pragma once
 
 #include <cmath>
@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "core/types.hpp"
+#include "dem/contact_law.hpp"
+#include "dem/contact_models.hpp"
 #include "materials/material.hpp"
 
 namespace helica {
@@ -18,6 +20,7 @@ struct PairParams {
   double damping_factor = 0;  // -2 sqrt(5/6) beta, >= 0 (beta = ln e / sqrt(ln^2 e + pi^2))
   double friction = 0;        // sliding friction mu_s
   double rolling_friction = 0;  // mu_r
+  double cohesion_energy_density = 0;  // k of the SJKR cohesion, J/m^3 (cohesion_sjkr.hpp)
 };
 
 PairParams make_pair_params(const Material& a, const Material& b, const Interaction& i);
@@ -36,6 +39,8 @@ struct ContactKinematics {
   double inv_inertia_i; // 1 / I_i (smallest principal moment), for the rolling-torque limit
   double inv_inertia_j; // 0 for walls
   double dt;
+  double radius_i = 0;  // sphere radii, for the contact area of cohesion models
+  double radius_j = 0;  // 0 for walls and meshes (a plane)
 };
 
 struct ContactResult {
@@ -49,56 +54,30 @@ struct ContactHistory {
   Vec3 tangential = Vec3::Zero();  // accumulated tangential displacement delta_t, m
 };
 
-enum class RollingModel { none, constant_torque };
+// The contact law (contact_law.hpp) on one contact of the scalar paths (reference kernel,
+// walls, meshes), with the models' types; the history is advanced in place.
+template <class Rolling, class Cohesion>
+[[gnu::always_inline]] inline ContactResult contact_forces(const PairParams& p, const ContactKinematics& k,
+                                                           ContactHistory& h) {
+  const ContactLawIn in{k.overlap,          k.normal.x(),      k.normal.y(),      k.normal.z(),  k.v_rel.x(),
+                        k.v_rel.y(),        k.v_rel.z(),       k.w_rel.x(),       k.w_rel.y(),   k.w_rel.z(),
+                        k.r_eff,            k.m_eff,           k.radius_i,        k.radius_j,    k.lever_i,
+                        k.lever_j,          k.inv_inertia_i,   k.inv_inertia_j,   k.dt,          p.e_star,
+                        p.g_star,           p.damping_factor,  p.friction,        p.rolling_friction,
+                        p.cohesion_energy_density,              h.tangential.x(), h.tangential.y(),
+                        h.tangential.z()};
+  ContactLawOut out;
+  contact_law<Rolling, Cohesion>(in, out);
+  h.tangential = Vec3(out.hx, out.hy, out.hz);
+  return {Vec3(out.fx, out.fy, out.fz), Vec3(out.rx, out.ry, out.rz)};
+}
 
-// Hertz-Mindlin (no slip) of SPEC section 2 with the constant directional torque rolling model.
-// The tangential history is first rotated into the current contact plane (keeping its length),
-// then advanced by v_t dt; on sliding it is truncated so the spring alone gives mu |F_n|.
-template <RollingModel Rolling>
-[[gnu::always_inline]] inline ContactResult hertz_mindlin(const PairParams& p, const ContactKinematics& k, ContactHistory& h) {
-  const Vec3& n = k.normal;
-  const double contact_radius = std::sqrt(k.r_eff * k.overlap);  // a = sqrt(R* delta)
-  const double s_n = 2.0 * p.e_star * contact_radius;
-  const double s_t = 8.0 * p.g_star * contact_radius;
-  const double v_n = k.v_rel.dot(n);  // > 0 approaching
-  const double f_elastic = (4.0 / 3.0) * p.e_star * contact_radius * k.overlap;
-  const double gamma_n = p.damping_factor * std::sqrt(s_n * k.m_eff);
-  const double f_n = f_elastic + gamma_n * v_n;  // magnitude along -n on i (may turn negative)
-
-  const Vec3 v_t = k.v_rel - v_n * n;
-  Vec3 dt_hist = h.tangential;
-  const double old_len2 = dt_hist.squaredNorm();
-  if (old_len2 > 0.0) {
-    dt_hist -= dt_hist.dot(n) * n;
-    const double new_len2 = dt_hist.squaredNorm();
-    if (new_len2 > 0.0) dt_hist *= std::sqrt(old_len2 / new_len2);
-  }
-  dt_hist += v_t * k.dt;
-  const double gamma_t = p.damping_factor * std::sqrt(s_t * k.m_eff);
-  Vec3 f_t = -s_t * dt_hist - gamma_t * v_t;
-  const double limit = p.friction * std::abs(f_n);
-  const double ft2 = f_t.squaredNorm();
-  if (ft2 > limit * limit) {
-    f_t *= limit / std::sqrt(ft2);
-    dt_hist = -f_t / s_t;
-  }
-  h.tangential = dt_hist;
-
-  ContactResult r;
-  r.force_on_i = -f_n * n + f_t;
-  r.rolling_on_i = Vec3::Zero();
-  if constexpr (Rolling == RollingModel::constant_torque) {
-    const double w = k.w_rel.norm();
-    if (w > 0.0 && p.rolling_friction > 0.0) {
-      double mag = p.rolling_friction * std::abs(f_n);
-      // A constant torque would reverse a nearly stopped relative spin every step (chatter);
-      // cap it at what stops the relative spin within this step.
-      const double stop = w / (k.dt * (k.lever_i * k.inv_inertia_i + k.lever_j * k.inv_inertia_j));
-      if (mag > stop) mag = stop;
-      r.rolling_on_i = (-mag / w) * k.w_rel;
-    }
-  }
-  return r;
+// The same with the models chosen at run time (a branch on run constants, not on the contact).
+inline ContactResult contact_forces(RollingModel rolling, CohesionModel cohesion, const PairParams& p,
+                                    const ContactKinematics& k, ContactHistory& h) {
+  return with_contact_model(rolling, cohesion, [&]<class Rolling, class Cohesion>() {
+    return contact_forces<Rolling, Cohesion>(p, k, h);
+  });
 }
 
 // Rayleigh time step of a grain of radius r: pi r sqrt(rho / G) / (0.1631 nu + 0.8766).

@@ -2,13 +2,17 @@
 
 #include <cmath>
 
+#include "dem/contact_law.hpp"
+
 namespace helica {
 
 namespace {
 
+// The contact geometry of each lane (normal, overlap, lever arms, relative velocity at the
+// contact point), the law (contact_law.hpp), then the torques about the centres of mass.
 // Branch-free: every lane computes every path and selects, so the loop vectorises. Divisions
 // whose result a lane does not use get a safe denominator instead of producing inf/NaN.
-template <bool Clumps, bool Rolling>
+template <bool Clumps, class Rolling, class Cohesion>
 [[gnu::always_inline]] inline void batch_kernel(ContactBatch& b, double dt) {
   const std::size_t n = b.size;
 #pragma omp simd
@@ -45,58 +49,22 @@ template <bool Clumps, bool Rolling>
     const double r_eff = rj > 0.0 ? ri * rj / rsum : ri;
     const double mi = b.mi[k], mj = b.mj[k];
     const double m_eff = mj > 0.0 ? mi * mj / (mi + mj) : mi;
-    const double e_star = b.e_star[k];
-    const double contact_radius = std::sqrt(r_eff * overlap);
-    const double s_n = 2.0 * e_star * contact_radius;
-    const double s_t = 8.0 * b.g_star[k] * contact_radius;
-    const double v_n = vrx * nx + vry * ny + vrz * nz;
-    const double f_elastic = (4.0 / 3.0) * e_star * contact_radius * overlap;
-    const double gamma_n = b.damping[k] * std::sqrt(s_n * m_eff);
-    const double f_n = f_elastic + gamma_n * v_n;
-    const double vtx = vrx - v_n * nx, vty = vry - v_n * ny, vtz = vrz - v_n * nz;
-    // History rotated into the contact plane keeping its length, then advanced.
-    double hx = b.hx[k], hy = b.hy[k], hz = b.hz[k];
-    const double old2 = hx * hx + hy * hy + hz * hz;
-    const double hn = hx * nx + hy * ny + hz * nz;
-    hx -= hn * nx;
-    hy -= hn * ny;
-    hz -= hn * nz;
-    const double new2 = hx * hx + hy * hy + hz * hz;
-    const double keep = new2 > 0.0 ? std::sqrt(old2 / (new2 > 0.0 ? new2 : 1.0)) : 1.0;
-    hx = hx * keep + vtx * dt;
-    hy = hy * keep + vty * dt;
-    hz = hz * keep + vtz * dt;
-    const double gamma_t = b.damping[k] * std::sqrt(s_t * m_eff);
-    double ftx = -s_t * hx - gamma_t * vtx, fty = -s_t * hy - gamma_t * vty, ftz = -s_t * hz - gamma_t * vtz;
-    const double limit = b.friction[k] * std::abs(f_n);
-    const double ft2 = ftx * ftx + fty * fty + ftz * ftz;
-    const bool slide = ft2 > limit * limit;
-    const double cut = slide ? limit / std::sqrt(slide ? ft2 : 1.0) : 1.0;
-    ftx *= cut;
-    fty *= cut;
-    ftz *= cut;
-    const double inv_st = 1.0 / s_t;
-    b.hx[k] = touch ? (slide ? -ftx * inv_st : hx) : 0.0;
-    b.hy[k] = touch ? (slide ? -fty * inv_st : hy) : 0.0;
-    b.hz[k] = touch ? (slide ? -ftz * inv_st : hz) : 0.0;
-    const double fx = -f_n * nx + ftx, fy = -f_n * ny + fty, fz = -f_n * nz + ftz;
+    const ContactLawIn in{overlap,      nx,           ny,           nz,           vrx,          vry,
+                          vrz,          wix - wjx,    wiy - wjy,    wiz - wjz,    r_eff,        m_eff,
+                          ri,           rj,           lever_i,      lever_j,      b.inv_ii[k],  b.inv_ij[k],
+                          dt,           b.e_star[k],  b.g_star[k],  b.damping[k], b.friction[k], b.rolling[k],
+                          b.cohesion[k], b.hx[k],     b.hy[k],      b.hz[k]};
+    ContactLawOut out;
+    contact_law<Rolling, Cohesion>(in, out);
+    // Pairs not touching give zero loads (overlap 0) and a cleared history.
+    b.hx[k] = touch ? out.hx : 0.0;
+    b.hy[k] = touch ? out.hy : 0.0;
+    b.hz[k] = touch ? out.hz : 0.0;
+    const double fx = out.fx, fy = out.fy, fz = out.fz;
     b.fx[k] = fx;
     b.fy[k] = fy;
     b.fz[k] = fz;
-    double rx = 0, ry = 0, rz = 0;  // rolling torque per unit lever on i
-    if constexpr (Rolling) {
-      const double wrx = wix - wjx, wry = wiy - wjy, wrz = wiz - wjz;
-      const double w = std::sqrt(wrx * wrx + wry * wry + wrz * wrz);
-      const double mag = b.rolling[k] * std::abs(f_n);
-      // Capped at what stops the relative spin within the step (docs/dem.md).
-      const double denom = dt * (lever_i * b.inv_ii[k] + lever_j * b.inv_ij[k]);
-      const bool on = w > 0.0 && b.rolling[k] > 0.0;
-      const double factor = mag * denom > w ? 1.0 / denom : mag / (on ? w : 1.0);
-      const double s = on ? -factor : 0.0;
-      rx = s * wrx;
-      ry = s * wry;
-      rz = s * wrz;
-    }
+    const double rx = out.rx, ry = out.ry, rz = out.rz;  // rolling torque per unit lever on i
     if constexpr (Clumps) {
       b.tix[k] = (liy * fz - liz * fy) + lever_i * rx;
       b.tiy[k] = (liz * fx - lix * fz) + lever_i * ry;
@@ -127,28 +95,36 @@ template <bool Clumps, bool Rolling>
 #define HELICA_BATCH_CLONES __attribute__((target_clones("default", "avx2", "arch=x86-64-v4")))
 #endif
 
-HELICA_BATCH_CLONES void batch_spheres_rolling(ContactBatch& b, double dt) { batch_kernel<false, true>(b, dt); }
-HELICA_BATCH_CLONES void batch_spheres_plain(ContactBatch& b, double dt) { batch_kernel<false, false>(b, dt); }
-HELICA_BATCH_CLONES void batch_clumps_rolling(ContactBatch& b, double dt) { batch_kernel<true, true>(b, dt); }
-HELICA_BATCH_CLONES void batch_clumps_plain(ContactBatch& b, double dt) { batch_kernel<true, false>(b, dt); }
+// One clone function per geometry and contact model, each registered contact model pair
+// (contact_models.hpp) listed once here.
+#define HELICA_BATCH_FUNCTIONS(name, rolling, cohesion)                                            \
+  HELICA_BATCH_CLONES void batch_spheres_##name(ContactBatch& b, double dt) {                       \
+    batch_kernel<false, rolling, cohesion>(b, dt);                                                \
+  }                                                                                               \
+  HELICA_BATCH_CLONES void batch_clumps_##name(ContactBatch& b, double dt) {                        \
+    batch_kernel<true, rolling, cohesion>(b, dt);                                                 \
+  }
+HELICA_BATCH_FUNCTIONS(rolling, RollingConstantTorqueModel, CohesionNoneModel)
+HELICA_BATCH_FUNCTIONS(plain, RollingNoneModel, CohesionNoneModel)
+HELICA_BATCH_FUNCTIONS(rolling_sjkr, RollingConstantTorqueModel, CohesionSjkrModel)
+HELICA_BATCH_FUNCTIONS(plain_sjkr, RollingNoneModel, CohesionSjkrModel)
+#undef HELICA_BATCH_FUNCTIONS
 
 }  // namespace
 
-template <>
-void hertz_mindlin_batch<false, true>(ContactBatch& b, double dt) {
-  batch_spheres_rolling(b, dt);
-}
-template <>
-void hertz_mindlin_batch<false, false>(ContactBatch& b, double dt) {
-  batch_spheres_plain(b, dt);
-}
-template <>
-void hertz_mindlin_batch<true, true>(ContactBatch& b, double dt) {
-  batch_clumps_rolling(b, dt);
-}
-template <>
-void hertz_mindlin_batch<true, false>(ContactBatch& b, double dt) {
-  batch_clumps_plain(b, dt);
-}
+#define HELICA_BATCH_ENTRY(name, rolling, cohesion)                                                \
+  template <>                                                                                     \
+  void hertz_mindlin_batch<false, rolling, cohesion>(ContactBatch & b, double dt) {               \
+    batch_spheres_##name(b, dt);                                                                  \
+  }                                                                                               \
+  template <>                                                                                     \
+  void hertz_mindlin_batch<true, rolling, cohesion>(ContactBatch & b, double dt) {                \
+    batch_clumps_##name(b, dt);                                                                   \
+  }
+HELICA_BATCH_ENTRY(rolling, RollingConstantTorqueModel, CohesionNoneModel)
+HELICA_BATCH_ENTRY(plain, RollingNoneModel, CohesionNoneModel)
+HELICA_BATCH_ENTRY(rolling_sjkr, RollingConstantTorqueModel, CohesionSjkrModel)
+HELICA_BATCH_ENTRY(plain_sjkr, RollingNoneModel, CohesionSjkrModel)
+#undef HELICA_BATCH_ENTRY
 
 }  // namespace helica

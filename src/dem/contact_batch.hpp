@@ -1,5 +1,5 @@
-// The Hertz-Mindlin law of contact.hpp (constant-torque rolling) for a batch of grain-grain
-// contacts held as structure of arrays, branch-free so that the compiler vectorises it.
+// The contact law (contact_law.hpp) for a batch of grain-grain and grain-wall contacts held
+// as structure of arrays, branch-free so that the compiler vectorises it.
 #pragma once
 
 #include <cstddef>
@@ -31,7 +31,7 @@ struct ContactBatch {
   alignas(64) double ojx[kContactBatch], ojy[kContactBatch], ojz[kContactBatch];
   alignas(64) double hx[kContactBatch], hy[kContactBatch], hz[kContactBatch];  // history in and out
   alignas(64) double e_star[kContactBatch], g_star[kContactBatch], damping[kContactBatch];
-  alignas(64) double friction[kContactBatch], rolling[kContactBatch];
+  alignas(64) double friction[kContactBatch], rolling[kContactBatch], cohesion[kContactBatch];
   // Outputs: force on i (j gets the opposite), torques on i and j about their centres of mass,
   // and overlap / R* for the overlap bound.
   alignas(64) double fx[kContactBatch], fy[kContactBatch], fz[kContactBatch];
@@ -42,10 +42,11 @@ struct ContactBatch {
   std::uint32_t pair[kContactBatch], body_i[kContactBatch], body_j[kContactBatch], sphere_i[kContactBatch];
 };
 
-// Evaluates every contact of the batch. `Clumps`: use the o_i, o_j offsets (multisphere
-// grains); `Rolling`: the constant-torque rolling model. Same formulas as hertz_mindlin(), so
-// the results agree with it to round-off (tested in tests/dem/kernel_test.cpp).
-template <bool Clumps, bool Rolling>
+// Evaluates every contact of the batch with the contact law (contact_law.hpp) and the rolling
+// and cohesion models of contact_models.hpp. `Clumps`: use the o_i, o_j offsets (multisphere
+// grains). The scalar paths evaluate the same law, so a contact gives the same force either way
+// (tested in tests/dem/kernel_test.cpp).
+template <bool Clumps, class Rolling, class Cohesion>
 void hertz_mindlin_batch(ContactBatch& b, double dt);
 
 }  // namespace helica

@@ -33,6 +33,7 @@ struct DemSettings {
   double time_step = 0;       // s
   double skin = 0;            // Verlet skin, m (rebuild when a sphere moved skin/2)
   RollingModel rolling = RollingModel::constant_torque;
+  CohesionModel cohesion = CohesionModel::none;
   int threads = 1;
   ForceKernel kernel = ForceKernel::fast;
   PartnerPrefetch prefetch = PartnerPrefetch::automatic;

@@ -6,8 +6,10 @@
 #include <limits>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "core/error.hpp"
+#include "core/text.hpp"
 #include "io/config.hpp"
 #include "geometry/body.hpp"
 #include "materials/gravity.hpp"
@@ -471,13 +473,32 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
       "active_rest_speed", default_active_rest_speed(set.gravity.norm(), s.medium.mean_size), 0.0, 1e3, false, false);
   set.threads = static_cast<int>(sim.get_int("threads", 1));
   if (set.threads < 1 || set.threads > 1024) sim.fail("threads", "must be in [1, 1024]");
-  const std::string rolling = sim.get_string("rolling_model", "constant_torque");
-  if (rolling == "constant_torque") {
-    set.rolling = RollingModel::constant_torque;
-  } else if (rolling == "none") {
-    set.rolling = RollingModel::none;
+  const std::string rolling = sim.get_string("rolling_model", rolling_model_name(RollingModel::constant_torque));
+  if (const auto m = rolling_model_named(rolling)) {
+    set.rolling = *m;
   } else {
-    sim.fail("rolling_model", fmt::format("unknown rolling model '{}' (constant_torque, none)", rolling));
+    sim.fail("rolling_model", fmt::format("unknown rolling model '{}' ({})", rolling, fmt::join(rolling_model_names(), ", ")));
+  }
+  const std::string cohesion = sim.get_string("cohesion_model", cohesion_model_name(CohesionModel::none));
+  if (const auto m = cohesion_model_named(cohesion)) {
+    set.cohesion = *m;
+  } else {
+    const std::string hint = closest_match(cohesion, cohesion_model_names());
+    sim.fail("cohesion_model", fmt::format("unknown cohesion model '{}'{} ({})", cohesion,
+                                           hint.empty() ? "" : fmt::format(", did you mean '{}'?", hint),
+                                           fmt::join(cohesion_model_names(), ", ")));
+  }
+  // A cohesion energy density is a parameter of the SJKR model: given without it, it would do
+  // nothing, and the model without one pulls nothing.
+  double most_cohesion = 0;
+  for (const PairParams& p : s.model.pair_table) most_cohesion = std::max(most_cohesion, p.cohesion_energy_density);
+  if (set.cohesion == CohesionModel::none && most_cohesion > 0) {
+    sim.fail("cohesion_model", "an [interactions] pair gives cohesion_energy_density > 0, which only the "
+                               "cohesion model \"sjkr\" uses: set cohesion_model = \"sjkr\" (or remove it)");
+  }
+  if (set.cohesion == CohesionModel::sjkr && !(most_cohesion > 0)) {
+    sim.fail("cohesion_model", "\"sjkr\" pulls with each [interactions] pair's cohesion_energy_density (J/m^3), "
+                               "and none gives one > 0");
   }
   const std::string kernel = sim.get_string("force_kernel", "fast");
   if (kernel == "fast") {

@@ -188,7 +188,7 @@ class DemWorld {
   // drift_next: the next step's first kick and drift ride on the finish (can_drift_ahead()).
   void compute_forces(bool kick, bool drift_next = false);
   bool can_drift_ahead() const;
-  template <bool Spheres, RollingModel Rolling, bool Prefetch>
+  template <bool Spheres, class Rolling, class Cohesion, bool Prefetch>
   void force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan);
   bool prefetch_partners() const;  // DemSettings::prefetch resolved for the current grains
   // Adds the spills of earlier chunks, gravity and drag; `kick`: and the second half kick.

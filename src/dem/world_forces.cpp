@@ -66,6 +66,7 @@ constexpr std::size_t kPrefetchFromSpheres = 150000;
   b.damping[k] = pp.damping_factor;
   b.friction[k] = pp.friction;
   b.rolling[k] = pp.rolling_friction;
+  b.cohesion[k] = pp.cohesion_energy_density;
 }
 
 // Where a grain-pair batch slot reads its partner's values (sphere j, body bj).
@@ -144,7 +145,7 @@ bool DemWorld::prefetch_partners() const {
   return state_.sphere_count() >= kPrefetchFromSpheres;
 }
 
-template <bool Spheres, RollingModel Rolling, bool Prefetch>
+template <bool Spheres, class Rolling, class Cohesion, bool Prefetch>
 void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts, ForceScan& scan) {
   auto& st = state_;
   auto& nl = st.neighbours;
@@ -191,7 +192,6 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   // Touching grain pairs are collected into a batch and evaluated together by the vectorised
   // law (contact_batch.hpp); walls and meshes, a few per grain, are evaluated one by one.
   ContactBatch& batch = *scratch_.chunk_batch[chunk];
-  constexpr bool kRolling = Rolling == RollingModel::constant_torque;
   // Raw pointers, so the compiler need not reload them after every store into the batch.
   const std::uint32_t* const pair_start = nl.pair_start.data();
   const std::uint32_t* const pair_j = nl.pair_j.data();
@@ -214,10 +214,11 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
     std::fill_n(batch.damping, kContactBatch, pp.damping_factor);
     std::fill_n(batch.friction, kContactBatch, pp.friction);
     std::fill_n(batch.rolling, kContactBatch, pp.rolling_friction);
+    std::fill_n(batch.cohesion, kContactBatch, pp.cohesion_energy_density);
   }
   auto flush = [&]() {
     batch.size = nk;
-    hertz_mindlin_batch<!Spheres, kRolling>(batch, dt);
+    hertz_mindlin_batch<!Spheres, Rolling, Cohesion>(batch, dt);
     for (std::size_t k = 0; k < nk; ++k) {
       history[batch.pair[k]].tangential = Vec3(batch.hx[k], batch.hy[k], batch.hz[k]);
       const Vec3 f(batch.fx[k], batch.fy[k], batch.fz[k]);
@@ -257,7 +258,7 @@ void DemWorld::force_chunk(std::size_t chunk, std::vector<MeshContact>& contacts
   }
   auto flush_walls = [&]() {
     walls.size = nw;
-    hertz_mindlin_batch<!Spheres, kRolling>(walls, dt);
+    hertz_mindlin_batch<!Spheres, Rolling, Cohesion>(walls, dt);
     for (std::size_t k = 0; k < nw; ++k) {
       wall_history[walls.pair[k]].tangential = Vec3(walls.hx[k], walls.hy[k], walls.hz[k]);
       const std::uint32_t bi = walls.body_i[k];
@@ -691,7 +692,6 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
   }
   const std::size_t chunks = scratch_.chunk_body.size() - 1;
   const bool spheres = scratch_.all_spheres;
-  const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
   const bool prefetch = prefetch_partners();
   if (!scratch_.body_pair_start.empty()) {
     // The body pairs' held bits are read again once a pass has gone through the sphere rows.
@@ -706,24 +706,15 @@ void DemWorld::compute_forces(bool kick, bool drift_next) {
     scratch_.chunk_scan[c] = ForceScan{};
     auto& contacts = scratch_.chunk_contacts[c];
     auto& scan = scratch_.chunk_scan[c];
-    constexpr RollingModel kTorque = RollingModel::constant_torque, kNone = RollingModel::none;
-    if (prefetch) {
-      if (spheres) {
-        if (rolling) force_chunk<true, kTorque, true>(c, contacts, scan);
-        else force_chunk<true, kNone, true>(c, contacts, scan);
+    with_contact_model(model_.settings.rolling, model_.settings.cohesion, [&]<class Rolling, class Cohesion>() {
+      if (prefetch) {
+        if (spheres) force_chunk<true, Rolling, Cohesion, true>(c, contacts, scan);
+        else force_chunk<false, Rolling, Cohesion, true>(c, contacts, scan);
       } else {
-        if (rolling) force_chunk<false, kTorque, true>(c, contacts, scan);
-        else force_chunk<false, kNone, true>(c, contacts, scan);
+        if (spheres) force_chunk<true, Rolling, Cohesion, false>(c, contacts, scan);
+        else force_chunk<false, Rolling, Cohesion, false>(c, contacts, scan);
       }
-    } else {
-      if (spheres) {
-        if (rolling) force_chunk<true, kTorque, false>(c, contacts, scan);
-        else force_chunk<true, kNone, false>(c, contacts, scan);
-      } else {
-        if (rolling) force_chunk<false, kTorque, false>(c, contacts, scan);
-        else force_chunk<false, kNone, false>(c, contacts, scan);
-      }
-    }
+    });
     phase_seconds_.chunk_forces[c] += seconds_since(chunk_started);
   };
   Clock::time_point finish_started;

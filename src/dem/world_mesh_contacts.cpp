@@ -47,6 +47,8 @@ ContactKinematics boundary_kinematics(const DemState& st, std::uint32_t b, const
   k.inv_inertia_i = 1.0 / st.body_inertia[b].minCoeff();
   k.inv_inertia_j = 0;
   k.dt = dt;
+  k.radius_i = ri;
+  k.radius_j = 0;  // a plane
   return k;
 }
 
@@ -293,7 +295,6 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
   const std::size_t n = std::min(contacts.size(), kMeshSlots);
   Vec3 f_sum = Vec3::Zero(), t_sum = Vec3::Zero();
   const PairParams& pp = model_.pair(st.sphere_material[i], mb.material);
-  const bool rolling = model_.settings.rolling == RollingModel::constant_torque;
   for (std::size_t c = 0; c < n; ++c) {
     const MeshContact& mc = contacts[c];
     // The region is the previous step's slot with the nearest normal (within 60 deg).
@@ -317,8 +318,7 @@ void DemWorld::mesh_entry_forces(std::uint32_t p, std::uint32_t i, std::vector<M
     k.v_rel -= kin.point_velocity(cp);
     k.w_rel -= kin.angular_velocity;
     scan.note(k.overlap, k.r_eff, i);
-    const ContactResult r = rolling ? hertz_mindlin<RollingModel::constant_torque>(pp, k, hist)
-                                    : hertz_mindlin<RollingModel::none>(pp, k, hist);
+    const ContactResult r = contact_forces(model_.settings.rolling, model_.settings.cohesion, pp, k, hist);
     slots[c].normal = mc.normal;
     slots[c].tangential = hist.tangential;
     const Vec3 rolling_torque = k.lever_i * r.rolling_on_i;
@@ -350,9 +350,8 @@ void DemWorld::wall_entry_forces(std::uint32_t p, std::uint32_t i, ForceScan& sc
       boundary_kinematics(st, st.sphere_body[i], xi, ri, ri - gap, -n_out, model_.settings.time_step, c, li);
   scan.note(k.overlap, k.r_eff, i);
   const PairParams& pp = model_.pair(st.sphere_material[i], wall.material);
-  const ContactResult r = model_.settings.rolling == RollingModel::constant_torque
-                              ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.wall_history[p])
-                              : hertz_mindlin<RollingModel::none>(pp, k, nl.wall_history[p]);
+  const ContactResult r =
+      contact_forces(model_.settings.rolling, model_.settings.cohesion, pp, k, nl.wall_history[p]);
   force = r.force_on_i;
   torque = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
 }

@@ -86,9 +86,9 @@ void DemWorld::compute_forces_reference() {
         k.dt = dt;
         scan.note(k.overlap, k.r_eff, i);
         const PairParams& pp = model_.pair(mi, st.sphere_material[j]);
-        const ContactResult r = rolling == RollingModel::constant_torque
-                                    ? hertz_mindlin<RollingModel::constant_torque>(pp, k, nl.pair_history[p])
-                                    : hertz_mindlin<RollingModel::none>(pp, k, nl.pair_history[p]);
+        k.radius_i = ri;
+        k.radius_j = st.sphere_radius[j];
+        const ContactResult r = contact_forces(rolling, model_.settings.cohesion, pp, k, nl.pair_history[p]);
         scratch_.pair_force[p] = r.force_on_i;
         scratch_.pair_torque_i[p] = li.cross(r.force_on_i) + k.lever_i * r.rolling_on_i;
         scratch_.pair_torque_j[p] = -lj.cross(r.force_on_i) - k.lever_j * r.rolling_on_i;

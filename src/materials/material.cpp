@@ -32,6 +32,9 @@ void validate(const Interaction& i, const std::string& context) {
   if (!(i.rolling_friction >= 0.0) || !std::isfinite(i.rolling_friction)) {
     throw Error(fmt::format("{}: rolling_friction = {} must be >= 0", context, i.rolling_friction));
   }
+  if (!(i.cohesion_energy_density >= 0.0) || !std::isfinite(i.cohesion_energy_density)) {
+    throw Error(fmt::format("{}: cohesion_energy_density = {} must be >= 0", context, i.cohesion_energy_density));
+  }
 }
 
 MaterialLibrary MaterialLibrary::presets() {
@@ -153,6 +156,9 @@ void MaterialLibrary::read_config(const ConfigTable& root) {
       i.restitution = t.get_in_range("restitution", i.restitution, 0.0, 1.0, true, false);
       i.friction = t.get_in_range("friction", i.friction, 0.0, 1e3, false, false);
       i.rolling_friction = t.get_in_range("rolling_friction", i.rolling_friction, 0.0, 1e3, false, false);
+      // J/m^3: up to 1e12 (10 x a grain's modulus is far beyond any cohesion measured).
+      i.cohesion_energy_density =
+          t.get_in_range("cohesion_energy_density", i.cohesion_energy_density, 0.0, 1e12, false, false);
       t.finish();
       interactions_[key(a, b)] = i;
     }

@@ -23,6 +23,9 @@ struct Interaction {
   double restitution = 0.5;       // (0, 1]
   double friction = 0.5;          // sliding (static) friction coefficient, >= 0
   double rolling_friction = 0.0;  // dimensionless rolling resistance, >= 0
+  // Cohesion energy density k of the simplified JKR model, J/m^3 (pull k x contact area);
+  // used when [simulation] cohesion_model = "sjkr". >= 0.
+  double cohesion_energy_density = 0.0;
 };
 
 // Throws helica::Error naming `context` when a value is outside its physical range.

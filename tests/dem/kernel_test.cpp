@@ -23,9 +23,14 @@ enum class Grains { spheres, clumps, bispheres, mixed };
 
 // A 6 x 6 x 5 jittered lattice of grains pressed together (overlaps up to ~0.1 R*) in a
 // walled box, with random velocities and spins, so that nearly every pair is in contact.
-DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64_t seed, double skin = -1) {
+DemWorld random_pack(Grains grains, ForceKernel kernel, int threads, std::uint64_t seed, double skin = -1,
+                     double cohesion = 0) {
   DemModel m = test::simple_model(2e7, 0.3, 2500, 0.6, 0.4, 0.05, 2e-6);
   if (skin > 0) m.settings.skin = skin;
+  if (cohesion > 0) {  // SJKR on every pair, walls included
+    m.settings.cohesion = CohesionModel::sjkr;
+    for (PairParams& p : m.pair_table) p.cohesion_energy_density = cohesion;
+  }
   m.settings.kernel = kernel;
   m.settings.threads = threads;
   m.settings.min_grains_per_thread = 0;  // real threads even on these few grains
@@ -111,6 +116,20 @@ TEST(ForceKernel, FastMatchesReferenceForSpheres) {
     expect_same_physics(ref, fast, 60, first);
     EXPECT_GT(first.contacts, 300) << "the pack must be dense for the check to mean anything";
     EXPECT_GT(first.wall_contacts, 20);
+  }
+}
+
+// The cohesion model through the batched law and through the reference kernel's scalar law:
+// the same loads, spheres and clumps (1e6 J/m^3: a pull as large as Hertz at these overlaps).
+TEST(ForceKernel, FastMatchesReferenceWithCohesion) {
+  for (Grains grains : {Grains::spheres, Grains::clumps}) {
+    for (int threads : {1, 2}) {
+      DemWorld ref = random_pack(grains, ForceKernel::reference, 1, 23, -1, 1e6);
+      DemWorld fast = random_pack(grains, ForceKernel::fast, threads, 23, -1, 1e6);
+      DemStats first;
+      expect_same_physics(ref, fast, 40, first);
+      EXPECT_GT(first.contacts, 100);
+    }
   }
 }
 
