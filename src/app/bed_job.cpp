@@ -190,6 +190,8 @@ nlohmann::json bed_inputs_json(const DemSetup& setup) {
         interactions[key] = {{"restitution", in.restitution},
                              {"friction", in.friction},
                              {"rolling_friction", in.rolling_friction}};
+        // Only when given, so that the beds settled before cohesion existed keep their inputs.
+        if (in.cohesion_energy_density > 0) interactions[key]["cohesion_energy_density"] = in.cohesion_energy_density;
       } else if (!m.pair_table.empty()) {  // a hand-made model without a library: the pair table
         const PairParams& p = m.pair(used[gi], j);
         interactions[key] = {{"e_star_Pa", p.e_star},
@@ -197,6 +199,7 @@ nlohmann::json bed_inputs_json(const DemSetup& setup) {
                              {"damping_factor", p.damping_factor},
                              {"friction", p.friction},
                              {"rolling_friction", p.rolling_friction}};
+        if (p.cohesion_energy_density > 0) interactions[key]["cohesion_energy_density"] = p.cohesion_energy_density;
       }
     }
   }
@@ -223,10 +226,11 @@ nlohmann::json bed_inputs_json(const DemSetup& setup) {
     container["length_m"] = cs.length;
   }
   const BedSpec& b = setup.bed;
-  return {{"simulation",
-           {{"gravity_m_s2", vec_json(m.settings.gravity)},
-            {"time_step_s", m.settings.time_step},
-            {"rolling_model", rolling_model_name(m.settings.rolling)}}},
+  nlohmann::json simulation{{"gravity_m_s2", vec_json(m.settings.gravity)},
+                            {"time_step_s", m.settings.time_step},
+                            {"rolling_model", rolling_model_name(m.settings.rolling)}};
+  if (m.settings.cohesion != CohesionModel::none) simulation["cohesion_model"] = cohesion_model_name(m.settings.cohesion);
+  return {{"simulation", simulation},
           {"materials", materials},
           {"interactions", interactions},
           {"medium", {{"components", components}}},

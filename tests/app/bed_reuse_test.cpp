@@ -124,6 +124,16 @@ TEST(BedReuse, ChangedMediumContainerOrGravityIsRefusedNamingFileAndInputs) {
   EXPECT_NE(moon.find("simulation.gravity_m_s2"), std::string::npos) << moon;
   EXPECT_NE(moon.find("bed.settle_speed_m_s"), std::string::npos) << moon;  // follows sqrt(g d)
 
+  // Cohesion changes how the grains settle: a cohesive config does not reuse a bed settled
+  // without it.
+  std::string cohesive = bed_config("0.002", "[0.012, 0.012, 0.03]", "earth", "1",
+                                    "[interactions.glass_beads-glass_beads]\nrestitution = 0.9\nfriction = 0.16\n"
+                                    "rolling_friction = 2.5e-5\ncohesion_energy_density = 1e4\n");
+  cohesive.replace(cohesive.find("duration = 0.001"), 16, "duration = 0.001\ncohesion_model = \"sjkr\"");
+  const std::string sticky = refusal(d.setup("sticky.toml", cohesive));
+  EXPECT_NE(sticky.find("simulation.cohesion_model: (absent) -> \"sjkr\""), std::string::npos) << sticky;
+  EXPECT_NE(sticky.find("cohesion_energy_density: (absent) -> 10000"), std::string::npos) << sticky;
+
   // Asking for a rebuild builds it from the new inputs, which are then reused.
   const DemSetup bigger = d.setup("box.toml", bed_config("0.002", "[0.014, 0.012, 0.03]"));
   DemWorld rebuilt(bigger.model);
