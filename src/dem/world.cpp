@@ -3,22 +3,11 @@
 #include "dem/world.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <cmath>
-#include <cstring>
-#include <functional>
-#include <limits>
-#include <memory>
-#include <new>
-#include <numeric>
 #include <stdexcept>
 
 #include <fmt/format.h>
-#include <omp.h>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
 
 #include "core/error.hpp"
 #include "core/wall_clock.hpp"

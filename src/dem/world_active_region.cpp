@@ -2,28 +2,6 @@
 // are frozen (no drift, no loads) until a body comes near or they move.
 #include "dem/world.hpp"
 
-#include <algorithm>
-#include <array>
-#include <chrono>
-#include <cmath>
-#include <cstring>
-#include <functional>
-#include <limits>
-#include <memory>
-#include <new>
-#include <numeric>
-#include <stdexcept>
-#include <fmt/format.h>
-#include <omp.h>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
-
-#include "core/error.hpp"
-#include "core/huge_pages.hpp"
-#include "core/wall_clock.hpp"
-#include "dem/clump_rotation.hpp"
-
 namespace helica {
 
 std::size_t DemWorld::classify_bodies(std::span<const Vec3> x, const std::vector<BodyKinematics>& kin,

@@ -3,32 +3,11 @@
 #include "dem/world.hpp"
 
 #include <algorithm>
-#include <array>
-#include <chrono>
-#include <cmath>
-#include <cstring>
-#include <functional>
-#include <limits>
-#include <memory>
-#include <new>
-#include <numeric>
-#include <stdexcept>
-#include <fmt/format.h>
 #include <omp.h>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
 
-#include "core/error.hpp"
-#include "core/huge_pages.hpp"
-#include "core/wall_clock.hpp"
 #include "dem/clump_rotation.hpp"
 
 namespace helica {
-
-// The vectorised drift reads the Vec3 arrays as plain coordinates.
-static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
-static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat must be four packed doubles");
 
 namespace {
 

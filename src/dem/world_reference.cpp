@@ -2,27 +2,7 @@
 // then a gather per sphere; slow and plain, the fast pass is tested against it.
 #include "dem/world.hpp"
 
-#include <algorithm>
-#include <array>
-#include <chrono>
 #include <cmath>
-#include <cstring>
-#include <functional>
-#include <limits>
-#include <memory>
-#include <new>
-#include <numeric>
-#include <stdexcept>
-#include <fmt/format.h>
-#include <omp.h>
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
-
-#include "core/error.hpp"
-#include "core/huge_pages.hpp"
-#include "core/wall_clock.hpp"
-#include "dem/clump_rotation.hpp"
 
 namespace helica {
 

@@ -17,6 +17,10 @@
 
 namespace helica {
 
+// The vectorised drift and finish loops read the Vec3 and Quat arrays as plain coordinates.
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
+static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat must be four packed doubles");
+
 // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
 struct ForceScan {
   double worst = 0;
