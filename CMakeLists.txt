@@ -14,6 +14,17 @@ option(HELICA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HELICA_BUILD_BENCHMARKS "Build Google Benchmark micro-benchmarks" ON)
 
 find_package(OpenMP REQUIRED)
+# MPI for runs and studies over several processes (docs/cluster.md); optional: without it the
+# build has one rank and everything else works the same.
+option(HELICA_MPI "Build with MPI when it is found" ON)
+set(HELICA_WITH_MPI OFF)
+if(HELICA_MPI)
+  find_package(MPI COMPONENTS CXX QUIET)
+  if(MPI_CXX_FOUND)
+    set(HELICA_WITH_MPI ON)
+  endif()
+endif()
+message(STATUS "helica: MPI ${HELICA_WITH_MPI}")
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
@@ -34,7 +45,7 @@ add_compile_options(-ffp-contract=off)
 add_compile_options(-fno-math-errno)
 
 # Every subsystem is one folder with one static library, named helica_<folder>.
-set(HELICA_SUBSYSTEMS core materials io geometry dem analysis rft scaling mbd app)
+set(HELICA_SUBSYSTEMS core parallel materials io geometry dem analysis rft scaling mbd app)
 foreach(sub IN LISTS HELICA_SUBSYSTEMS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${sub}/CMakeLists.txt)
     add_subdirectory(src/${sub})

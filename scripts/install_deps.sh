@@ -13,6 +13,7 @@ PKGS=(
   libbenchmark-dev       # micro-benchmarks
   libomp-dev             # OpenMP runtime headers (GCC's libgomp comes with g++)
   libmujoco-dev          # multibody dynamics for MBD-DEM co-simulation
+  libopenmpi-dev openmpi-bin  # MPI: studies and sweeps over many processes and machines (docs/cluster.md)
   python3 python3-matplotlib python3-numpy  # plots (PNG/SVG)
 )
 missing=()

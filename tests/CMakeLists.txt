@@ -91,12 +91,32 @@ endif()
 # shows here; one that does so on purpose regenerates them with --update (tests/reference/).
 find_program(HELICA_PYTHON3_REF python3)
 if(HELICA_PYTHON3_REF)
-  foreach(case IN ITEMS tiny_run s2_ci_run p4_ci_sweep tiny_study)
+  # tiny_study_points and tiny_study_mpi3 reach tiny_study's results as a Slurm array and as MPI
+  # ranks do: the same bits.
+  set(reference_cases tiny_run s2_ci_run p4_ci_sweep tiny_study tiny_study_points)
+  if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
+    list(APPEND reference_cases tiny_study_mpi3)
+  endif()
+  foreach(case IN LISTS reference_cases)
     add_test(NAME reference_outputs_${case}
       COMMAND ${HELICA_PYTHON3_REF} ${CMAKE_CURRENT_SOURCE_DIR}/reference/check_reference.py $<TARGET_FILE:helica>
-              ${case} ${PROJECT_BINARY_DIR}/test_scratch/reference/${case})
+              ${case} ${PROJECT_BINARY_DIR}/test_scratch/reference/${case} --mpirun "${MPIEXEC_EXECUTABLE}")
     set_tests_properties(reference_outputs_${case} PROPERTIES LABELS examples)
   endforeach()
+  if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
+    # 3 ranks on this machine's cores: run it alone rather than beside other tests.
+    set_tests_properties(reference_outputs_tiny_study_mpi3 PROPERTIES LABELS "examples;mpi" PROCESSORS 2)
+  endif()
+endif()
+# A command that does not share its work among ranks refuses to start on two (each would run
+# the whole job into the same files), saying which command does.
+if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
+  add_test(NAME mpi_one_process_commands_refuse_several_ranks
+    COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe -np 2 $<TARGET_FILE:helica> info
+            ${PROJECT_SOURCE_DIR}/tests/reference/tiny_study.toml)
+  set_tests_properties(mpi_one_process_commands_refuse_several_ranks PROPERTIES LABELS "cli;mpi"
+    ENVIRONMENT "OMPI_MCA_btl_vader_single_copy_mechanism=none"
+    PASS_REGULAR_EXPRESSION "`helica info` runs as one process, and was started on 2 MPI ranks")
 endif()
 # The benchmark comparison script on two variant tables kept as fixtures (an engine before and
 # after a bisphere change): the bisphere rows' 8-9 % gain must be found and marked, and a table

@@ -24,6 +24,38 @@ nlohmann::json steady_to_json(const SteadyResult& r, const std::string& unit) {
   return j;
 }
 
+double json_number(const nlohmann::json& j, const char* key) {
+  const nlohmann::json& v = j.at(key);
+  return v.is_null() ? std::nan("") : v.get<double>();
+}
+
+SteadyResult steady_from_json(const nlohmann::json& j, const std::string& unit) {
+  SteadyResult r;
+  r.steady = j.at("steady").get<bool>();
+  r.t_start = json_number(j, "t_start_s");
+  r.t_end = json_number(j, "t_end_s");
+  r.mean = json_number(j, fmt::format("mean_{}", unit).c_str());
+  r.stddev = json_number(j, fmt::format("stddev_{}", unit).c_str());
+  r.samples = j.at("samples").get<std::size_t>();
+  r.average_from = json_number(j, "average_from_s");
+  r.note = j.at("note").get<std::string>();
+  r.applied_tolerance = json_number(j, "applied_tolerance");
+  r.window_noise = j.contains("window_noise") ? json_number(j, "window_noise") : std::nan("");
+  return r;
+}
+
+SteadyOptions steady_options_from_json(const nlohmann::json& j) {
+  SteadyOptions o;
+  o.window_s = json_number(j, "window_s");
+  o.tolerance = json_number(j, "tolerance");
+  o.average_last_s = json_number(j, "average_last_s");
+  if (j.contains("noise_sigmas")) {
+    o.noise_sigmas = json_number(j, "noise_sigmas");
+    o.max_tolerance = json_number(j, "max_tolerance");
+  }
+  return o;
+}
+
 nlohmann::json steady_options_json(const SteadyOptions& o) {
   nlohmann::json j{{"window_s", o.window_s}, {"tolerance", o.tolerance}, {"average_last_s", o.average_last_s}};
   if (o.noise_sigmas > 0) {

@@ -18,4 +18,11 @@ nlohmann::json steady_to_json(const SteadyResult& result, const std::string& uni
 // plus {"noise_sigmas", "max_tolerance"} when the tolerance is noise-scaled.
 nlohmann::json steady_options_json(const SteadyOptions& options);
 
+// Back from those forms (a result passed between processes as JSON); numbers written as null
+// (NaN) come back as NaN. The index of the first averaged sample is not in the JSON (0).
+SteadyResult steady_from_json(const nlohmann::json& j, const std::string& unit);
+SteadyOptions steady_options_from_json(const nlohmann::json& j);
+// A number of a JSON object, NaN when null.
+double json_number(const nlohmann::json& j, const char* key);
+
 }  // namespace helica

@@ -2,15 +2,19 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "analysis/steady_json.hpp"
 #include "core/error.hpp"
 #include "core/wall_clock.hpp"
 #include "dem/checkpoint.hpp"
+#include "io/file_lock.hpp"
 #include "io/hash.hpp"
 #include "io/summary.hpp"
 #include "io/vtk.hpp"
@@ -103,13 +107,42 @@ nlohmann::json bed_report_json(const BedReport& r) {
           {"surface_roughness_m", r.surface_roughness},
           {"surface_columns", r.surface_columns},
           {"settled", r.settled},
+          {"reused", r.reused},
           {"settle_criterion", fmt::format("rms speed < {:.4g} m/s and max speed < {:.4g} m/s", r.settle_speed,
                                            10 * r.settle_speed)},
+          {"settle_speed_m_s", r.settle_speed},
           {"final_rms_speed_m_s", r.rms_speed},
           {"final_max_speed_m_s", r.max_speed},
           {"settle_time_s", r.settle_time},
           {"steps", r.steps},
           {"wall_seconds", r.wall_seconds}};
+}
+
+BedReport bed_report_from_json(const nlohmann::json& j) {
+  BedReport r;
+  r.grains = j.at("grains").get<std::size_t>();
+  r.solid_fraction = json_number(j, "solid_fraction");
+  r.bulk_density = json_number(j, "bulk_density_kg_m3");
+  r.surface_mean = json_number(j, "surface_height_m");
+  r.surface_roughness = json_number(j, "surface_roughness_m");
+  r.surface_columns = j.at("surface_columns").get<std::size_t>();
+  r.settled = j.at("settled").get<bool>();
+  r.reused = j.value("reused", false);
+  if (j.contains("settle_speed_m_s")) {
+    r.settle_speed = json_number(j, "settle_speed_m_s");
+  } else {
+    // A record holding the criterion only as text (older bed files): its first number,
+    // to the 4 digits the text gives.
+    const std::string c = j.at("settle_criterion").get<std::string>();
+    const auto at = c.find('<');
+    r.settle_speed = at == std::string::npos ? std::nan("") : std::strtod(c.c_str() + at + 1, nullptr);
+  }
+  r.rms_speed = json_number(j, "final_rms_speed_m_s");
+  r.max_speed = json_number(j, "final_max_speed_m_s");
+  r.settle_time = json_number(j, "settle_time_s");
+  r.steps = j.at("steps").get<std::int64_t>();
+  r.wall_seconds = json_number(j, "wall_seconds");
+  return r;
 }
 
 nlohmann::json time_step_json(const TimeStepReport& r) {
@@ -263,6 +296,9 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
 }
 
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet) {
+  // Processes of one study or sweep may need the same bed at once: one builds it, the others
+  // wait here and then reuse it.
+  const FileLock lock(setup.bed.file);
   if (!rebuild && fs::exists(setup.bed.file)) {
     nlohmann::json meta;
     DemWorld loaded = [&] {
@@ -293,6 +329,21 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
     world = std::move(loaded);
     BedReport rep = measure_bed(world, setup.container, setup.medium.mean_size, setup.bed.seed);
     rep.settled = meta.value("settled", false);
+    rep.reused = true;
+    // How the bed was settled is the bed's own record, whichever process settled it; the wall
+    // time stays this run's (none spent settling).
+    // (A file whose record lacks a figure reports the settling as unknown: zero steps.)
+    if (meta.contains("report")) {
+      try {
+        const BedReport stored = bed_report_from_json(meta["report"]);
+        rep.settle_time = stored.settle_time;
+        rep.steps = stored.steps;
+        rep.rms_speed = stored.rms_speed;
+        rep.max_speed = stored.max_speed;
+        rep.settle_speed = stored.settle_speed;
+      } catch (const nlohmann::json::exception&) {
+      }
+    }
     if (!quiet) {
       std::fprintf(stderr, "bed: reusing %s (%zu grains, surface z = %.4g m)\n", setup.bed.file.c_str(), rep.grains,
                    rep.surface_mean);

@@ -33,6 +33,7 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
 // bed whose stored inputs differ from setup's throws helica::Error naming the file and the
 // inputs that differ (use rebuild, or delete the file). A bed file from before this check (no
 // stored inputs) is reused with a warning on stderr, since its inputs cannot be verified.
+// Held under a lock on `<bed file>.lock`, so that concurrent processes build a bed once.
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet);
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials
@@ -62,6 +63,7 @@ BedJobResult bed_job(const DemSetup& setup, const RunOptions& options);
 
 nlohmann::json bed_job_json(const BedJobResult& r);
 nlohmann::json bed_report_json(const BedReport& r);
+BedReport bed_report_from_json(const nlohmann::json& j);  // back (a result passed between processes)
 nlohmann::json time_step_json(const TimeStepReport& r);
 
 }  // namespace helica

@@ -1,5 +1,6 @@
 #include "app/rft_beside_vehicle.hpp"
 
+#include "analysis/steady_json.hpp"
 #include "app/vehicle_result.hpp"
 
 #include <cmath>
@@ -193,6 +194,40 @@ VehicleRft rft_beside_vehicle_run(const RftBesideInputs& in, const VehicleResult
     if (state.velocity != 0) r.free_velocity_error = *v / state.velocity - 1.0;
   } else {
     r.free_velocity_note = "the screws' RFT forward force does not change sign between -1 and 2 no-slip speeds";
+  }
+  return r;
+}
+
+VehicleRft vehicle_rft_from_json(const nlohmann::json& j) {
+  VehicleRft r;
+  r.status = j.at("status").get<std::string>();
+  if (r.status != "ok") {
+    r.reason = j.value("reason", std::string());
+    return r;
+  }
+  r.medium = j.at("medium").get<std::string>();
+  r.zeta = json_number(j, "zeta_N_m3");
+  r.zeta_note = j.at("zeta_note").get<std::string>();
+  r.roll_steps = j.at("roll_steps").get<int>();
+  for (const auto& v : j.at("sinkage_m")) r.sinkage.push_back(v.is_null() ? std::nan("") : v.get<double>());
+  r.pitch_deg = json_number(j, "pitch_deg");
+  r.velocity = json_number(j, "velocity_m_s");
+  r.weight = json_number(j, "weight_N");
+  r.forward_force = json_number(j, "forward_force_N");
+  r.vertical_force = json_number(j, "vertical_force_N");
+  r.lateral_force = json_number(j, "lateral_force_N");
+  r.power = json_number(j, "power_W");
+  for (const auto& v : j.at("screw_forward_force_N")) r.screw_forward_force.push_back(v.is_null() ? std::nan("") : v.get<double>());
+  for (const auto& v : j.at("screw_power_W")) r.screw_power.push_back(v.is_null() ? std::nan("") : v.get<double>());
+  if (j.contains("power_error")) r.power_error = json_number(j, "power_error");
+  if (j.contains("free_velocity_m_s")) {
+    r.free_velocity = json_number(j, "free_velocity_m_s");
+    r.free_slip = json_number(j, "free_slip");
+    r.free_power = json_number(j, "free_power_W");
+    r.free_vertical_force = json_number(j, "free_vertical_force_N");
+    if (j.contains("free_velocity_error")) r.free_velocity_error = json_number(j, "free_velocity_error");
+  } else {
+    r.free_velocity_note = j.value("free_velocity_note", std::string());
   }
   return r;
 }

@@ -105,5 +105,6 @@ struct VehicleResult;
 // The craft at the run's mean sinkage, pitch, speed and motor speeds.
 VehicleRft rft_beside_vehicle_run(const RftBesideInputs& inputs, const VehicleResult& run);
 nlohmann::json vehicle_rft_json(const VehicleRft& r);
+VehicleRft vehicle_rft_from_json(const nlohmann::json& j);  // back (a result passed between processes)
 
 }  // namespace helica

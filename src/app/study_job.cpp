@@ -4,11 +4,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <set>
+#include <fstream>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include "analysis/steady_json.hpp"
+#include "app/bed_job.hpp"
 #include "app/run_job.hpp"
 #include "app/vehicle_figure.hpp"
 #include "core/error.hpp"
@@ -189,6 +191,41 @@ nlohmann::json study_run_json(const StudyRunResult& r) {
   return entry;
 }
 
+StudyRunResult study_run_from_json(const nlohmann::json& j) {
+  StudyRunResult r;
+  r.design = j.at("design").get<std::string>();
+  r.gravity = j.at("gravity").get<std::string>();
+  r.gravity_m_s2 = json_number(j, "gravity_m_s2");
+  r.earth_rpm = json_number(j, "earth_rpm");
+  r.rpm = json_number(j, "rpm");
+  r.duration = json_number(j, "duration_s");
+  r.time_factor = json_number(j, "time_factor");
+  r.folder = j.at("folder").get<std::string>();
+  r.bed_file = j.at("bed_file").get<std::string>();
+  r.replicate = j.at("replicate").get<std::size_t>();
+  r.bed_seed = j.at("bed_seed").get<std::uint64_t>();
+  r.active_check = j.value("active_check", std::string());
+  r.active_distance = json_number(j, "active_distance_m");
+  if (j.contains("motor_rpm")) r.motor_rpm = j.at("motor_rpm").get<std::vector<double>>();
+  r.ran = j.contains("wall_seconds");
+  if (r.ran) {
+    r.restarted = j.at("restarted").get<bool>();
+    r.wall_seconds = json_number(j, "wall_seconds");
+    r.simulated_s = json_number(j, "simulated_s");
+    r.driven_s = json_number(j, "driven_s");
+    r.frozen_grains = j.at("frozen_grains").get<std::int64_t>();
+    if (j.contains("bed")) r.bed = bed_report_from_json(j.at("bed"));
+  }
+  r.ok = j.at("status").get<std::string>() == "ok";
+  if (r.ok) {
+    r.vehicle = vehicle_result_from_json(j.at("vehicle"));
+    r.end_reason = j.value("end_reason", std::string());
+  } else {
+    r.error = j.value("error", std::string());
+  }
+  return r;
+}
+
 nlohmann::json study_json(const StudyResult& r) {
   const fs::path root(r.output);
   nlohmann::json designs = nlohmann::json::array();
@@ -237,14 +274,14 @@ nlohmann::json study_json(const StudyResult& r) {
   return j;
 }
 
-StudyResult run_study(const Study& study, const StudyOptions& options) {
-  const StudyPlan plan = plan_study(study, options);
-  const fs::path root(study.output);
-  fs::create_directories(root);
+namespace {
+
+// The study's description (designs, gravities, speeds), without runs.
+StudyResult study_header(const Study& study, const StudyPlan& plan) {
   StudyResult result;
   result.config_path = study.config_path;
   result.config_hash = study.config_hash;
-  result.output = root.string();
+  result.output = fs::path(study.output).string();
   result.earth_rpm = plan.rpm;
   result.per_design_rpm = study.spec.per_design_rpm;
   result.replicates = plan.replicates;
@@ -253,7 +290,6 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
   result.scale_time_with_gravity = study.spec.scale_time_with_gravity;
   result.has_pairs = !study.spec.pairs.empty();
   result.has_active_check = !plan.runs.empty() && !plan.runs.back().active_variant.empty();
-  std::vector<std::pair<std::string, scaling::VehicleKind>> kinds;
   for (const auto& d : study.designs) {
     StudyDesignSummary ds;
     ds.name = d.name;
@@ -268,104 +304,132 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
     ds.earth_rpm = plan.design_rpm[result.designs.size()];
     result.motors = std::max(result.motors, d.vehicle.motors.size());
     result.designs.push_back(std::move(ds));
-    kinds.emplace_back(d.name, d.law_kind);
   }
-  std::set<std::string> rebuilt_beds;
-  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
-    const StudyRun& run = plan.runs[i];
-    const StudyDesign& design = study.designs[run.design];
-    const StudyGravity& gravity = plan.gravities[run.gravity];
-    RunOptions ro = options.run;
-    ro.duration_override = run.duration;
-    ro.rebuild_bed = options.run.rebuild_bed && rebuilt_beds.insert(run.bed_file).second;
-    ro.restart = options.run.restart && fs::exists(fs::path(run.folder) / "checkpoint.ckpt");
+  return result;
+}
+
+// Planned run i with nothing run: what its entry says before (or without) the run.
+StudyRunResult planned_entry(const Study& study, const StudyPlan& plan, std::size_t i) {
+  const StudyRun& run = plan.runs[i];
+  const StudyDesign& design = study.designs[run.design];
+  const StudyGravity& gravity = plan.gravities[run.gravity];
+  StudyRunResult entry;
+  entry.design = design.name;
+  entry.gravity = gravity.label;
+  entry.gravity_m_s2 = gravity.magnitude;
+  entry.earth_rpm = run.earth_rpm;
+  entry.rpm = run.rpm;
+  entry.duration = run.duration;
+  entry.time_factor = run.time_factor;
+  entry.folder = run.folder;
+  entry.bed_file = run.bed_file;
+  entry.replicate = run.replicate;
+  entry.bed_seed = run.bed_seed;
+  entry.active_check = run.active_variant;
+  entry.active_distance = run.active_variant.empty() ? design.setup.model.settings.active_distance : run.active_distance;
+  return entry;
+}
+
+// Runs planned run i on its bed (made before) and writes its entry to
+// <run folder>/study_point.json for a later --merge.
+StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::size_t i, const StudyOptions& options) {
+  const StudyRun& run = plan.runs[i];
+  const StudyDesign& design = study.designs[run.design];
+  const StudyGravity& gravity = plan.gravities[run.gravity];
+  RunOptions ro = options.run;
+  ro.duration_override = run.duration;
+  ro.rebuild_bed = false;
+  ro.restart = options.run.restart && fs::exists(fs::path(run.folder) / "checkpoint.ckpt");
+  if (!ro.quiet) {
+    const std::string seed =
+        plan.replicates > 1 ? fmt::format(", bed seed {} (replicate {})", run.bed_seed, run.replicate + 1) : "";
+    std::fprintf(stderr, "study: run %zu of %zu, %s at %s (%g m/s^2), %g rpm%s -> %s%s\n", i + 1, plan.runs.size(),
+                 design.name.c_str(), gravity.label.c_str(), gravity.magnitude, run.rpm, seed.c_str(),
+                 run.folder.c_str(), ro.restart ? " (restart)" : "");
+  }
+  StudyRunResult entry = planned_entry(study, plan, i);
+  try {
+    if (const auto bad = options.failed_beds.find(run.bed_file); bad != options.failed_beds.end()) {
+      throw Error(fmt::format("its bed {} could not be made: {}", run.bed_file, bad->second));
+    }
+    StudyRunInputs in = study_run_inputs(design, gravity, run);
+    for (const auto& m : in.vehicle.motors) entry.motor_rpm.push_back(m.rpm);
+    VehicleCoSimulator cosim(in.vehicle, in.setup);
+    RunResult summary = run_vehicle_job(in.setup, cosim, ro);
+    // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
+    // matplotlib costs the figure, not the run.
+    const std::string figure_note =
+        options.run_figures ? add_vehicle_figure(summary, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name,
+                                                                      gravity.label, gravity.magnitude, run.rpm))
+                            : std::string();
+    if (!figure_note.empty() && !ro.quiet) std::fprintf(stderr, "study: no run figure: %s\n", figure_note.c_str());
+    entry.ran = true;
+    entry.restarted = summary.restarted;
+    entry.wall_seconds = summary.timing.wall_seconds;
+    // Since the motors started (a restarted run's own span is only part of it).
+    double motion_start = summary.start_time;
+    if (const BodyLoadSummary* b = summary.body(in.vehicle.motors.front().body)) {
+      if (std::isfinite(b->motion_start)) motion_start = b->motion_start;
+    }
+    entry.simulated_s = summary.end_time - motion_start;
+    // Driven: since the last motor started (a settling time before it, start_time, excluded).
+    double motors_from = 0;
+    for (const MotorSpec& m : in.vehicle.motors) motors_from = std::max(motors_from, m.start_time);
+    entry.driven_s = std::max(0.0, entry.simulated_s - motors_from);
+    entry.frozen_grains = summary.final_stats.frozen_grains;
+    entry.bed = summary.bed;
+    if (summary.status == RunStatus::completed && summary.vehicle) {
+      entry.ok = true;
+      entry.vehicle = std::move(summary.vehicle);
+      // Ended at the end of its bed: complete, over a shorter drive (simulated_s says how long).
+      entry.end_reason = summary.end_reason;
+    } else {
+      entry.error = !summary.vehicle_error.empty()
+                        ? summary.vehicle_error
+                        : fmt::format("run {}, no vehicle summary", run_status_name(summary.status));
+    }
+  } catch (const std::exception& e) {
+    entry.ok = false;
+    entry.error = e.what();
+  }
+  if (!entry.ok) {
     if (!ro.quiet) {
-      const std::string seed =
-          plan.replicates > 1 ? fmt::format(", bed seed {} (replicate {})", run.bed_seed, run.replicate + 1) : "";
-      std::fprintf(stderr, "study: run %zu of %zu, %s at %s (%g m/s^2), %g rpm%s -> %s%s\n", i + 1, plan.runs.size(),
-                   design.name.c_str(), gravity.label.c_str(), gravity.magnitude, run.rpm, seed.c_str(),
-                   run.folder.c_str(), ro.restart ? " (restart)" : "");
+      std::fprintf(stderr, "study: the run of %s at %s, %g rpm failed: %s\n", design.name.c_str(),
+                   gravity.label.c_str(), run.rpm, entry.error.c_str());
     }
-    StudyRunResult entry;
-    entry.design = design.name;
-    entry.gravity = gravity.label;
-    entry.gravity_m_s2 = gravity.magnitude;
-    entry.earth_rpm = run.earth_rpm;
-    entry.rpm = run.rpm;
-    entry.duration = run.duration;
-    entry.time_factor = run.time_factor;
-    entry.folder = run.folder;
-    entry.bed_file = run.bed_file;
-    entry.replicate = run.replicate;
-    entry.bed_seed = run.bed_seed;
-    entry.active_check = run.active_variant;
-    entry.active_distance = run.active_variant.empty() ? design.setup.model.settings.active_distance : run.active_distance;
-    try {
-      StudyRunInputs in = study_run_inputs(design, gravity, run);
-      for (const auto& m : in.vehicle.motors) entry.motor_rpm.push_back(m.rpm);
-      VehicleCoSimulator cosim(in.vehicle, in.setup);
-      RunResult summary = run_vehicle_job(in.setup, cosim, ro);
-      // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
-      // matplotlib costs the figure, not the run.
-      const std::string figure_note =
-          options.run_figures ? add_vehicle_figure(summary, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name,
-                                                                        gravity.label, gravity.magnitude, run.rpm))
-                              : std::string();
-      if (!figure_note.empty() && !ro.quiet) std::fprintf(stderr, "study: no run figure: %s\n", figure_note.c_str());
-      entry.ran = true;
-      entry.restarted = summary.restarted;
-      entry.wall_seconds = summary.timing.wall_seconds;
-      // Since the motors started (a restarted run's own span is only part of it).
-      double motion_start = summary.start_time;
-      if (const BodyLoadSummary* b = summary.body(in.vehicle.motors.front().body)) {
-        if (std::isfinite(b->motion_start)) motion_start = b->motion_start;
-      }
-      entry.simulated_s = summary.end_time - motion_start;
-      // Driven: since the last motor started (a settling time before it, start_time, excluded).
-      double motors_from = 0;
-      for (const MotorSpec& m : in.vehicle.motors) motors_from = std::max(motors_from, m.start_time);
-      entry.driven_s = std::max(0.0, entry.simulated_s - motors_from);
-      entry.frozen_grains = summary.final_stats.frozen_grains;
-      entry.bed = summary.bed;
-      if (summary.status == RunStatus::completed && summary.vehicle) {
-        entry.ok = true;
-        entry.vehicle = std::move(summary.vehicle);
-        // Ended at the end of its bed: complete, over a shorter drive (simulated_s says how long).
-        entry.end_reason = summary.end_reason;
-      } else {
-        entry.error = !summary.vehicle_error.empty()
-                          ? summary.vehicle_error
-                          : fmt::format("run {}, no vehicle summary", run_status_name(summary.status));
-      }
-    } catch (const std::exception& e) {
-      entry.ok = false;
-      entry.error = e.what();
-    }
-    if (!entry.ok) {
-      ++result.failed_runs;
-      if (!ro.quiet) {
-        std::fprintf(stderr, "study: the run of %s at %s, %g rpm failed: %s\n", design.name.c_str(),
-                     gravity.label.c_str(), run.rpm, entry.error.c_str());
-      }
-    }
-    result.runs.push_back(std::move(entry));
-    const std::vector<StudyPoint> points = study_points(result.runs);
-    result.scaling_comparison = study_scaling_comparison(points, plan.rpm, plan.gravities, kinds, plan.design_rpm);
-    write_file_atomic(result.table(), study_table(result));
-    write_file_atomic(result.comparison_table(), comparison_table(result.scaling_comparison));
-    if (result.has_pairs) {
-      result.design_comparison =
-          study_design_comparison(points, plan.gravities, study_pair_designs(study, plan), study.spec.pairs);
-      write_file_atomic((root / "design_comparison.csv").string(), design_comparison_table(result.design_comparison));
-    }
-    if (result.has_active_check) {
-      result.active_check = study_active_check(result.runs);
-      write_file_atomic((root / "active_check.csv").string(), active_check_table(result.active_check));
-    }
-    write_json_atomic((root / "study.json").string(), study_json(result));
   }
-  // One predicted-against-simulated figure per design and other gravity, and per design pair
-  // and gravity (PNG + SVG).
+  fs::create_directories(run.folder);
+  write_json_atomic((fs::path(run.folder) / kStudyPointFile).string(), study_run_json(entry));
+  return entry;
+}
+
+// The comparisons of the runs so far, and the tables and study.json written from them.
+void write_study_tables(StudyResult& result, const Study& study, const StudyPlan& plan) {
+  const fs::path root(result.output);
+  std::vector<std::pair<std::string, scaling::VehicleKind>> kinds;
+  for (const auto& d : study.designs) kinds.emplace_back(d.name, d.law_kind);
+  result.failed_runs = 0;
+  for (const StudyRunResult& r : result.runs) result.failed_runs += r.ok ? 0 : 1;
+  const std::vector<StudyPoint> points = study_points(result.runs);
+  result.scaling_comparison = study_scaling_comparison(points, plan.rpm, plan.gravities, kinds, plan.design_rpm);
+  write_file_atomic(result.table(), study_table(result));
+  write_file_atomic(result.comparison_table(), comparison_table(result.scaling_comparison));
+  if (result.has_pairs) {
+    result.design_comparison =
+        study_design_comparison(points, plan.gravities, study_pair_designs(study, plan), study.spec.pairs);
+    write_file_atomic((root / "design_comparison.csv").string(), design_comparison_table(result.design_comparison));
+  }
+  if (result.has_active_check) {
+    result.active_check = study_active_check(result.runs);
+    write_file_atomic((root / "active_check.csv").string(), active_check_table(result.active_check));
+  }
+  write_json_atomic((root / "study.json").string(), study_json(result));
+}
+
+// One predicted-against-simulated figure per design and other gravity, and per design pair
+// and gravity (PNG + SVG); then the final study.json.
+void draw_study_figures(StudyResult& result, const StudyOptions& options) {
+  const fs::path root(result.output);
   const auto plot = [&](const nlohmann::json& rows, const char* rpm_key, const char* pred_power, const char* sim_power,
                         const char* pred_velocity, const char* sim_velocity, const std::string& name,
                         const std::string& title) {
@@ -434,6 +498,118 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
   }
   result.plots_done = true;
   write_json_atomic((root / "study.json").string(), study_json(result));
+}
+
+}  // namespace
+
+std::vector<std::size_t> study_points_of_rank(const StudyPlan& plan, int rank, int ranks) {
+  std::vector<std::size_t> order(plan.runs.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return plan.runs[a].duration > plan.runs[b].duration; });
+  std::vector<double> load(static_cast<std::size_t>(std::max(ranks, 1)), 0.0);
+  std::vector<std::size_t> mine;
+  for (std::size_t i : order) {
+    const auto least = static_cast<int>(std::min_element(load.begin(), load.end()) - load.begin());
+    load[static_cast<std::size_t>(least)] += plan.runs[i].duration;
+    if (least == rank) mine.push_back(i);
+  }
+  std::sort(mine.begin(), mine.end());
+  return mine;
+}
+
+std::map<std::string, std::string> prepare_study_beds(const Study& study, const StudyOptions& options,
+                                                      const std::vector<std::size_t>& points, int rank, int ranks) {
+  const StudyPlan plan = plan_study(study, options);
+  std::vector<std::size_t> runs = points;
+  if (runs.empty()) {
+    for (std::size_t i = 0; i < plan.runs.size(); ++i) runs.push_back(i);
+  }
+  std::vector<std::string> beds;
+  std::map<std::string, std::string> failed;
+  for (std::size_t i : runs) {
+    if (i >= plan.runs.size()) continue;  // refused by run_study
+    const StudyRun& run = plan.runs[i];
+    if (std::find(beds.begin(), beds.end(), run.bed_file) != beds.end()) continue;
+    const std::size_t k = beds.size();
+    beds.push_back(run.bed_file);
+    if (static_cast<int>(k % static_cast<std::size_t>(ranks)) != rank) continue;
+    if (!options.run.quiet) std::fprintf(stderr, "study: bed %zu (%s)\n", k + 1, run.bed_file.c_str());
+    try {
+      // The bed as the run job makes it: its setup without the mesh bodies.
+      StudyRunInputs in = study_run_inputs(study.designs[run.design], plan.gravities[run.gravity], run);
+      if (options.run.threads_override > 0) in.setup.model.settings.threads = options.run.threads_override;
+      in.setup.model.mesh_bodies.clear();
+      DemWorld world(in.setup.model);
+      prepare_bed(world, in.setup, options.run.rebuild_bed, options.run.quiet);
+    } catch (const std::exception& e) {
+      failed[run.bed_file] = e.what();
+      if (!options.run.quiet) std::fprintf(stderr, "study: bed %s failed: %s\n", run.bed_file.c_str(), e.what());
+    }
+  }
+  return failed;
+}
+
+StudyResult run_study(const Study& study, const StudyOptions& options) {
+  const StudyPlan plan = plan_study(study, options);
+  fs::create_directories(study.output);
+  StudyResult result = study_header(study, plan);
+  std::vector<std::size_t> points = options.points;
+  for (std::size_t i : points) {
+    if (i >= plan.runs.size()) {
+      throw Error(fmt::format("study: point {} does not exist: the plan has {} runs, points 0 to {}", i,
+                              plan.runs.size(), plan.runs.size() - 1));
+    }
+  }
+  if (points.empty()) {
+    for (std::size_t i = 0; i < plan.runs.size(); ++i) points.push_back(i);
+  }
+  StudyOptions ready = options;
+  if (!options.merge && !options.beds_ready) {
+    ready.failed_beds = prepare_study_beds(study, options, points, 0, 1);
+    ready.beds_ready = true;
+  }
+  for (std::size_t i : points) {
+    if (options.merge) {
+      // A run that an earlier process made: its entry from its folder, or missing.
+      const fs::path file = fs::path(plan.runs[i].folder) / kStudyPointFile;
+      StudyRunResult entry = planned_entry(study, plan, i);
+      if (fs::exists(file)) {
+        std::ifstream in(file);
+        const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+        if (j.is_discarded()) throw Error(fmt::format("{}: not a study point's result (not JSON)", file.string()));
+        try {
+          entry = study_run_from_json(j);
+        } catch (const nlohmann::json::exception& e) {
+          throw Error(fmt::format("{}: not a study point's result ({})", file.string(), e.what()));
+        }
+      } else {
+        entry.error = fmt::format("not run: no {} in {} (run it with `helica study {} --point {}` and the other "
+                                  "options the study was given)",
+                                  kStudyPointFile, plan.runs[i].folder, study.config_path, i);
+      }
+      result.runs.push_back(std::move(entry));
+      continue;
+    }
+    result.runs.push_back(run_study_point(study, plan, i, ready));
+    if (options.write_tables) write_study_tables(result, study, plan);
+  }
+  if (!options.write_tables) return result;
+  write_study_tables(result, study, plan);
+  draw_study_figures(result, options);
+  return result;
+}
+
+StudyResult assemble_study(const Study& study, const StudyOptions& options, std::vector<StudyRunResult> runs) {
+  const StudyPlan plan = plan_study(study, options);
+  if (runs.size() != plan.runs.size()) {
+    throw Error(fmt::format("study: {} results for a plan of {} runs", runs.size(), plan.runs.size()));
+  }
+  fs::create_directories(study.output);
+  StudyResult result = study_header(study, plan);
+  result.runs = std::move(runs);
+  write_study_tables(result, study, plan);
+  draw_study_figures(result, options);
   return result;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -88,13 +89,43 @@ std::vector<StudyPoint> study_points(const std::vector<StudyRunResult>& runs);
 // in m. Returns {"entries": [...]}, empty without check runs.
 nlohmann::json study_active_check(const std::vector<StudyRunResult>& runs);
 
+// Each run's result beside its outputs (<run folder>/study_point.json), for a later --merge.
+inline constexpr const char* kStudyPointFile = "study_point.json";
+
 // Runs the plan into <output>, writing study.csv, study.json and scaling_comparison.csv
-// (atomically, after every run, so a study cut short keeps the table of the runs done). A run
-// that fails is recorded with its error and the study goes on (failed_runs counts them).
+// (atomically, after every run, so a study cut short keeps the table of the runs done). The
+// beds come first (prepare_study_beds, unless options.beds_ready), so every run starts from a
+// bed file it reuses, whichever process made it. A run that fails is recorded with its error
+// and the study goes on (failed_runs counts them).
+// With options.points only those runs (plan indices) run and the tables hold only them; with
+// options.merge nothing runs: each point's result comes from the study_point.json of its folder
+// (missing: failed, "not run"); without options.write_tables no table or figure is written
+// (the result is handed to the process that assembles the study).
 StudyResult run_study(const Study& study, const StudyOptions& options);
+
+// The study's tables, comparisons and figures from every run's result (in plan order), as the
+// process that gathered them writes them.
+StudyResult assemble_study(const Study& study, const StudyOptions& options, std::vector<StudyRunResult> runs);
+
+// The plan indices rank `rank` of `ranks` runs, in plan order. A run's cost is taken as its
+// simulated duration (one bed size and time step per gravity: steps in proportion; a lunar run
+// with time scaling is 2.46 Earth runs): longest first, each run goes to the least loaded rank
+// (the lowest on a tie), which every rank computes alike.
+std::vector<std::size_t> study_points_of_rank(const StudyPlan& plan, int rank, int ranks);
+
+// Every bed the given runs use (plan indices; empty: all), each made (or checked for reuse)
+// once: bed k of their distinct bed files by the rank with k % ranks == rank, before any run
+// starts (so that no two ranks build one bed, and --rebuild-bed rebuilds each once). Separate
+// processes that need one bed at once take turns on its lock (prepare_bed). Returns the beds
+// this rank could not make, file -> why (their runs are recorded as failed, the study goes on).
+std::map<std::string, std::string> prepare_study_beds(const Study& study, const StudyOptions& options,
+                                                      const std::vector<std::size_t>& points, int rank, int ranks);
 
 nlohmann::json study_json(const StudyResult& r);      // study.json's content
 nlohmann::json study_run_json(const StudyRunResult& r);
+// Back from study_run_json: how one process hands a finished run to the one that writes the
+// study's tables (MPI ranks; `study --point` tasks through <run folder>/study_point.json).
+StudyRunResult study_run_from_json(const nlohmann::json& j);
 std::string study_table(const StudyResult& r);        // study.csv's content
 
 }  // namespace helica

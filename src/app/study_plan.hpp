@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <utility>
 #include <variant>
@@ -103,6 +104,11 @@ struct StudyOptions {
   bool run_figures = true;
   int replicates = 0;  // > 0: replaces [study] replicates
   bool active_check = false;  // true: the active-region check even without [study] active_check
+  std::vector<std::size_t> points;  // non-empty: only these runs of the plan (indices)
+  bool merge = false;               // no runs: the points' results from their folders
+  bool write_tables = true;         // false: a worker's share, assembled elsewhere
+  bool beds_ready = false;          // true: the beds were made before (prepare_study_beds)
+  std::map<std::string, std::string> failed_beds;  // with beds_ready: bed file -> why it could not be made
 };
 
 // One run of the study.

@@ -142,6 +142,58 @@ VehicleResult vehicle_result(const SeriesRecord& s, const std::vector<VehicleMot
   return v;
 }
 
+VehicleResult vehicle_result_from_json(const nlohmann::json& j) {
+  VehicleResult v;
+  v.steady = j.at("steady").get<bool>();
+  v.window_start = json_number(j.at("window"), "t_start_s");
+  v.window_end = json_number(j.at("window"), "t_end_s");
+  v.velocity = json_number(j, "velocity_m_s");
+  v.lateral_velocity = json_number(j, "lateral_velocity_m_s");
+  v.sinkage = json_number(j, "sinkage_m");
+  v.sinkage_sd = json_number(j, "sinkage_sd_m");
+  v.pitch_deg = json_number(j, "pitch_deg");
+  v.roll_deg = json_number(j, "roll_deg");
+  v.total_power = json_number(j, "total_power_W");
+  v.total_power_sd = json_number(j, "total_power_sd_W");
+  v.craft_mass = json_number(j, "craft_mass_kg");
+  v.bed_surface_z = json_number(j, "bed_surface_z_m");
+  for (const auto& mj : j.at("motors")) {
+    VehicleMotorResult m;
+    m.body = mj.at("body").get<std::string>();
+    m.kind = body_kind_named(mj.at("kind").get<std::string>()).value_or(BodyKind::mesh);
+    m.set_speed = json_number(mj, "set_speed_rad_s");
+    m.speed = json_number(mj, "speed_rad_s");
+    m.speed_sd = json_number(mj, "speed_sd_rad_s");
+    m.torque = json_number(mj, "torque_N_m");
+    m.torque_sd = json_number(mj, "torque_sd_N_m");
+    m.power = json_number(mj, "power_W");
+    m.power_sd = json_number(mj, "power_sd_W");
+    m.sinkage = json_number(mj, "sinkage_m");
+    m.sinkage_sd = json_number(mj, "sinkage_sd_m");
+    if (mj.contains("saturated_fraction")) {
+      m.saturated_fraction = json_number(mj, "saturated_fraction");
+      m.saturated_s = json_number(mj, "saturated_s");
+    }
+    if (mj.contains("no_slip_velocity_m_s")) m.no_slip_velocity = json_number(mj, "no_slip_velocity_m_s");
+    v.motors.push_back(std::move(m));
+  }
+  v.steady_velocity = steady_from_json(j.at("steady_velocity"), "m_s");
+  v.steady_power = steady_from_json(j.at("steady_power"), "W");
+  if (j.contains("no_slip_velocity_m_s")) {
+    v.no_slip_velocity = json_number(j, "no_slip_velocity_m_s");
+    v.velocity_ratio = json_number(j, "velocity_ratio");
+    v.slip = json_number(j, "slip");
+  }
+  v.criterion = steady_options_from_json(j.at("criterion"));
+  if (j.contains("steady_at_fixed_tolerance")) v.steady_at_fixed_tolerance = j.at("steady_at_fixed_tolerance").get<bool>();
+  v.note = j.at("note").get<std::string>();
+  v.motor_saturated_fraction = json_number(j, "motor_saturated_fraction");
+  if (j.contains("rft")) v.rft = vehicle_rft_from_json(j.at("rft"));
+  if (j.contains("figures")) v.figures = j.at("figures").get<std::vector<std::string>>();
+  v.figure_note = j.value("figure_note", std::string());
+  return v;
+}
+
 nlohmann::json vehicle_result_json(const VehicleResult& v) {
   nlohmann::json motors = nlohmann::json::array();
   for (const VehicleMotorResult& m : v.motors) {

@@ -60,7 +60,8 @@ struct VehicleResult {
 VehicleResult vehicle_result(const SeriesRecord& series, const std::vector<VehicleMotorInfo>& motors,
                              const SteadyOptions& steady, double craft_mass_kg, double bed_surface_z);
 
-// summary.json's "vehicle" object.
+// summary.json's "vehicle" object, and back (a result passed between processes).
 nlohmann::json vehicle_result_json(const VehicleResult& v);
+VehicleResult vehicle_result_from_json(const nlohmann::json& j);
 
 }  // namespace helica

@@ -2,7 +2,7 @@
 # library so that tests can drive the CLI in-process; main.cpp only wires them together.
 file(GLOB cli_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
 add_library(helica_cli_lib STATIC ${cli_sources})
-set(cli_deps helica_core helica_io CLI11::CLI11)
+set(cli_deps helica_core helica_parallel helica_io CLI11::CLI11)
 foreach(sub IN LISTS HELICA_SUBSYSTEMS)
   if(TARGET helica_${sub})
     list(APPEND cli_deps helica_${sub})

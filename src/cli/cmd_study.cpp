@@ -1,6 +1,7 @@
 // `helica study`: a vehicle config over speeds x gravities (x designs), one MBD-DEM run each,
 // study.csv / study.json and the gravity-variant scaling law side by side (app/study_job.hpp).
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -8,10 +9,13 @@
 #include <vector>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
 #include "app/study_job.hpp"
+#include "app/study_slurm.hpp"
+#include "io/atomic_file.hpp"
 
 namespace helica::cli {
 
@@ -31,6 +35,12 @@ struct StudyArgs {
   bool no_run_figures = false;
   int replicates = 0;
   bool active_check = false;
+  long long point = -1;        // >= 0: only this run of the plan
+  bool merge = false;          // the tables from the points' results, no runs
+  bool slurm = false;          // write the Slurm scripts and run nothing
+  bool beds = false;           // make the plan's beds and run nothing else
+  std::string slurm_time = "24:00:00";
+  std::string slurm_partition;
 };
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
@@ -80,15 +90,16 @@ void print_plan(const Study& study, const StudyPlan& plan) {
     fmt::print("  {} replicates: each on beds settled with [bed] seed + 0 .. {}\n", plan.replicates,
                plan.replicates - 1);
   }
-  fmt::print("  {:<{}} {:<8} {:>9} {:>9} {:>10} {:>9}  {}\n", "design", width, "gravity", "earth rpm", "rpm",
-             "duration s", "bed seed", "folder");
-  for (const auto& r : plan.runs) {
-    fmt::print("  {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g} {:>9}  {}\n", study.designs[r.design].name, width,
+  fmt::print("  {:>5} {:<{}} {:<8} {:>9} {:>9} {:>10} {:>9}  {}\n", "point", "design", width, "gravity", "earth rpm",
+             "rpm", "duration s", "bed seed", "folder");
+  for (std::size_t i = 0; i < plan.runs.size(); ++i) {
+    const StudyRun& r = plan.runs[i];
+    fmt::print("  {:>5} {:<{}} {:<8} {:>9.4g} {:>9.4g} {:>10.4g} {:>9}  {}\n", i, study.designs[r.design].name, width,
                plan.gravities[r.gravity].label, r.earth_rpm, r.rpm, r.duration, r.bed_seed, r.folder);
-    if (plan.replicates > 1) fmt::print("  {:<{}} {:<8} bed {}\n", "", width, "", r.bed_file);
+    if (plan.replicates > 1) fmt::print("  {:>5} {:<{}} {:<8} bed {}\n", "", "", width, "", r.bed_file);
     if (!r.active_variant.empty()) {
-      fmt::print("  {:<{}} {:<8} active-region check: active_distance {:g} m (the config's x {})\n", "", width, "",
-                 r.active_distance, r.active_variant == "2d" ? "2" : "0");
+      fmt::print("  {:>5} {:<{}} {:<8} active-region check: active_distance {:g} m (the config's x {})\n", "", "", width,
+                 "", r.active_distance, r.active_variant == "2d" ? "2" : "0");
     }
   }
 }
@@ -226,7 +237,91 @@ void print_results(const StudyResult& result) {
   }
 }
 
-int study(const StudyArgs& a) {
+// The Slurm scripts of the study (study_slurm.hpp) into <output>, and how to submit them.
+int write_slurm(const StudyArgs& a, const Study& s, const StudyOptions& o) {
+  const StudyPlan plan = plan_study(s, o);
+  SlurmOptions so;
+  so.helica = std::filesystem::canonical("/proc/self/exe").string();
+  so.config = std::filesystem::absolute(a.config).lexically_normal().string();
+  so.output = s.output;
+  so.points = plan.runs.size();
+  so.cpus_per_task = a.threads > 0 ? a.threads : s.designs.front().setup.model.settings.threads;
+  so.time = a.slurm_time;
+  so.partition = a.slurm_partition;
+  std::vector<std::string> extra;
+  if (!a.rpm.empty()) extra.push_back(fmt::format("--rpm {}", fmt::join(a.rpm, ",")));
+  if (!a.gravity.empty()) extra.push_back(fmt::format("--gravity {}", fmt::join(a.gravity, ",")));
+  if (a.duration > 0) extra.push_back(fmt::format("--duration {}", a.duration));
+  if (a.replicates > 0) extra.push_back(fmt::format("--replicates {}", a.replicates));
+  if (a.active_check) extra.push_back("--active-check");
+  if (a.no_run_figures) extra.push_back("--no-run-figures");
+  so.extra_args = fmt::format("{}", fmt::join(extra, " "));
+  if (a.rebuild_bed) so.beds_args = "--rebuild-bed";
+  const std::filesystem::path root(s.output);
+  std::filesystem::create_directories(root / "slurm");
+  write_file_atomic((root / "study_beds.slurm").string(), study_beds_script(so));
+  write_file_atomic((root / "study_array.slurm").string(), study_array_script(so));
+  write_file_atomic((root / "study_merge.slurm").string(), study_merge_script(so));
+  write_file_atomic((root / "study_submit.sh").string(), study_submit_script(so));
+  fmt::print("study {}: its beds, then {} points as a Slurm job array, then the merge\n", s.config_path, so.points);
+  fmt::print("  {}\n  {}\n  {}\n  {}\n", (root / "study_beds.slurm").string(), (root / "study_array.slurm").string(),
+             (root / "study_merge.slurm").string(), (root / "study_submit.sh").string());
+  fmt::print("submit: bash {}\n", (root / "study_submit.sh").string());
+  return 0;
+}
+
+// The runs shared among the ranks of an MPI job: beds first, one rank each, then each rank its
+// share of the plan; rank 0 gathers the results and writes the study's tables and figures.
+StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks) {
+  std::string why;
+  // Each bed by one rank; a bed that could not be made fails its runs on every rank.
+  const std::map<std::string, std::string> my_failed_beds = prepare_study_beds(s, o, {}, ranks.rank(), ranks.size());
+  StudyOptions mine = o;
+  for (const std::string& part : ranks.all_gather(nlohmann::json(my_failed_beds).dump())) {
+    const nlohmann::json beds = nlohmann::json::parse(part);
+    for (const auto& [bed, reason] : beds.items()) mine.failed_beds[bed] = reason.get<std::string>();
+  }
+  const StudyPlan plan = plan_study(s, o);
+  mine.points = study_points_of_rank(plan, ranks.rank(), ranks.size());
+  mine.write_tables = false;
+  mine.beds_ready = true;
+  nlohmann::json done = nlohmann::json::array();
+  try {
+    if (!mine.points.empty()) {
+      const StudyResult part = run_study(s, mine);
+      for (std::size_t k = 0; k < part.runs.size(); ++k) {
+        done.push_back({{"point", mine.points[k]}, {"run", study_run_json(part.runs[k])}});
+      }
+    }
+  } catch (const std::exception& e) {
+    why = e.what();
+    if (why.empty()) why = "error";
+  }
+  // Every rank learns every rank's error, so that each stops with the reason.
+  std::vector<std::string> errors;
+  const std::vector<std::string> whys = ranks.all_gather(why);
+  for (std::size_t r = 0; r < whys.size(); ++r) {
+    if (!whys[r].empty()) errors.push_back(fmt::format("rank {}: {}", r, whys[r]));
+  }
+  if (!errors.empty()) throw Error(fmt::format("study: {}", fmt::join(errors, "; ")));
+  const std::vector<std::string> parts = ranks.gather(done.dump());
+  if (!ranks.root()) return {};
+  std::vector<StudyRunResult> runs(plan.runs.size());
+  std::vector<bool> have(plan.runs.size(), false);
+  for (const std::string& p : parts) {
+    for (const auto& e : nlohmann::json::parse(p)) {
+      const std::size_t i = e.at("point").get<std::size_t>();
+      runs[i] = study_run_from_json(e.at("run"));
+      have[i] = true;
+    }
+  }
+  for (std::size_t i = 0; i < have.size(); ++i) {
+    if (!have[i]) throw Error(fmt::format("study: no rank returned point {}", i));
+  }
+  return assemble_study(s, o, std::move(runs));
+}
+
+int study(const StudyArgs& a, const Ranks& ranks) {
   const Study s = load_study(a.config, a.output);
   StudyOptions o;
   o.rpm = a.rpm;
@@ -239,11 +334,44 @@ int study(const StudyArgs& a) {
   o.run_figures = !a.no_run_figures;
   o.replicates = a.replicates;
   o.active_check = a.active_check;
+  if ((a.point >= 0) + a.merge + a.beds + a.slurm + a.dry_run > 1) {
+    throw Error("study: --point, --merge, --beds, --slurm and --dry-run are each a job of their own: give one of them");
+  }
+  if (ranks.size() > 1 && (a.point >= 0 || a.merge || a.beds || a.slurm || a.dry_run)) {
+    throw Error(fmt::format("study: --point, --merge, --beds, --slurm and --dry-run are for one process; under mpirun "
+                            "({} ranks) the ranks share the study's beds and runs themselves",
+                            ranks.size()));
+  }
   if (a.dry_run) {
     print_plan(s, plan_study(s, o));
     return 0;
   }
-  const StudyResult result = run_study(s, o);
+  if (a.slurm) return write_slurm(a, s, o);
+  if (a.beds) {
+    const std::map<std::string, std::string> failed = prepare_study_beds(s, o, {}, 0, 1);
+    if (!failed.empty()) {
+      std::vector<std::string> lines;
+      for (const auto& [bed, why] : failed) lines.push_back(fmt::format("{}: {}", bed, why));
+      throw Error(fmt::format("study: {} bed(s) could not be made:\n  {}", failed.size(), fmt::join(lines, "\n  ")));
+    }
+    fmt::print("study {}: beds ready\n", s.config_path);
+    return 0;
+  }
+  if (a.point >= 0) {
+    // One point of the plan (a Slurm array task): its run and its study_point.json; the tables
+    // are the merge's.
+    o.points = {static_cast<std::size_t>(a.point)};
+    o.write_tables = false;
+    const StudyResult r = run_study(s, o);
+    const StudyRunResult& run = r.runs.front();
+    fmt::print("study {} point {}: {} at {}, {:.4g} rpm: {} ({})\n", s.config_path, a.point, run.design, run.gravity,
+               run.rpm, run.ok ? "ok" : "failed", run.folder);
+    if (!run.ok) throw Error(fmt::format("study point {} failed: {}", a.point, run.error));
+    return 0;
+  }
+  o.merge = a.merge;
+  const StudyResult result = ranks.size() > 1 ? study_on_ranks(s, o, ranks) : run_study(s, o);
+  if (!ranks.root()) return 0;
   print_results(result);
   if (result.failed_runs > 0) {
     throw Error(fmt::format("{} of {} study runs failed (errors in {}/study.json)", result.failed_runs,
@@ -283,8 +411,21 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
   sub->add_flag("--restart", a->restart, "continue each run that has a checkpoint in its folder (others start afresh)");
   sub->add_flag("--rebuild-bed", a->rebuild_bed, "build each gravity's bed again (before its first run)");
   sub->add_flag("--no-run-figures", a->no_run_figures, "skip each run's time-series figure (vehicle_series.png)");
-  sub->add_flag("--dry-run", a->dry_run, "print the runs, speeds, durations, folders and bed files, and run nothing");
-  commands.add(sub, [a] { return study(*a); });
+  sub->add_flag("--dry-run", a->dry_run, "print the runs (points), speeds, durations, folders and bed files, and run nothing");
+  sub->add_option("--point", a->point,
+                  "run only this point of the plan (0-based, as --dry-run lists them; a Slurm array task) and write "
+                  "its result to its folder for --merge")
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--merge", a->merge,
+                "run nothing: the study's tables, comparisons and figures from the results the points wrote");
+  sub->add_flag("--beds", a->beds,
+                "make (or check for reuse) every bed the plan uses and run nothing else (the first job of a cluster "
+                "study, before its points)");
+  sub->add_flag("--slurm", a->slurm,
+                "write a Slurm job array (one task per point), its merge job and a submit script into the study folder");
+  sub->add_option("--slurm-time", a->slurm_time, "wall-time limit of each Slurm task (default 24:00:00)");
+  sub->add_option("--slurm-partition", a->slurm_partition, "Slurm partition (default: the cluster's)");
+  commands.add(sub, [a, &commands] { return study(*a, commands.ranks()); }, /*shares_ranks=*/true);
 }
 
 }  // namespace helica::cli

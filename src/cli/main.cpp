@@ -8,6 +8,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
+#include <string>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
@@ -35,15 +37,29 @@ void keep_large_arrays_mapped() {
 #endif
 }
 
+// Under an MPI launcher each rank reports its own errors: the label says whose.
+std::string rank_label(const helica::Ranks& ranks) {
+  return ranks.size() > 1 ? " (rank " + std::to_string(ranks.rank()) + " of " + std::to_string(ranks.size()) + ")"
+                          : std::string();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   prefer_passive_openmp_waits(argv);
   keep_large_arrays_mapped();
+  std::unique_ptr<helica::Ranks> started;
+  try {
+    started = std::make_unique<helica::Ranks>(&argc, &argv);
+  } catch (const helica::Error& e) {
+    std::fprintf(stderr, "helica: error: %s\n", e.what());
+    return 2;
+  }
+  const helica::Ranks& ranks = *started;
   CLI::App app{"Helica: screw-propelled and wheeled vehicles in granular media (DEM, RFT, scaling laws)"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "helica 0.1.0");
-  helica::cli::CommandSet commands;
+  helica::cli::CommandSet commands(&ranks);
   helica::cli::register_dem_commands(app, commands);
   helica::cli::register_geometry_commands(app, commands);
   helica::cli::register_scale_commands(app, commands);
@@ -57,10 +73,10 @@ int main(int argc, char** argv) {
   try {
     return commands.run_parsed();
   } catch (const helica::Error& e) {
-    std::fprintf(stderr, "helica: error: %s\n", e.what());
+    std::fprintf(stderr, "helica: error%s: %s\n", rank_label(ranks).c_str(), e.what());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "helica: internal error: %s\n", e.what());
+    std::fprintf(stderr, "helica: internal error%s: %s\n", rank_label(ranks).c_str(), e.what());
     return 3;
   }
 }

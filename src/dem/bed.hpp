@@ -20,6 +20,8 @@ struct BedReport {
   double settle_time = 0;        // simulated s
   std::int64_t steps = 0;
   bool settled = false;
+  bool reused = false;          // loaded from its file, settled by an earlier process (the settling
+                                // figures below are that process's, as the file records them)
   double rms_speed = 0, max_speed = 0;  // at the end
   double settle_speed = 0;       // the criterion used
   double wall_seconds = 0;

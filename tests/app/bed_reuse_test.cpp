@@ -79,6 +79,7 @@ TEST(BedReuse, IdenticalInputsReuseTheFileAndItStoresThem) {
   const BedReport first = prepare_bed(built, s, false, true);
   ASSERT_TRUE(fs::exists(d.bed_file()));
   EXPECT_GT(first.steps, 0);
+  EXPECT_FALSE(first.reused);
   EXPECT_GT(first.grains, 10u);
   const CheckpointData cp = load_checkpoint(d.bed_file());
   const nlohmann::json meta = nlohmann::json::parse(cp.metadata_json);
@@ -88,7 +89,8 @@ TEST(BedReuse, IdenticalInputsReuseTheFileAndItStoresThem) {
   const auto stamp = fs::last_write_time(d.bed_file());
 
   // The same inputs from another config file (other hash), another thread count and output
-  // folder: reused (nothing stepped, the file untouched, the same grains), without a warning.
+  // folder: reused (the file untouched, the same grains), without a warning; the report says
+  // how the file's bed was settled, as the first report did.
   const DemSetup again = d.setup("b.toml", bed_config("0.002", "[0.012, 0.012, 0.03]", "earth", "2"));
   EXPECT_NE(again.config_hash, s.config_hash);
   DemWorld reused(again.model);
@@ -96,7 +98,13 @@ TEST(BedReuse, IdenticalInputsReuseTheFileAndItStoresThem) {
   const BedReport second = prepare_bed(reused, again, false, true);
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_EQ(err, "");
-  EXPECT_EQ(second.steps, 0);
+  EXPECT_TRUE(second.reused);
+  EXPECT_EQ(second.steps, first.steps);
+  EXPECT_EQ(second.settle_time, first.settle_time);
+  EXPECT_EQ(second.rms_speed, first.rms_speed);
+  EXPECT_EQ(second.max_speed, first.max_speed);
+  EXPECT_EQ(second.settle_speed, first.settle_speed);
+  EXPECT_EQ(second.surface_mean, first.surface_mean);
   EXPECT_EQ(second.grains, first.grains);
   EXPECT_EQ(fs::last_write_time(d.bed_file()), stamp);
   EXPECT_EQ(serialize_state(reused.state()), serialize_state(built.state()));
@@ -137,9 +145,9 @@ TEST(BedReuse, ChangedMediumContainerOrGravityIsRefusedNamingFileAndInputs) {
   // Asking for a rebuild builds it from the new inputs, which are then reused.
   const DemSetup bigger = d.setup("box.toml", bed_config("0.002", "[0.014, 0.012, 0.03]"));
   DemWorld rebuilt(bigger.model);
-  EXPECT_GT(prepare_bed(rebuilt, bigger, true, true).steps, 0);
+  EXPECT_FALSE(prepare_bed(rebuilt, bigger, true, true).reused);
   DemWorld reused(bigger.model);
-  EXPECT_EQ(prepare_bed(reused, bigger, false, true).steps, 0);
+  EXPECT_TRUE(prepare_bed(reused, bigger, false, true).reused);
   EXPECT_NE(refusal(s).find("container.max_m"), std::string::npos);
 }
 
@@ -175,8 +183,8 @@ rpm = )" + rpm + "\n");
   slow.model.mesh_bodies.clear();
   fast.model.mesh_bodies.clear();
   DemWorld w1(slow.model), w2(fast.model);
-  EXPECT_GT(prepare_bed(w1, slow, false, true).steps, 0);
-  EXPECT_EQ(prepare_bed(w2, fast, false, true).steps, 0);
+  EXPECT_FALSE(prepare_bed(w1, slow, false, true).reused);
+  EXPECT_TRUE(prepare_bed(w2, fast, false, true).reused);
 }
 
 TEST(BedReuse, BedFileWithoutStoredInputsIsReusedWithAWarning) {
@@ -197,7 +205,7 @@ TEST(BedReuse, BedFileWithoutStoredInputsIsReusedWithAWarning) {
   testing::internal::CaptureStderr();
   const BedReport rep = prepare_bed(w, changed, false, true);
   const std::string err = testing::internal::GetCapturedStderr();
-  EXPECT_EQ(rep.steps, 0);
+  EXPECT_TRUE(rep.reused);
   EXPECT_NE(err.find("warning"), std::string::npos) << err;
   EXPECT_NE(err.find(d.bed_file()), std::string::npos) << err;
   EXPECT_NE(err.find("cannot be checked"), std::string::npos) << err;

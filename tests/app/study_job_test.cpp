@@ -944,3 +944,52 @@ replicates = 2
 
 }  // namespace
 }  // namespace helica
+
+namespace helica {
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// The runs shared among ranks: every run exactly once, the longest first to the least loaded.
+
+StudyPlan plan_of_durations(const std::vector<double>& durations) {
+  StudyPlan plan;
+  for (double d : durations) {
+    StudyRun r;
+    r.duration = d;
+    plan.runs.push_back(r);
+  }
+  return plan;
+}
+
+TEST(StudyRanks, EachRunGoesToOneRankLongestFirstToTheLeastLoaded) {
+  // Three Earth runs of 0.6 s and three lunar runs of 1.476 s (time scaled x 2.461) on 2 ranks:
+  // two lunar runs (2.952 s) on one, the rest (3.276 s) on the other, where taking every other
+  // run would load one rank with 3.552 s.
+  const StudyPlan study = plan_of_durations({0.6, 0.6, 0.6, 1.476, 1.476, 1.476});
+  EXPECT_EQ(study_points_of_rank(study, 0, 2), (std::vector<std::size_t>{3, 5}));
+  EXPECT_EQ(study_points_of_rank(study, 1, 2), (std::vector<std::size_t>{0, 1, 2, 4}));
+  // Any plan on 1 to 5 ranks: every run exactly once, each rank's in plan order, and no rank
+  // more loaded than the least by more than the longest run (the greedy rule's bound).
+  const StudyPlan mixed = plan_of_durations({1, 3, 2, 2, 5, 1, 1, 4, 0.5});
+  for (int ranks = 1; ranks <= 5; ++ranks) {
+    std::vector<int> owner(mixed.runs.size(), -1);
+    std::vector<double> load(ranks, 0.0);
+    for (int r = 0; r < ranks; ++r) {
+      const std::vector<std::size_t> mine = study_points_of_rank(mixed, r, ranks);
+      EXPECT_TRUE(std::is_sorted(mine.begin(), mine.end()));
+      for (std::size_t i : mine) {
+        EXPECT_EQ(owner[i], -1) << "run " << i << " twice";
+        owner[i] = r;
+        load[r] += mixed.runs[i].duration;
+      }
+    }
+    for (std::size_t i = 0; i < owner.size(); ++i) EXPECT_NE(owner[i], -1) << "run " << i << " on no rank";
+    EXPECT_LE(*std::max_element(load.begin(), load.end()) - *std::min_element(load.begin(), load.end()), 5.0)
+        << ranks << " ranks";
+  }
+  // More ranks than runs: the extra ranks have none.
+  EXPECT_TRUE(study_points_of_rank(study, 6, 7).empty());
+}
+
+}  // namespace
+}  // namespace helica

@@ -1,0 +1,41 @@
+// The processes one `helica` job runs on: MPI's ranks when the program is started by an MPI
+// launcher (mpirun, srun) and built with MPI, else a single rank without MPI at all.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace helica {
+
+class Ranks {
+ public:
+  // One rank, no MPI (tests, builds without MPI, a program not started by a launcher).
+  Ranks() = default;
+  // Starts MPI (MPI_Init_thread, funnelled: OpenMP threads inside each rank, MPI calls on the
+  // main thread) when this build has MPI and a launcher started the program; else one rank. A
+  // build without MPI started on several processes throws helica::Error.
+  Ranks(int* argc, char*** argv);
+  ~Ranks();  // MPI_Finalize when this object started MPI
+  Ranks(const Ranks&) = delete;
+  Ranks& operator=(const Ranks&) = delete;
+
+  int rank() const { return rank_; }
+  int size() const { return size_; }
+  bool root() const { return rank_ == 0; }
+  static bool built_with_mpi();
+
+  // Collectives: every rank must call them, in the same order.
+  void barrier() const;
+  bool any(bool mine) const;  // whether any rank passes true
+  // Rank 0 receives every rank's string, in rank order; the others receive nothing.
+  std::vector<std::string> gather(const std::string& mine) const;
+  // Every rank receives every rank's string, in rank order.
+  std::vector<std::string> all_gather(const std::string& mine) const;
+
+ private:
+  int rank_ = 0;
+  int size_ = 1;
+  bool started_mpi_ = false;
+};
+
+}  // namespace helica
