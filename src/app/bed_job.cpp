@@ -308,6 +308,12 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
         throw Error(fmt::format("{}\n(the bed file cannot be reused: run with --rebuild-bed, or delete it)", e.what()));
       }
     }();
+    if (const std::string kind = meta.value("kind", ""); kind != "bed" && !kind.empty()) {
+      throw Error(fmt::format("{}: this is a {} checkpoint, not a settled bed (its metadata says kind = \"{}\"): "
+                              "give [bed] file a bed that `helica bed` or a first run made, or delete the path to "
+                              "build one there",
+                              setup.bed.file, kind, kind));
+    }
     const nlohmann::json current = bed_inputs_json(setup);
     if (meta.contains("bed_inputs")) {
       const std::vector<std::string> diff = bed_inputs_differences(meta["bed_inputs"], current);

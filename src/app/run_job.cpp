@@ -111,6 +111,11 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
     world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state);
+    if (const std::string kind = meta.value("kind", ""); kind != "run" && !kind.empty()) {
+      throw Error(fmt::format("{}: this is a {} checkpoint, not a run's (its metadata says kind = \"{}\"): a run "
+                              "continues only from the checkpoint.ckpt it wrote; run it again without --restart",
+                              ckpt, kind == "bed" ? "settled bed's" : kind, kind));
+    }
     if (meta.value("config_hash", "") != setup.config_hash) {
       throw Error(fmt::format("{}: was written by a different config (hash {} vs {} of {}); restarting it "
                               "with changed inputs would not continue the same run",

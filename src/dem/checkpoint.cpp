@@ -254,7 +254,25 @@ DemState read_state(Reader& r, std::uint32_t version) {
   for (std::uint32_t b : s.sphere_body) {
     if (b >= nb) r.fail("sphere refers to a missing body");
   }
+  // Each body's spheres: a non-empty range inside the sphere arrays whose spheres name it.
+  for (std::size_t b = 0; b < nb; ++b) {
+    const std::uint64_t first = s.body_first_sphere[b], count = s.body_sphere_count[b];
+    if (count == 0 || first + count > ns) r.fail(fmt::format("body {} refers to spheres outside the sphere arrays", b));
+    for (std::uint64_t k = first; k < first + count; ++k) {
+      if (s.sphere_body[k] != b) r.fail(fmt::format("body {} and its spheres do not match", b));
+    }
+  }
+  // Offsets into the candidate lists never run backwards (a loop over one sphere's candidates
+  // would otherwise run past the list).
+  const auto ascending = [&](const auto& offsets, const char* what) {
+    for (std::size_t k = 1; k < offsets.size(); ++k) {
+      if (offsets[k] < offsets[k - 1]) r.fail(fmt::format("{} offsets run backwards", what));
+    }
+  };
   if (n.valid) {
+    ascending(n.pair_start, "neighbour list");
+    ascending(n.wall_start, "wall candidate");
+    ascending(n.mesh_start, "mesh candidate");
     same(n.pair_start.size(), ns + 1, "pair index");
     same(n.wall_start.size(), ns + 1, "wall index");
     same(n.pair_history.size(), n.pair_j.size(), "pair history");

@@ -119,7 +119,7 @@ double ConfigTable::get_double(std::string_view key, double fallback) const {
 }
 
 double ConfigTable::require_double(std::string_view key) const {
-  if (!has(key)) fail(key, "is required but missing");
+  if (!has(key)) fail_missing(key, "is");
   return get_double(key, 0.0);
 }
 
@@ -132,7 +132,7 @@ long long ConfigTable::get_int(std::string_view key, long long fallback) const {
 }
 
 long long ConfigTable::require_int(std::string_view key) const {
-  if (!has(key)) fail(key, "is required but missing");
+  if (!has(key)) fail_missing(key, "is");
   return get_int(key, 0);
 }
 
@@ -153,7 +153,7 @@ std::string ConfigTable::get_string(std::string_view key, const std::string& fal
 }
 
 std::string ConfigTable::require_string(std::string_view key) const {
-  if (!has(key)) fail(key, "is required but missing");
+  if (!has(key)) fail_missing(key, "is");
   return get_string(key, "");
 }
 
@@ -245,7 +245,7 @@ Vec3 ConfigTable::get_vec3(std::string_view key, const Vec3& fallback) const {
 }
 
 Vec3 ConfigTable::require_vec3(std::string_view key) const {
-  if (!has(key)) fail(key, "is required but missing");
+  if (!has(key)) fail_missing(key, "is");
   return get_vec3(key, Vec3::Zero());
 }
 
@@ -267,7 +267,7 @@ std::optional<ConfigTable> ConfigTable::table(std::string_view key) const {
 
 ConfigTable ConfigTable::require_table(std::string_view key) const {
   auto t = table(key);
-  if (!t) fail(key, "section is required but missing");
+  if (!t) fail_missing(key, "section is");
   return *t;
 }
 
@@ -300,7 +300,7 @@ double ConfigTable::get_positive(std::string_view key, double fallback) const {
 }
 
 double ConfigTable::require_positive(std::string_view key) const {
-  if (!has(key)) fail(key, "is required but missing");
+  if (!has(key)) fail_missing(key, "is");
   return get_positive(key, 1.0);
 }
 
@@ -318,6 +318,16 @@ double ConfigTable::get_in_range(std::string_view key, double fallback, double l
 }
 
 void ConfigTable::accept(std::string_view key) const { known_->insert(std::string(key)); }
+
+void ConfigTable::fail_missing(std::string_view key, const char* what) const {
+  std::vector<std::string> unread;
+  for (const std::string& k : keys()) {
+    if (!known_->count(k)) unread.push_back(k);
+  }
+  const std::string near = closest_match(key, unread);
+  if (near.empty()) fail(key, fmt::format("{} required but missing", what));
+  fail(key, fmt::format("{} required but missing (this table has '{}': a misspelling of '{}'?)", what, near, key));
+}
 
 void ConfigTable::finish() const {
   std::vector<std::string> known(known_->begin(), known_->end());

@@ -89,6 +89,9 @@ class ConfigTable {
   // file that holds it.
   std::string where(std::string_view key = {}) const;
   [[noreturn]] void fail(std::string_view key, const std::string& reason) const;
+  // A required key or section (what: "is" / "section is") that is absent: the error names the
+  // key of this table closest to it, which is then most likely a misspelling of it.
+  [[noreturn]] void fail_missing(std::string_view key, const char* what) const;
 
   const std::string& file() const { return *layers_.front().file; }  // the config itself
   const std::string& path() const { return path_; }

@@ -227,5 +227,21 @@ TEST(BedReuse, DifferencesListEveryChangedLeafAndAreCapped) {
   EXPECT_EQ(capped[2], "... and 2 more");
 }
 
+// A run's checkpoint named as the bed file (the same format, other contents: a run's grains
+// mid-drive, with its bodies carved in) is refused, saying what the file is, rather than reused.
+TEST(BedReuse, ARunCheckpointGivenAsTheBedFileIsRefused) {
+  const BedDir d("bed_reuse_run_checkpoint");
+  const DemSetup s = d.setup("a.toml", bed_config());
+  DemWorld built(s.model);
+  prepare_bed(built, s, false, true);
+  CheckpointData cp = load_checkpoint(d.bed_file());
+  nlohmann::json meta = nlohmann::json::parse(cp.metadata_json);
+  meta["kind"] = "run";
+  cp.metadata_json = meta.dump();
+  save_checkpoint(d.bed_file(), cp);
+  const std::string why = refusal(s);
+  EXPECT_NE(why.find(d.bed_file() + ": this is a run checkpoint, not a settled bed"), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace helica

@@ -142,8 +142,20 @@ TEST(RunJob, ACheckpointWithoutTheRunsTimeSeriesIsRefusedForARestart) {
     ADD_FAILURE() << "restarted from a bed file";
   } catch (const Error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("checkpoint.ckpt"), std::string::npos) << what;
-    EXPECT_NE(what.find("no time series"), std::string::npos) << what;
+    EXPECT_NE(what.find("checkpoint.ckpt: this is a settled bed's checkpoint, not a run's"), std::string::npos)
+        << what;
+  }
+  // A run checkpoint without its record (saved by a Helica before checkpoints held one).
+  CheckpointData cp = load_checkpoint(setup.bed.file);
+  nlohmann::json meta = nlohmann::json::parse(cp.metadata_json);
+  meta["kind"] = "run";
+  cp.metadata_json = meta.dump();
+  save_checkpoint((dir / "run" / "out" / "checkpoint.ckpt").string(), cp);
+  try {
+    run_job(setup, again);
+    ADD_FAILURE() << "restarted from a checkpoint without the run's record";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no time series"), std::string::npos) << e.what();
   }
 }
 

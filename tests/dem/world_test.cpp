@@ -238,6 +238,35 @@ TEST(Checkpoint, CorruptTruncatedAndForeignFilesAreRefused) {
   EXPECT_FALSE(fs::exists(path + ".tmp"));  // atomic write left no temporary behind
 }
 
+// A file with a valid checksum whose body entries point outside the sphere arrays (made by a
+// bug or on purpose) is refused when read, before any array is indexed with them.
+TEST(Checkpoint, BodyEntriesOutsideTheSphereArraysAreRefused) {
+  DemWorld a = poured_world(1);
+  ASSERT_GT(a.state().body_count(), 2u);
+  const auto refusal = [&](const std::function<void(DemState&)>& damage) {
+    DemState s = a.state();
+    damage(s);
+    const std::string path = scratch("damaged_bodies.ckpt");
+    save_checkpoint(path, {s, a.model().shapes, {"glass_beads", "abs"}, "{}", "", ""});
+    return error_of([&] { load_checkpoint(path); });
+  };
+  EXPECT_NE(refusal([](DemState& s) { s.body_first_sphere[1] = 4000000000u; }).find("body 1 refers to spheres outside"),
+            std::string::npos);
+  EXPECT_NE(refusal([](DemState& s) { s.body_sphere_count.back() = 4000000000u; }).find("refers to spheres outside"),
+            std::string::npos);
+  EXPECT_NE(refusal([](DemState& s) { s.body_sphere_count[0] = 0; }).find("body 0 refers to spheres outside"),
+            std::string::npos);
+  EXPECT_NE(refusal([](DemState& s) { std::swap(s.body_first_sphere[0], s.body_first_sphere[1]); })
+                .find("and its spheres do not match"),
+            std::string::npos);
+  EXPECT_NE(refusal([](DemState& s) {
+              auto& st = s.neighbours.pair_start;
+              st[1] = st[2] + 1;
+            }).find("neighbour list offsets run backwards"),
+            std::string::npos);
+  EXPECT_EQ(refusal([](DemState&) {}), "");  // the undamaged state loads
+}
+
 // Two spheres pressed together and sheared slowly: the tangential spring must not reset
 // when the neighbour list is rebuilt (tiny skin -> rebuilds every few steps).
 Vec3 sheared_pair_force(double skin, std::int64_t* builds) {

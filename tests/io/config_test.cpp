@@ -42,6 +42,23 @@ TEST(Config, UnknownKeyNamesFileLineAndSuggestion) {
   EXPECT_NE(msg.find("did you mean 'duration'"), std::string::npos) << msg;
 }
 
+TEST(Config, AMissingRequiredKeyOrSectionNamesTheMisspellingBesideIt) {
+  auto doc = ConfigDocument::from_string("[medum]\ndiamter = 0.002\n[bed]\nseed = 1\n", "m.toml");
+  const auto& r = doc.root();
+  const std::string section = error_of([&] { r.require_table("medium"); });
+  EXPECT_NE(section.find("section is required but missing"), std::string::npos) << section;
+  EXPECT_NE(section.find("'medum': a misspelling of 'medium'?"), std::string::npos) << section;
+  const auto medium = r.require_table("medum");
+  const std::string key = error_of([&] { medium.require_positive("diameter"); });
+  EXPECT_NE(key.find("'diamter': a misspelling of 'diameter'?"), std::string::npos) << key;
+  // A key already read is not offered, and nothing is offered when no key is close.
+  const auto bed = r.require_table("bed");
+  bed.get_int("seed", 0);
+  const std::string far = error_of([&] { bed.require_double("seeds"); });
+  EXPECT_NE(far.find("required but missing"), std::string::npos) << far;
+  EXPECT_EQ(far.find("misspelling"), std::string::npos) << far;
+}
+
 TEST(Config, TypeAndRangeErrors) {
   auto doc = ConfigDocument::from_string("x = 'abc'\ny = -1.0\nz = 0.7\n", "c.toml");
   const auto& r = doc.root();
