@@ -134,3 +134,11 @@ if(HELICA_PYTHON3)
   set_tests_properties(bench_compare_refuses_other_tables PROPERTIES LABELS scripts
     PASS_REGULAR_EXPRESSION "bench_compare_not_variants.tsv: not a bench_variants.sh table")
 endif()
+# Hostile input through the real program: bad options, mutated configs, files of the wrong
+# kind and two runs into one folder, each with its exit code and message (docs/app.md).
+if(HELICA_PYTHON3)
+  add_test(NAME cli_hostile_inputs
+    COMMAND ${HELICA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile_inputs.py $<TARGET_FILE:helica>
+            ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/hostile_inputs)
+  set_tests_properties(cli_hostile_inputs PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "0 of the hostile-input cases failed")
+endif()

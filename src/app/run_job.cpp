@@ -12,9 +12,13 @@
 #include "app/rft_beside_body.hpp"
 #include "app/rft_beside_vehicle.hpp"
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
+#include "core/step_count.hpp"
 #include "core/wall_clock.hpp"
 #include "dem/checkpoint.hpp"
+#include "io/atomic_file.hpp"
 #include "io/csv.hpp"
+#include "io/file_lock.hpp"
 #include "io/summary.hpp"
 #include "io/vtk.hpp"
 
@@ -76,7 +80,8 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   if (options.threads_override > 0) setup.model.settings.threads = options.threads_override;
   const auto t_wall0 = std::chrono::steady_clock::now();
   const fs::path out(setup.output.directory);
-  fs::create_directories(out);
+  create_folder(out.string());
+  const OutputFolderLock folder_lock(out.string());
   const std::string ckpt = (out / "checkpoint.ckpt").string();
   const std::string series_path = (out / "series.csv").string();
   const std::string pvd_path = (out / "particles.pvd").string();
@@ -131,7 +136,8 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     } catch (const Error& e) {
       throw Error(fmt::format("{}: {}", ckpt, e.what()));
     }
-    t_end = meta.value("t_end", 0.0);
+    t_end = meta.contains("t_end") && meta["t_end"].is_number() ? meta["t_end"].get<double>() : std::nan("");
+    if (!std::isfinite(t_end)) throw Error(fmt::format("{}: holds no finite end time of the run (t_end)", ckpt));
     if (meta.contains("body_lift_m")) body_lift = meta["body_lift_m"].get<std::vector<double>>();
     if (meta.contains("bed_surface_z_m") && meta["bed_surface_z_m"].is_number()) {
       bed_surface_z = meta["bed_surface_z_m"].get<double>();
@@ -185,13 +191,16 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   PvdCollection pvd = restarted ? PvdCollection::resume(pvd_path, t_start) : PvdCollection(pvd_path);
 
   const double dt = setup.model.settings.time_step;
-  auto steps_for = [&](double interval) {
-    return interval > 0 ? std::max<std::int64_t>(1, std::llround(interval / dt)) : 0;
+  auto steps_for = [&](double interval, std::string_view what) {
+    return interval > 0 ? std::max<std::int64_t>(1, steps_in(interval, dt, what)) : std::int64_t{0};
   };
-  const std::int64_t series_every = steps_for(setup.output.series_interval);
-  const std::int64_t ckpt_every = steps_for(setup.output.checkpoint_interval);
-  const std::int64_t vtk_every = steps_for(setup.output.vtk_interval);
-  const auto total_steps = static_cast<std::int64_t>(std::llround((t_end - world.state().time) / dt));
+  const std::int64_t series_every = steps_for(setup.output.series_interval, "[output] series_interval");
+  const std::int64_t ckpt_every = steps_for(setup.output.checkpoint_interval, "[output] checkpoint_interval");
+  const std::int64_t vtk_every = steps_for(setup.output.vtk_interval, "[output] vtk_interval");
+  // A checkpoint's end time before its own time is a damaged file (the kind and hash matched).
+  const std::int64_t total_steps =
+      steps_in(std::max(0.0, t_end - world.state().time), dt,
+               restarted ? fmt::format("{}: the run's end time {:.6g} s", ckpt, t_end) : std::string("the run's duration"));
   const std::int64_t first_step = world.state().step;
   const std::int64_t last_step = first_step + total_steps;
   // Output cadences count from the step the run started at (kept in the checkpoint), so that
@@ -203,7 +212,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   std::string end_reason = restarted ? meta.value("end_reason", std::string()) : std::string();
   const std::int64_t stop_step =
       !end_reason.empty() ? first_step
-      : options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, std::llround(options.stop_after / dt)))
+      : options.stop_after > 0 ? std::min(last_step, first_step + std::max<std::int64_t>(1, steps_in(options.stop_after, dt, "--stop-after")))
                              : last_step;
 
   // The step and end reason of the last checkpoint written, while nothing was recorded since:
@@ -267,9 +276,16 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   const std::int64_t builds0 = world.state().neighbours.builds;
   const auto t_loop0 = std::chrono::steady_clock::now();
   std::string failure;
+  bool interrupted = false;
   double last_good_checkpoint = world.state().time;
   try {
     while (world.state().step < stop_step) {
+      // A stop request ends the run where its state is whole (not drifted half a step ahead),
+      // with a checkpoint below: --restart continues it.
+      if (!world.drifted_ahead() && interrupt_requested()) {
+        interrupted = true;
+        break;
+      }
       if (cosim) cosim->before_step(world);
       // Nothing reads the grains until the next step (no output after this one, no vehicle,
       // whose checks may stop the run between steps): the next step's drift rides on this one.
@@ -315,7 +331,10 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   r.config_hash = setup.config_hash;
   r.output_directory = out.string();
   r.restarted = restarted;
-  r.status = !failure.empty() ? RunStatus::failed : stopped_early ? RunStatus::stopped : RunStatus::completed;
+  r.status = !failure.empty() ? RunStatus::failed
+             : interrupted    ? RunStatus::interrupted
+             : stopped_early  ? RunStatus::stopped
+                              : RunStatus::completed;
   r.threads = setup.model.settings.threads;
   r.time_step = setup.time_step;
   r.grains = world.state().body_count();

@@ -12,6 +12,7 @@ const char* run_status_name(RunStatus s) {
   switch (s) {
     case RunStatus::completed: return "completed";
     case RunStatus::stopped: return "stopped";
+    case RunStatus::interrupted: return "interrupted";
     case RunStatus::failed: return "failed";
   }
   return "?";

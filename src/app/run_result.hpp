@@ -20,7 +20,7 @@
 
 namespace helica {
 
-enum class RunStatus { completed, stopped, failed };
+enum class RunStatus { completed, stopped, interrupted, failed };  // interrupted: SIGTERM / SIGINT
 const char* run_status_name(RunStatus s);  // "completed", "stopped", "failed"
 
 // Where the loop's time went (wall-clock; not results: the same inputs give other timings).

@@ -14,6 +14,7 @@
 #include "app/run_job.hpp"
 #include "app/vehicle_figure.hpp"
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "io/summary.hpp"
@@ -356,6 +357,11 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
     for (const auto& m : in.vehicle.motors) entry.motor_rpm.push_back(m.rpm);
     VehicleCoSimulator cosim(in.vehicle, in.setup);
     RunResult summary = run_vehicle_job(in.setup, cosim, ro);
+    if (summary.status == RunStatus::interrupted) {
+      throw Interrupted(fmt::format("the study stopped in its run {} ({} at {}, {:.4g} rpm), whose checkpoint is "
+                                    "written; `helica study --restart` continues it and the runs after it",
+                                    run.folder, design.name, gravity.label, run.rpm));
+    }
     // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
     // matplotlib costs the figure, not the run.
     const std::string figure_note =
@@ -388,6 +394,8 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
                         ? summary.vehicle_error
                         : fmt::format("run {}, no vehicle summary", run_status_name(summary.status));
     }
+  } catch (const Interrupted&) {
+    throw;
   } catch (const std::exception& e) {
     entry.ok = false;
     entry.error = e.what();
@@ -398,7 +406,7 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
                    gravity.label.c_str(), run.rpm, entry.error.c_str());
     }
   }
-  fs::create_directories(run.folder);
+  create_folder(run.folder);
   write_json_atomic((fs::path(run.folder) / kStudyPointFile).string(), study_run_json(entry));
   return entry;
 }
@@ -552,7 +560,7 @@ std::map<std::string, std::string> prepare_study_beds(const Study& study, const 
 
 StudyResult run_study(const Study& study, const StudyOptions& options) {
   const StudyPlan plan = plan_study(study, options);
-  fs::create_directories(study.output);
+  create_folder(study.output);
   StudyResult result = study_header(study, plan);
   std::vector<std::size_t> points = options.points;
   for (std::size_t i : points) {
@@ -605,7 +613,7 @@ StudyResult assemble_study(const Study& study, const StudyOptions& options, std:
   if (runs.size() != plan.runs.size()) {
     throw Error(fmt::format("study: {} results for a plan of {} runs", runs.size(), plan.runs.size()));
   }
-  fs::create_directories(study.output);
+  create_folder(study.output);
   StudyResult result = study_header(study, plan);
   result.runs = std::move(runs);
   write_study_tables(result, study, plan);

@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
 #include "io/atomic_file.hpp"
 #include "io/summary.hpp"
 
@@ -122,7 +123,7 @@ SweepResult run_sweep(const DemSetup& setup, const SweepOptions& options) {
   const std::size_t body = swept_body(setup, options.body);
   const std::vector<double> speeds = swept_speeds(setup, options.rpm);
   const fs::path root(setup.output.directory);
-  fs::create_directories(root);
+  create_folder(root.string());
   SweepResult sweep;
   sweep.config_path = setup.config_path;
   sweep.config_hash = setup.config_hash;
@@ -150,6 +151,11 @@ SweepResult run_sweep(const DemSetup& setup, const SweepOptions& options) {
     entry.folder = run.output.directory;
     try {
       const RunResult result = run_job(run, ro);
+      if (result.status == RunStatus::interrupted) {
+        throw Interrupted(fmt::format("the sweep stopped in its run at {} rpm, whose checkpoint is written; "
+                                      "`helica sweep --restart` continues it and the runs after it",
+                                      speeds[i]));
+      }
       entry.status = run_status_name(result.status);
       entry.restarted = result.restarted;
       entry.wall_seconds = result.timing.wall_seconds;

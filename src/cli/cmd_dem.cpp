@@ -113,7 +113,7 @@ int bed(const DemArgs& a) {
   if (!b.settled) {
     std::fprintf(stderr, "helica: warning: the bed did not come to rest within settle_time_max; raise it or "
                          "relax settle_speed\n");
-    return 4;
+    return kExitSimulation;
   }
   return 0;
 }
@@ -187,6 +187,14 @@ int run(const DemArgs& a) {
   if (r.status == RunStatus::stopped) fmt::print("  stopped early (--stop-after); continue with --restart\n");
   if (!r.end_reason.empty()) fmt::print("  ended early, complete: {}\n", r.end_reason);
   fmt::print("  outputs in {}\n", s.output.directory);
+  if (r.status == RunStatus::interrupted) {
+    std::fprintf(stderr, "helica: interrupted: checkpoint written at t = %.6g s; continue with --restart\n", r.end_time);
+    return kExitInterrupted;
+  }
+  if (r.status == RunStatus::failed) {
+    throw SimulationError(fmt::format("{} (the outputs up to then, and the last checkpoint, are in {})", r.error,
+                                      s.output.directory));
+  }
   return 0;
 }
 
@@ -246,7 +254,7 @@ int sweep(const SweepArgs& a) {
                cell(rft.power, b.power.mean));
   }
   if (result.failed_runs > 0) {
-    throw Error(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", result.failed_runs,
+    throw SimulationError(fmt::format("{} of {} sweep runs failed (errors in {}/sweep.json)", result.failed_runs,
                             result.runs.size(), s.output.directory));
   }
   return 0;
@@ -455,7 +463,8 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
   // `a` lives in the shared_ptr the subcommand's action captures.
   auto add_common = [](CLI::App* sub, DemArgs& a) {
     sub->add_option("config", a.config, "TOML config file")->required()->check(CLI::ExistingFile);
-    sub->add_option("-o,--output", a.output, "output folder (default: [output] directory of the config)");
+    sub->add_option("-o,--output", a.output, "output folder (default: [output] directory of the config)")
+        ->check(non_empty_path());
     sub->add_option("-t,--threads", a.threads, "OpenMP threads (default: [simulation] threads)")->check(CLI::Range(1, 1024));
     sub->add_flag("-q,--quiet", a.quiet, "no progress lines");
   };
@@ -477,10 +486,11 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     auto a = std::make_shared<DemArgs>();
     auto* sub = app.add_subcommand("run", "run a DEM simulation (reusing or building its bed)");
     add_common(sub, *a);
-    sub->add_option("-d,--duration", a->duration, "simulated time in s (default: [simulation] duration)")->check(CLI::NonNegativeNumber);
+    sub->add_option("-d,--duration", a->duration, "simulated time in s (default: [simulation] duration)")
+        ->check(CLI::Range(0.0, 1e6));
     sub->add_option("--stop-after", a->stop_after,
                     "stop after this much simulated time (s), as an interruption would; --restart continues")
-        ->check(CLI::PositiveNumber);
+        ->check(CLI::Range(1e-12, 1e6));
     sub->add_flag("--restart", a->restart, "continue from the run folder's checkpoint");
     sub->add_flag("--rebuild-bed", a->rebuild_bed, "build the bed again even if its file exists");
     commands.add(sub, [a] { return run(*a); });
@@ -498,7 +508,7 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     sub->add_option("--rpm", a->rpm, "speeds, comma-separated (default: [sweep] rpm of the config)")->delimiter(',');
     sub->add_option("--body", a->body, "the [[bodies]] name whose rpm is swept (default: [sweep] body, or the only body)");
     sub->add_option("-d,--duration", a->dem.duration, "simulated time of each run in s (default: [simulation] duration)")
-        ->check(CLI::NonNegativeNumber);
+        ->check(CLI::Range(0.0, 1e6));
     sub->add_flag("--restart", a->dem.restart,
                   "continue each run that has a checkpoint in its folder (runs without one start afresh)");
     sub->add_flag("--rebuild-bed", a->dem.rebuild_bed, "build the bed again (before the first run) even if its file exists");

@@ -604,7 +604,7 @@ void register_scale_commands(CLI::App& app, CommandSet& commands) {
     sub->add_option("base", a->base, ref_help)->required();
     add_choice_options(sub, ch);
     sub->add_option("--name", a->name, "companion name (default: BASE-companion)");
-    sub->add_option("-o,--output", a->output, "write the companion as a config file (TOML)");
+    sub->add_option("-o,--output", a->output, "write the companion as a config file (TOML)")->check(non_empty_path());
     sub->add_option("--json", a->json, "write the design as JSON (- for stdout)");
     sub->add_option("--grousers", a->grousers, "grousers of a wheel from a table: none, straight or bihelix");
     sub->add_option("--table-gravity", a->table_gravity, "gravity of a table design (default earth)");

@@ -258,7 +258,7 @@ int write_slurm(const StudyArgs& a, const Study& s, const StudyOptions& o) {
   so.extra_args = fmt::format("{}", fmt::join(extra, " "));
   if (a.rebuild_bed) so.beds_args = "--rebuild-bed";
   const std::filesystem::path root(s.output);
-  std::filesystem::create_directories(root / "slurm");
+  create_folder((root / "slurm").string());
   write_file_atomic((root / "study_beds.slurm").string(), study_beds_script(so));
   write_file_atomic((root / "study_array.slurm").string(), study_array_script(so));
   write_file_atomic((root / "study_merge.slurm").string(), study_merge_script(so));
@@ -366,7 +366,7 @@ int study(const StudyArgs& a, const Ranks& ranks) {
     const StudyRunResult& run = r.runs.front();
     fmt::print("study {} point {}: {} at {}, {:.4g} rpm: {} ({})\n", s.config_path, a.point, run.design, run.gravity,
                run.rpm, run.ok ? "ok" : "failed", run.folder);
-    if (!run.ok) throw Error(fmt::format("study point {} failed: {}", a.point, run.error));
+    if (!run.ok) throw SimulationError(fmt::format("study point {} failed: {}", a.point, run.error));
     return 0;
   }
   o.merge = a.merge;
@@ -374,7 +374,7 @@ int study(const StudyArgs& a, const Ranks& ranks) {
   if (!ranks.root()) return 0;
   print_results(result);
   if (result.failed_runs > 0) {
-    throw Error(fmt::format("{} of {} study runs failed (errors in {}/study.json)", result.failed_runs,
+    throw SimulationError(fmt::format("{} of {} study runs failed (errors in {}/study.json)", result.failed_runs,
                             result.runs.size(), s.output));
   }
   return 0;
@@ -390,7 +390,8 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
       "gravity; writes study.csv, study.json and scaling_comparison.csv (the gravity-variant scaling law beside the "
       "runs)");
   sub->add_option("config", a->config, "TOML config file with [vehicle] and [study]")->required()->check(CLI::ExistingFile);
-  sub->add_option("-o,--output", a->output, "study folder (default: [output] directory of the config)");
+  sub->add_option("-o,--output", a->output, "study folder (default: [output] directory of the config)")
+      ->check(non_empty_path());
   sub->add_option("--rpm", a->rpm, "Earth speeds (motor set-speed magnitudes), comma-separated (default: [study] rpm)")
       ->delimiter(',');
   sub->add_option("--gravity", a->gravity, "gravities: presets or m/s^2, comma-separated (default: [study] gravity)")
@@ -399,7 +400,7 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
   sub->add_option("-d,--duration", a->duration,
                   "simulated time of each Earth run in s (default: [simulation] duration; scaled with gravity when "
                   "[study] scale_time_with_gravity = true)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1e-12, 1e6));
   sub->add_option("--replicates", a->replicates,
                   "runs per design, gravity and speed, replicate r on beds settled with [bed] seed + r (default: "
                   "[study] replicates, 1); comparisons use the means, with the errors' standard errors")

@@ -3,7 +3,10 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <functional>
 #include <utility>
 #include <vector>
@@ -12,7 +15,24 @@
 
 namespace helica::cli {
 
+// The exit status of `helica` (docs/app.md "Exit codes"): one per kind of outcome, so that a
+// script or a Slurm job can tell a typo from a run that went unstable from a full disk.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitBadInput = 2,     // a config, option or input file was refused (the message says where)
+  kExitInternal = 3,     // a bug in Helica: please report it with the command and the config
+  kExitSimulation = 4,   // a simulation failed (NaN, escape, deep overlap) or a bed did not settle
+  kExitIo = 5,           // a file or folder could not be read, written or locked (the message names it)
+  kExitInterrupted = 6,  // stopped by SIGTERM or SIGINT after writing a checkpoint: --restart continues
+};
+
 using Action = std::function<int()>;
+
+// For path options: an empty path is refused instead of being read as "not given".
+inline CLI::Validator non_empty_path() {
+  return CLI::Validator([](std::string& s) { return s.empty() ? std::string("an empty path") : std::string(); },
+                        "PATH");
+}
 
 // Owned by main(): pairs each subcommand with its action (options are bound to storage the
 // action captures by shared_ptr, so nothing here is global).
@@ -38,7 +58,11 @@ class CommandSet {
                        "start this one without mpirun/srun, and use --threads for the cores of one node\n",
                        e.sub->get_name().c_str(), ranks().size());
         }
-        return 2;
+        return kExitBadInput;
+      }
+      if (const std::string bad = non_finite_number(*e.sub); !bad.empty()) {
+        std::fprintf(stderr, "helica: error: %s: not a finite number\n", bad.c_str());
+        return kExitBadInput;
       }
       return e.action();
     }
@@ -46,6 +70,23 @@ class CommandSet {
   }
 
  private:
+  // CLI11 reads "nan" and "inf" as numbers and its range checks let NaN through; no option of
+  // Helica means anything by them. Returns the first such option and value, or "".
+  static std::string non_finite_number(const CLI::App& app) {
+    for (const CLI::Option* opt : app.get_options()) {
+      if (opt->get_type_name().find("FLOAT") == std::string::npos) continue;
+      for (const std::string& v : opt->results()) {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (end != v.c_str() && !std::isfinite(x)) return opt->get_name() + " " + v;
+      }
+    }
+    for (const CLI::App* sub : app.get_subcommands()) {
+      if (std::string bad = non_finite_number(*sub); !bad.empty()) return bad;
+    }
+    return {};
+  }
+
   struct Entry {
     CLI::App* sub;
     Action action;

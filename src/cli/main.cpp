@@ -7,12 +7,15 @@
 #endif
 
 #include <cstdio>
+#include <filesystem>
+#include <new>
 #include <cstdlib>
 #include <memory>
 #include <string>
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "core/interrupt.hpp"
 
 namespace {
 
@@ -53,7 +56,7 @@ int main(int argc, char** argv) {
     started = std::make_unique<helica::Ranks>(&argc, &argv);
   } catch (const helica::Error& e) {
     std::fprintf(stderr, "helica: error: %s\n", e.what());
-    return 2;
+    return helica::cli::kExitBadInput;
   }
   const helica::Ranks& ranks = *started;
   CLI::App app{"Helica: screw-propelled and wheeled vehicles in granular media (DEM, RFT, scaling laws)"};
@@ -68,15 +71,37 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    // --help and --version end here too, with CLI11's 0; every refusal is bad input.
+    return app.exit(e) == 0 ? helica::cli::kExitOk : helica::cli::kExitBadInput;
   }
+  const std::string label = rank_label(ranks);
+  helica::install_interrupt_handlers();
   try {
     return commands.run_parsed();
+  } catch (const helica::Interrupted& e) {
+    std::fprintf(stderr, "helica: interrupted%s: %s\n", label.c_str(), e.what());
+    return helica::cli::kExitInterrupted;
+  } catch (const helica::IoError& e) {
+    std::fprintf(stderr, "helica: I/O error%s: %s\n", label.c_str(), e.what());
+    return helica::cli::kExitIo;
   } catch (const helica::Error& e) {
-    std::fprintf(stderr, "helica: error%s: %s\n", rank_label(ranks).c_str(), e.what());
-    return 2;
+    std::fprintf(stderr, "helica: error%s: %s\n", label.c_str(), e.what());
+    return helica::cli::kExitBadInput;
+  } catch (const helica::SimulationError& e) {
+    std::fprintf(stderr, "helica: simulation failed%s: %s\n", label.c_str(), e.what());
+    return helica::cli::kExitSimulation;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // A path the readers and writers did not check first (they throw IoError for those).
+    std::fprintf(stderr, "helica: I/O error%s: %s: %s\n", label.c_str(), e.path1().c_str(), e.code().message().c_str());
+    return helica::cli::kExitIo;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "helica: out of memory%s: the run needs more memory than this machine gives it (the setup's "
+                 "estimate was within the limit, so this is a bug: please report the config)\n",
+                 label.c_str());
+    return helica::cli::kExitInternal;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "helica: internal error%s: %s\n", rank_label(ranks).c_str(), e.what());
-    return 3;
+    std::fprintf(stderr, "helica: internal error%s: %s\n", label.c_str(), e.what());
+    return helica::cli::kExitInternal;
   }
 }

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/step_count.hpp"
 
 namespace helica {
 
@@ -35,6 +36,10 @@ std::size_t pick_component(const MediumSpec& m, std::mt19937_64& rng) {
   }
   return m.components.size() - 1;
 }
+
+// The free fall from the lattice always gets this long, even where settle_time_max is shorter
+// (a pour that is not to settle); beyond it, settle_time_max bounds it.
+constexpr double kMaxUnboundedFall = 1.0;  // s
 
 void settle_until_rest(DemWorld& world, const DemSetup& setup, double min_time, double max_time, BedReport& rep,
                        const std::function<void(const SettleProgress&)>& progress) {
@@ -64,6 +69,9 @@ void settle_until_rest(DemWorld& world, const DemSetup& setup, double min_time, 
 void settle(DemWorld& world, const DemSetup& setup, double min_time, double max_time, BedReport& rep,
             const std::function<void(const SettleProgress&)>& progress) {
   const double t0 = world.state().time;
+  // Without gravity (or nearly) the free fall before drag settling would last for ever: it
+  // lasts at most settle_time_max, or kMaxUnboundedFall where that is longer.
+  min_time = std::min(min_time, std::max(max_time, kMaxUnboundedFall));
   if (setup.bed.settle_drag_rate > 0) {
     world.set_drag_rate(0);
     world.run(static_cast<std::int64_t>(min_time / world.model().settings.time_step));
@@ -78,15 +86,11 @@ void settle(DemWorld& world, const DemSetup& setup, double min_time, double max_
 
 }  // namespace
 
-BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<void(const SettleProgress&)>& progress) {
-  const auto wall0 = std::chrono::steady_clock::now();
-  if (world.state().body_count() != 0) throw Error("build_bed: the world already holds grains");
+BedEstimate estimate_bed(const DemSetup& setup) {
   const ContainerSpec& c = setup.container;
   const MediumSpec& m = setup.medium;
-  std::mt19937_64 rng(setup.bed.seed);
-
-  // Mean grain volume (number-weighted, over the size distributions).
-  double mean_volume = 0;
+  // Mean grain volume and sphere count (number-weighted, over the size distributions).
+  double mean_volume = 0, mean_spheres = 0;
   {
     std::mt19937_64 probe(setup.bed.seed ^ 0x9e3779b97f4a7c15ULL);
     const int n = 4000;
@@ -94,6 +98,7 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
       const auto& comp = m.components[pick_component(m, probe)];
       const double s = comp.size.sample(probe) / comp.nominal_size;
       mean_volume += setup.model.shapes[comp.shape].volume * s * s * s / n;
+      mean_spheres += static_cast<double>(setup.model.shapes[comp.shape].spheres.size()) / n;
     }
   }
   // Container volume below the fill height, by sampling a regular grid.
@@ -114,7 +119,27 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
         }
     fill_volume = span.prod() * static_cast<double>(inside) / (static_cast<double>(n) * n * n);
   }
-  const auto target = static_cast<std::size_t>(setup.bed.insertion_fraction * fill_volume / mean_volume);
+  BedEstimate e;
+  const double grains = setup.bed.insertion_fraction * fill_volume / mean_volume;
+  // Counts past 1e15 are reported as such (their bytes are what the refusal quotes).
+  e.grains = static_cast<std::size_t>(std::min(grains, 1e15));
+  e.spheres = static_cast<std::size_t>(std::min(grains * mean_spheres, 1e15));
+  e.bytes = grains * kBytesPerGrain + grains * mean_spheres * kBytesPerSphere;
+  return e;
+}
+
+BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<void(const SettleProgress&)>& progress) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (world.state().body_count() != 0) throw Error("build_bed: the world already holds grains");
+  // Each settling phase is bounded by settle_time_max, so that bound bounds the steps.
+  steps_in(setup.bed.settle_time_max, world.model().settings.time_step, "[bed] settle_time_max");
+  std::mt19937_64 rng(setup.bed.seed);
+
+  const ContainerSpec& c = setup.container;
+  const MediumSpec& m = setup.medium;
+  const Vec3 lo = c.bbox_min(), hi = c.bbox_max();
+  const double top = setup.bed.fill_height;
+  const std::size_t target = estimate_bed(setup).grains;
   if (target == 0) throw Error("bed: the fill region holds no grains (fill_height too low?)");
 
   // Jittered lattice from the floor up, only inside the container. A lattice holds grains at

@@ -33,6 +33,18 @@ struct SettleProgress {
   double time, rms_speed, max_speed;
 };
 
+// What a config's bed will hold, before any is made: the grain count the bed builder inserts
+// (the same number), their spheres, and an upper estimate of the memory a run on them takes
+// (state, neighbour lists and contact histories: kBytesPerGrain per grain plus
+// kBytesPerSphere per sphere, above the 450-750 B per sphere measured on sphere beds).
+struct BedEstimate {
+  std::size_t grains = 0;
+  std::size_t spheres = 0;
+  double bytes = 0;
+};
+inline constexpr double kBytesPerGrain = 256, kBytesPerSphere = 1024;
+BedEstimate estimate_bed(const DemSetup& setup);
+
 // Creates the grains in `world` (which must be empty and built from setup.model) and settles them.
 BedReport build_bed(DemWorld& world, const DemSetup& setup,
                     const std::function<void(const SettleProgress&)>& progress = {});

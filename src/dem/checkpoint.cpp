@@ -9,6 +9,8 @@
 #include <fmt/format.h>
 
 #include "core/error.hpp"
+#include "core/machine_memory.hpp"
+#include "io/read_file.hpp"
 #include "io/atomic_file.hpp"
 #include "io/hash.hpp"
 
@@ -328,7 +330,7 @@ void save_checkpoint(const std::string& path, const DemState& state, const std::
   // The header holds the payload's size, so it is counted first; then the bytes are streamed.
   Writer counted = Writer::counting();
   payload(counted);
-  AtomicFileWriter file(path);
+  AtomicFileWriter file(path, Durability::synced);
   file.write(kMagic, sizeof(kMagic));
   const std::uint32_t version = kCheckpointVersion;
   file.write(&version, sizeof(version));
@@ -343,14 +345,9 @@ void save_checkpoint(const std::string& path, const DemState& state, const std::
 }
 
 CheckpointData load_checkpoint(const std::string& path) {
-  std::ifstream in(path, std::ios::binary | std::ios::ate);
-  if (!in) throw Error(fmt::format("{}: cannot open checkpoint", path));
-  // Read in one piece into a string of the file's size (a stream buffer copied it twice).
-  const std::streamoff length = in.tellg();
-  if (length < 0) throw Error(fmt::format("{}: cannot read checkpoint", path));
-  std::string file(static_cast<std::size_t>(length), '\0');
-  in.seekg(0);
-  if (!in.read(file.data(), length)) throw Error(fmt::format("{}: cannot read checkpoint", path));
+  // Read in one piece into a string of the file's size (a stream buffer copied it twice); a
+  // checkpoint is state this machine held, so one larger than its memory is not one of ours.
+  const std::string file = read_regular_file(path, "a checkpoint", usable_memory_bytes());
   const std::size_t header = sizeof(kMagic) + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (file.size() < header + sizeof(std::uint64_t) || std::memcmp(file.data(), kMagic, sizeof(kMagic)) != 0) {
     throw Error(fmt::format("{}: not a Helica checkpoint (bad magic or too short)", path));

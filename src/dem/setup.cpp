@@ -9,7 +9,9 @@
 #include <fmt/ranges.h>
 
 #include "core/error.hpp"
+#include "core/machine_memory.hpp"
 #include "core/text.hpp"
+#include "dem/bed.hpp"
 #include "io/config.hpp"
 #include "geometry/body.hpp"
 #include "materials/gravity.hpp"
@@ -471,8 +473,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   set.skin = sim.get_positive("skin", (set.active_distance > 0 ? kActiveRegionSkin : kDefaultSkin) * s.medium.mean_size);
   set.active_rest_speed = sim.get_in_range(
       "active_rest_speed", default_active_rest_speed(set.gravity.norm(), s.medium.mean_size), 0.0, 1e3, false, false);
-  set.threads = static_cast<int>(sim.get_int("threads", 1));
-  if (set.threads < 1 || set.threads > 1024) sim.fail("threads", "must be in [1, 1024]");
+  set.threads = sim.get_int_in_range("threads", 1, 1, 1024);
   const std::string rolling = sim.get_string("rolling_model", rolling_model_name(RollingModel::constant_torque));
   if (const auto m = rolling_model_named(rolling)) {
     set.rolling = *m;
@@ -519,8 +520,7 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
     sim.fail("prefetch", fmt::format("unknown prefetch setting '{}' (auto, on, off)", prefetch));
   }
   set.max_overlap_ratio = sim.get_in_range("max_overlap_ratio", 0.2, 0.0, 1.0, true, false);
-  set.check_interval = static_cast<int>(sim.get_int("check_interval", 100));
-  if (set.check_interval < 1) sim.fail("check_interval", "must be >= 1");
+  set.check_interval = sim.get_int_in_range("check_interval", 100, 1, 1000000);
   s.duration = sim.get_in_range("duration", 0.0, 0.0, 1e6, false, false);
   sim.finish();
   {
@@ -564,6 +564,20 @@ DemSetup read_dem_setup(const ConfigDocument& doc, const std::string& output_ove
   bed.lattice_spacing = bt.get_in_range("lattice_spacing", 1.1, 1.0, 3.0, false, false);
   bed.insertion_fraction = bt.get_in_range("insertion_fraction", 0.62, 0.3, 0.74, false, false);
   bed.settle_drag_rate = bt.get_in_range("settle_drag_rate", 0.0, 0.0, 1e5, false, false);
+  // The bed's size is known before a grain is made: one that cannot fit in memory is refused
+  // here, with the estimate, instead of allocating until the machine runs out.
+  {
+    const BedEstimate est = estimate_bed(s);
+    const double usable = static_cast<double>(usable_memory_bytes());
+    if (!(est.bytes <= usable)) {
+      bt.fail("fill_height",
+              fmt::format("the bed would hold about {:.3g} grains ({:.3g} spheres of {:.3g} m mean size), a run on "
+                          "them about {:.3g} GB, more than the {:.3g} GB of memory this process may use: use larger "
+                          "grains, a smaller container or a lower fill_height",
+                          static_cast<double>(est.grains), static_cast<double>(est.spheres), s.medium.mean_size,
+                          est.bytes / 1e9, usable / 1e9));
+    }
+  }
   bt.finish();
   s.steady = read_analysis(root);
   s.sweep = read_sweep(root, s.model);

@@ -12,18 +12,12 @@
 #include <utility>
 #include <vector>
 
+#include "core/error.hpp"
 #include "dem/model.hpp"
 #include "dem/state.hpp"
 #include "dem/world_scratch.hpp"
 
 namespace helica {
-
-// Thrown when the run becomes invalid (NaN, escape, excessive overlap); the message says
-// which particle, where and when.
-class SimulationError : public std::runtime_error {
- public:
-  explicit SimulationError(const std::string& what) : std::runtime_error(what) {}
-};
 
 struct DemStats {
   std::int64_t contacts = 0;       // sphere-sphere pairs in contact

@@ -52,6 +52,14 @@ std::optional<ParamProblem> check_screw(const ScrewParams& s) {
     return bad("nose_cone_radius", "is set but nose_cone_length is 0 (no cone)");
   if (s.nose_cone_length > 0.0 && !(cone_radius(s) > 0.0))
     return bad("nose_cone_radius", "must be > 0 when there is a nose cone");
+  // A mesh of tens of millions of triangles is no body a DEM run can resolve; it is a slip in
+  // length or pitch (a 1000 m screw), refused before its triangles are made.
+  const double triangles = s.blades * (s.length / s.pitch + 1) * s.segments_per_turn * (4.0 * s.radial_segments + 8);
+  if (!(triangles <= kMaxGeneratedTriangles))
+    return bad("length", fmt::format("{} m at pitch {} m with {} blades and {} x {} segments per turn makes about "
+                                     "{:.3g} triangles, more than the {:.0e} a generated body may have",
+                                     s.length, s.pitch, s.blades, s.segments_per_turn, s.radial_segments, triangles,
+                                     kMaxGeneratedTriangles));
   // Thickness is normal to the blade; near the axis the blade is steep, so its axial
   // thickness t sqrt(p'^2 + r^2) / r grows and neighbouring blades would fuse.
   const double gap = s.pitch / s.blades;
@@ -74,7 +82,7 @@ ScrewParams read_screw(const ConfigTable& t) {
   s.length = t.require_positive("length");
   // No hub size is given for P4/P6/P8; a 1 cm hub on a 5 cm screw is our assumption.
   s.inner_radius = t.get_positive("inner_radius", s.outer_radius / 5.0);
-  s.blades = static_cast<int>(t.get_int("blades", s.blades));
+  s.blades = t.get_int_in_range("blades", s.blades, 1, 64);
   s.blade_thickness = t.get_positive("blade_thickness", s.blade_thickness);
   const std::string hand = t.get_string("handedness", "right");
   if (hand != "right" && hand != "left")
@@ -83,8 +91,8 @@ ScrewParams read_screw(const ConfigTable& t) {
   s.hub = t.get_bool("hub", s.hub);
   s.nose_cone_length = t.get_double("nose_cone_length", 0.0);
   s.nose_cone_radius = t.get_double("nose_cone_radius", 0.0);
-  s.segments_per_turn = static_cast<int>(t.get_int("segments_per_turn", s.segments_per_turn));
-  s.radial_segments = static_cast<int>(t.get_int("radial_segments", s.radial_segments));
+  s.segments_per_turn = t.get_int_in_range("segments_per_turn", s.segments_per_turn, 8, 100000);
+  s.radial_segments = t.get_int_in_range("radial_segments", s.radial_segments, 1, 10000);
   if (auto p = check_screw(s)) t.fail(p->key, p->reason);
   t.finish();
   return s;

@@ -39,6 +39,9 @@ struct ParamProblem {
 };
 std::optional<ParamProblem> check_screw(const ScrewParams& s);
 
+// The most triangles a generated screw or wheel may have (checked before generating it).
+inline constexpr double kMaxGeneratedTriangles = 2e7;
+
 // Reads the [screw] table (keys as the fields above; handedness = "right" | "left") and calls
 // finish(), so unknown keys are rejected with a suggestion.
 ScrewParams read_screw(const ConfigTable& screw_table);

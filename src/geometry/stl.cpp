@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/error.hpp"
+#include "io/read_file.hpp"
 #include "io/atomic_file.hpp"
 
 namespace helica {
@@ -156,10 +157,8 @@ bool starts_with_solid(const std::string& bytes) {
 TriangleMesh read_stl(const std::string& path, double scale) {
   if (!(scale > 0.0) || !std::isfinite(scale))
     throw Error(fmt::format("{}: STL scale must be a positive number, got {}", path, scale));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open STL file", path));
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(fmt::format("{}: error while reading STL file", path));
+  // 2 GiB is a binary STL of 43 M triangles, far beyond any body a DEM run can resolve.
+  const std::string bytes = read_regular_file(path, "an STL file", std::uint64_t{2} << 30);
 
   Soup soup;
   std::uint64_t expected = 0;

@@ -75,6 +75,16 @@ std::optional<ParamProblem> check_wheel(const WheelParams& w) {
   if (w.width_segments < 0 || w.width_segments > 100000)
     return bad("width_segments",
                fmt::format("must be 0 (automatic) or 1..100000, got {}", w.width_segments));
+  {
+    // As for screws: a wheel of tens of millions of triangles is a slip in its size.
+    const double facet = 2.0 * kPi * 0.5 * w.diameter / w.circumferential_segments;
+    const double across = w.width_segments > 0 ? w.width_segments : std::ceil(w.width / (4.0 * facet));
+    const double triangles = 4.0 * w.circumferential_segments * (across + 2);
+    if (!(triangles <= kMaxGeneratedTriangles))
+      return bad("width", fmt::format("{} m wide at {} m diameter makes about {:.3g} triangles, more than the {:.0e} "
+                                      "a generated body may have",
+                                      w.width, w.diameter, triangles, kMaxGeneratedTriangles));
+  }
   if (w.grousers == GrouserType::none) return std::nullopt;
   if (w.grouser_count < 1 || w.grouser_count > 1000)
     return bad("grouser_count", fmt::format("must be 1..1000, got {}", w.grouser_count));
@@ -126,8 +136,8 @@ WheelParams read_wheel(const ConfigTable& t) {
   else
     t.fail("grousers", "must be \"none\", \"straight\" or \"bihelix\", got \"" + type + "\"");
   w.circumferential_segments =
-      static_cast<int>(t.get_int("circumferential_segments", w.circumferential_segments));
-  w.width_segments = static_cast<int>(t.get_int("width_segments", 0));
+      t.get_int_in_range("circumferential_segments", w.circumferential_segments, 8, 100000);
+  w.width_segments = t.get_int_in_range("width_segments", 0, 0, 100000);
   if (w.grousers == GrouserType::none) {
     for (const char* key : {"grouser_count", "grouser_height", "grouser_thickness",
                             "bihelix_band_width", "bihelix_blade_length"})
@@ -137,7 +147,7 @@ WheelParams read_wheel(const ConfigTable& t) {
   } else {
     // data/wheels.csv: the G designs have 14 straight grousers, the B designs 4 windings.
     w.grouser_count =
-        static_cast<int>(t.get_int("grouser_count", w.grousers == GrouserType::straight ? 14 : 4));
+        t.get_int_in_range("grouser_count", w.grousers == GrouserType::straight ? 14 : 4, 1, 1000);
     w.grouser_height = t.require_positive("grouser_height");
     w.grouser_thickness = t.get_positive("grouser_thickness", w.grouser_thickness);
     if (w.grousers == GrouserType::bihelix) {

@@ -131,6 +131,12 @@ long long ConfigTable::get_int(std::string_view key, long long fallback) const {
   return *v;
 }
 
+int ConfigTable::get_int_in_range(std::string_view key, int fallback, int lo, int hi) const {
+  const long long v = get_int(key, fallback);
+  if (v < lo || v > hi) fail(key, fmt::format("must be in [{}, {}], got {}", lo, hi, v));
+  return static_cast<int>(v);
+}
+
 long long ConfigTable::require_int(std::string_view key) const {
   if (!has(key)) fail_missing(key, "is");
   return get_int(key, 0);

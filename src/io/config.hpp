@@ -43,6 +43,8 @@ class ConfigTable {
   double get_double(std::string_view key, double fallback) const;
   double require_double(std::string_view key) const;
   long long get_int(std::string_view key, long long fallback) const;
+  // An integer in [lo, hi], checked before it is narrowed to the int the caller keeps.
+  int get_int_in_range(std::string_view key, int fallback, int lo, int hi) const;
   long long require_int(std::string_view key) const;
   bool get_bool(std::string_view key, bool fallback) const;
   std::string get_string(std::string_view key, const std::string& fallback) const;

@@ -38,7 +38,14 @@ Vec3 gravity_from_config(const ConfigTable& table, std::string_view key) {
                                 "or a magnitude in m/s^2, or [gx, gy, gz])",
                                 name, hint.empty() ? "" : fmt::format(", did you mean '{}'?", hint)));
   }
-  if (table.is_array(key)) return table.get_vec3(key, Vec3::Zero());
+  if (table.is_array(key)) {
+    const Vec3 g = table.get_vec3(key, Vec3::Zero());
+    if (!(g.norm() <= 1000.0)) {
+      table.fail(key, fmt::format("gravity magnitude must be in [0, 1000] m/s^2, got |[{}, {}, {}]| = {:.4g}", g.x(),
+                                  g.y(), g.z(), g.norm()));
+    }
+    return g;
+  }
   const double g = table.get_double(key, 9.81);
   if (!(g >= 0.0) || g > 1000.0) table.fail(key, fmt::format("gravity magnitude must be in [0, 1000] m/s^2, got {}", g));
   return Vec3(0, 0, -g);

@@ -10,14 +10,24 @@
 
 namespace helica {
 
+namespace {
+// Plausible ranges, wide enough for every granular material and every reduced stiffness in use
+// (aerogel to osmium; a soft gel to diamond): values outside them are typing slips, and they
+// would give time steps of 1e-150 s or 1e140 s.
+constexpr double kMinDensity = 1.0, kMaxDensity = 1e5;
+constexpr double kMinYoungsModulus = 1e3, kMaxYoungsModulus = 1e13;
+constexpr const char* kDensityRange = "[1, 1e5] kg/m^3";
+constexpr const char* kYoungsModulusRange = "[1e3, 1e13] Pa";
+}  // namespace
+
 void validate(const Material& m, const std::string& context) {
   auto bad = [&](const char* what, double v, const char* range) {
     throw Error(fmt::format("{}: material '{}': {} = {} is out of range ({})", context, m.name, what, v,
                             range));
   };
-  if (!(m.density > 0.0) || !std::isfinite(m.density)) bad("density", m.density, "> 0 kg/m^3");
-  if (!(m.youngs_modulus > 0.0) || !std::isfinite(m.youngs_modulus)) {
-    bad("youngs_modulus", m.youngs_modulus, "> 0 Pa");
+  if (!(m.density >= kMinDensity && m.density <= kMaxDensity)) bad("density", m.density, kDensityRange);
+  if (!(m.youngs_modulus >= kMinYoungsModulus && m.youngs_modulus <= kMaxYoungsModulus)) {
+    bad("youngs_modulus", m.youngs_modulus, kYoungsModulusRange);
   }
   if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5)) bad("poisson_ratio", m.poisson_ratio, "(-1, 0.5)");
 }
@@ -124,8 +134,12 @@ void MaterialLibrary::read_config(const ConfigTable& root) {
       try {
         validate(m, t.where());
       } catch (const Error&) {
-        if (!(m.density > 0.0)) t.fail("density", fmt::format("must be > 0 kg/m^3, got {}", m.density));
-        if (!(m.youngs_modulus > 0.0)) t.fail("youngs_modulus", fmt::format("must be > 0 Pa, got {}", m.youngs_modulus));
+        if (!(m.density >= kMinDensity && m.density <= kMaxDensity)) {
+          t.fail("density", fmt::format("must be in {}, got {}", kDensityRange, m.density));
+        }
+        if (!(m.youngs_modulus >= kMinYoungsModulus && m.youngs_modulus <= kMaxYoungsModulus)) {
+          t.fail("youngs_modulus", fmt::format("must be in {}, got {}", kYoungsModulusRange, m.youngs_modulus));
+        }
         t.fail("poisson_ratio", fmt::format("must be in (-1, 0.5), got {}", m.poisson_ratio));
       }
       t.finish();

@@ -80,8 +80,7 @@ CraftSpec read_craft(const ConfigTable& vt, DemSetup& setup) {
     v.mjcf_file = fs::absolute(p).lexically_normal().string();
   }
   v.total_mass = vt.get_in_range("mass", 0.0, 0.0, 1e6, false, false);
-  v.coupling_interval = static_cast<int>(vt.get_int("coupling_interval", 1));
-  if (v.coupling_interval < 1 || v.coupling_interval > 10000) vt.fail("coupling_interval", "must be in [1, 10000] DEM steps");
+  v.coupling_interval = vt.get_int_in_range("coupling_interval", 1, 1, 10000);  // DEM steps
   v.servo_time_constant = vt.get_positive("servo_time_constant", 0.01);
   const double dt = setup.model.settings.time_step;
   if (v.servo_time_constant < 10 * dt * v.coupling_interval) {

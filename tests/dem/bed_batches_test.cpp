@@ -40,5 +40,37 @@ threads = 2
   EXPECT_GT(rep.solid_fraction, 0.5);
 }
 
+TEST(BedWithoutGravity, TheFreeFallIsBoundedBySettleTimeMaxOrOneSecond) {
+  // Without gravity the free fall from the lattice, sqrt(2 h / g), has no end: with drag
+  // settling (whose free fall runs before any rest check) it lasted 245 s of simulated time
+  // (45 min of wall) whatever settle_time_max said. Now it lasts at most max(settle_time_max,
+  // 1 s), and each later phase at most settle_time_max. 8 mm grains keep that second cheap.
+  const DemSetup s = read_dem_setup(ConfigDocument::from_string(R"(
+[environment]
+gravity = 0.0
+[medium]
+material = "glass_beads"
+shape = "sphere"
+diameter = 0.008
+[container]
+type = "box"
+max = [0.04, 0.04, 0.12]
+material = "abs"
+[bed]
+fill_height = 0.03
+settle_time_max = 0.05
+settle_drag_rate = 20.0
+[simulation]
+threads = 1
+)",
+                                                                "no_gravity.toml"));
+  DemWorld world(s.model);
+  const BedReport rep = build_bed(world, s);
+  // Free fall (1 s) and rest checks (0.05 s) before the trim, then one more phase of 0.05 s.
+  EXPECT_LE(rep.settle_time, 1.0 + 0.05 + 0.05 + 0.01);
+  EXPECT_GE(rep.settle_time, 1.0);
+  EXPECT_GT(rep.grains, 0u);
+}
+
 }  // namespace
 }  // namespace helica

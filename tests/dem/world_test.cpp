@@ -13,6 +13,7 @@
 #include "dem/setup.hpp"
 #include "dem_test_util.hpp"
 #include "io/config.hpp"
+#include "../test_support.hpp"
 
 namespace helica {
 namespace {
@@ -51,7 +52,7 @@ DemWorld poured_world(int threads, const std::string& shape = "bisphere") {
   DemSetup s = read_dem_setup(doc);
   DemWorld w(s.model);
   DemSetup quick = s;
-  quick.bed.settle_time_max = 0.002;  // just insertion plus a couple of milliseconds
+  quick.bed.settle_time_max = 0.002;  // insertion, the free fall from the lattice and a few milliseconds
   build_bed(w, quick);
   return w;
 }
@@ -235,7 +236,7 @@ TEST(Checkpoint, CorruptTruncatedAndForeignFilesAreRefused) {
   EXPECT_NE(error_of([&] { load_checkpoint(scratch("foreign.ckpt")); }).find("not a Helica checkpoint"),
             std::string::npos);
   EXPECT_NE(error_of([&] { load_checkpoint(scratch("missing.ckpt")); }).find("cannot open"), std::string::npos);
-  EXPECT_FALSE(fs::exists(path + ".tmp"));  // atomic write left no temporary behind
+  EXPECT_FALSE(testing_support::temporary_left_beside(path));  // atomic write left no temporary behind
 }
 
 // A file with a valid checksum whose body entries point outside the sphere arrays (made by a

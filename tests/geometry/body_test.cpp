@@ -109,7 +109,7 @@ TEST(Body, MeshErrorsNameTheConfigKey) {
   auto missing = ConfigDocument::from_string("[mesh]\nfile = 'nope.stl'\n", "/tmp/helica-none/m.toml");
   std::string msg = error_of([&] { read_body_shape(missing.root()); });
   EXPECT_NE(msg.find("m.toml:2"), std::string::npos) << msg;
-  EXPECT_NE(msg.find("/tmp/helica-none/nope.stl: cannot open STL file"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("/tmp/helica-none/nope.stl: cannot open (expected an STL file): no such file"), std::string::npos) << msg;
 
   auto axis =
       ConfigDocument::from_string("[mesh]\nfile = 'x.stl'\nspin_axis = [0, 0, 0]\n", "a.toml");

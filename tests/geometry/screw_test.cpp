@@ -315,6 +315,22 @@ TEST(Screw, ThickBladeOnThinHubIsRejected) {
   EXPECT_NE(msg.find("axial gap"), std::string::npos) << msg;
 }
 
+TEST(Screw, CountsAreCheckedBeforeNarrowingAndAHugeScrewBeforeItsTriangles) {
+  // 4294967298 would become 2 if cast to int before the check.
+  auto blades = ConfigDocument::from_string(
+      "[screw]\npitch = 0.04\nouter_radius = 0.025\nlength = 0.1\nblades = 4294967298\n", "b.toml");
+  std::string msg = error_of([&] { read_screw(blades.root().require_table("screw")); });
+  EXPECT_NE(msg.find("b.toml:5"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("must be in [1, 64], got 4294967298"), std::string::npos) << msg;
+  auto long_screw = ConfigDocument::from_string(
+      "[screw]\npitch = 0.04\nouter_radius = 0.025\nlength = 1000.0\n", "l.toml");
+  msg = error_of([&] { read_screw(long_screw.root().require_table("screw")); });
+  EXPECT_NE(msg.find("'length'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("more than the 2e+07 a generated body may have"), std::string::npos) << msg;
+  // The study's P4 (10 cm) stays far below the bound.
+  EXPECT_FALSE(check_screw(p_screw(0.04)).has_value());
+}
+
 TEST(Screw, ReadsConfigWithDefaultsAndChecksKeys) {
   auto doc = ConfigDocument::from_string(
       "[screw]\npitch = 0.04\nouter_radius = 0.025\nlength = 0.1\nhandedness = 'left'\n", "s.toml");

@@ -139,6 +139,17 @@ TEST(Wheel, BihelixPushesGrainsOutwards) {
     }
 }
 
+TEST(Wheel, AWheelOfTensOfMillionsOfTrianglesIsRefusedBeforeItIsMade) {
+  auto wide = ConfigDocument::from_string("[wheel]\ndiameter = 0.075\nwidth = 1000.0\n", "w.toml");
+  const std::string msg = error_of([&] { read_wheel(wide.root().require_table("wheel")); });
+  EXPECT_NE(msg.find("'width'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("a generated body may have"), std::string::npos) << msg;
+  auto count = ConfigDocument::from_string(
+      "[wheel]\ndiameter = 0.075\nwidth = 0.14\ncircumferential_segments = 4294967304\n", "c.toml");
+  EXPECT_NE(error_of([&] { read_wheel(count.root().require_table("wheel")); }).find("must be in [8, 100000]"),
+            std::string::npos);
+}
+
 TEST(Wheel, ReadsConfigAndRejectsBadKeys) {
   auto doc = ConfigDocument::from_string(
       "[wheel]\ndiameter = 0.075\nwidth = 0.14\ngrousers = 'bihelix'\ngrouser_height = 0.0125\n",

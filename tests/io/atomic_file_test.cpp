@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "../test_support.hpp"
 
 namespace helica {
 namespace {
@@ -50,7 +51,7 @@ TEST(AtomicFile, StreamedPiecesReplaceTheTargetOnlyAtCommit) {
     file.commit();
   }
   EXPECT_EQ(read_all(target), "new contents");
-  EXPECT_FALSE(fs::exists(target.string() + ".tmp"));
+  EXPECT_FALSE(testing_support::temporary_left_beside(target));
 }
 
 TEST(AtomicFile, AWriterLeftWithoutCommitLeavesTheTargetAndNoTemporary) {
@@ -64,7 +65,7 @@ TEST(AtomicFile, AWriterLeftWithoutCommitLeavesTheTargetAndNoTemporary) {
   } catch (const Error&) {
   }
   EXPECT_EQ(read_all(target), "kept");
-  EXPECT_FALSE(fs::exists(target.string() + ".tmp"));
+  EXPECT_FALSE(testing_support::temporary_left_beside(target));
 }
 
 TEST(AtomicFile, AnUnwritablePlaceIsRefusedWithItsPath) {
@@ -79,6 +80,46 @@ TEST(AtomicFile, AnUnwritablePlaceIsRefusedWithItsPath) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("plain_file"), std::string::npos) << e.what();
   }
+}
+
+TEST(AtomicFile, TheTemporaryIsNamedForTheProcessAndLargeSyncedWritesRoundTrip) {
+  Scratch s("named");
+  const fs::path target = s / "state.ckpt";
+  const std::string big(3u << 20, 'x');  // past the writer's 1 MiB buffer
+  {
+    AtomicFileWriter file(target.string(), Durability::synced);
+    file.write("head", 4);
+    file.write(big.data(), big.size());
+    bool named = false;
+    for (const auto& e : fs::directory_iterator(target.parent_path())) {
+      const std::string n = e.path().filename().string();
+      named |= n.find("state.ckpt.") == 0 && n.find("." + std::to_string(::getpid()) + ".tmp") != std::string::npos;
+    }
+    EXPECT_TRUE(named);  // two processes writing one path never share a temporary
+    file.commit();
+  }
+  EXPECT_EQ(read_all(target), "head" + big);
+  EXPECT_FALSE(testing_support::temporary_left_beside(target));
+}
+
+TEST(AtomicFile, AFolderInThePlaceOfTheFileOrOfItsFolderIsAnIoErrorNamingIt) {
+  Scratch s("folder");
+  fs::create_directories(s / "taken");
+  try {
+    write_file_atomic((s / "taken").string(), "x");
+    ADD_FAILURE() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("taken: cannot write the file: a folder is there"), std::string::npos)
+        << e.what();
+  }
+  write_file_atomic((s / "plain").string(), "x");
+  try {
+    write_file_atomic((s / "plain" / "below.json").string(), "x");
+    ADD_FAILURE() << "no error";
+  } catch (const IoError& e) {
+    EXPECT_NE(std::string(e.what()).find("plain: cannot create the folder"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(create_folder(""), IoError);
 }
 
 }  // namespace

@@ -59,6 +59,16 @@ TEST(Config, AMissingRequiredKeyOrSectionNamesTheMisspellingBesideIt) {
   EXPECT_EQ(far.find("misspelling"), std::string::npos) << far;
 }
 
+TEST(Config, IntegersAreRangeCheckedBeforeTheyAreNarrowed) {
+  auto doc = ConfigDocument::from_string("threads = 4294967297\nok = 7\n", "n.toml");
+  const auto& r = doc.root();
+  const std::string msg = error_of([&] { r.get_int_in_range("threads", 1, 1, 1024); });
+  EXPECT_NE(msg.find("n.toml:1"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("must be in [1, 1024], got 4294967297"), std::string::npos) << msg;
+  EXPECT_EQ(r.get_int_in_range("ok", 1, 1, 1024), 7);
+  EXPECT_EQ(r.get_int_in_range("absent", 3, 1, 1024), 3);
+}
+
 TEST(Config, TypeAndRangeErrors) {
   auto doc = ConfigDocument::from_string("x = 'abc'\ny = -1.0\nz = 0.7\n", "c.toml");
   const auto& r = doc.root();

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "../test_support.hpp"
 
 namespace helica {
 namespace {
@@ -55,7 +56,7 @@ TEST(TimeSeriesWriter, WritesHeaderColumnsAndRows) {
   w.append({0.25, -2.0});
   w.flush();
   EXPECT_EQ(slurp(path), "# helica time series\ntime_s,force_x_N\n0,1.5\n0.25,-2\n");
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  EXPECT_FALSE(testing_support::temporary_left_beside(path));
   EXPECT_EQ(w.rows(), 2u);
 }
 

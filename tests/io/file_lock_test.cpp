@@ -10,6 +10,9 @@
 #include <string>
 #include <thread>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include "core/error.hpp"
 
 namespace helica {
@@ -53,6 +56,45 @@ TEST(FileLock, PathUnderAFileIsAClearError) {
     EXPECT_NE(what.find("not_a_folder/bed.ckpt.lock"), std::string::npos) << what;
     EXPECT_NE(what.find("cannot open the lock file"), std::string::npos) << what;
   }
+}
+
+TEST(OutputFolderLock, ASecondRunIntoTheFolderIsRefusedNamingTheFirst) {
+  const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "folder_lock";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    const OutputFolderLock first(dir.string());
+    EXPECT_TRUE(fs::exists(dir / ".helica.lock"));
+    try {
+      const OutputFolderLock second(dir.string());
+      ADD_FAILURE() << "the second lock was granted";
+    } catch (const IoError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("in use by another Helica run (pid " + std::to_string(::getpid()) + " on "),
+                std::string::npos)
+          << what;
+      EXPECT_NE(what.find("another --output"), std::string::npos) << what;
+    }
+  }
+  EXPECT_FALSE(fs::exists(dir / ".helica.lock"));  // removed on release
+  const OutputFolderLock again(dir.string());
+}
+
+TEST(OutputFolderLock, AHolderKilledWithoutReleasingLeavesNoLockBehind) {
+  const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "folder_lock_killed";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    new OutputFolderLock(dir.string());  // never released: the process ends as kill -9 ends it
+    ::_exit(0);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_TRUE(fs::exists(dir / ".helica.lock"));  // the stale file is there ...
+  const OutputFolderLock next(dir.string());      // ... and does not block the next run
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "../test_support.hpp"
 
 namespace helica {
 namespace {
@@ -25,7 +26,7 @@ TEST(Summary, JsonIsPrettyPrintedAndAtomic) {
   j["steady"] = true;
   j["bad"] = std::numeric_limits<double>::quiet_NaN();
   write_json_atomic(path, j);
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  EXPECT_FALSE(testing_support::temporary_left_beside(path));
   std::ifstream in(path);
   std::stringstream ss;
   ss << in.rdbuf();

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "core/error.hpp"
+#include "../test_support.hpp"
 
 namespace helica {
 namespace {
@@ -81,7 +82,7 @@ TEST(Vtk, ParticlesFileHasCountsArraysAndExactValues) {
   VtkField vel{"velocity_m_s", 3, {1, 2, 3, 4, 5, 6, 7, 8, 9}};
   VtkField id{"id", 1, {7, 8, 9}};
   write_particles_vtp(path, pos, radii, {vel, id});
-  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  EXPECT_FALSE(testing_support::temporary_left_beside(path));
   const std::string xml = slurp(path);
   EXPECT_EQ(xml.rfind("<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\"", 0), 0u);
   EXPECT_NE(xml.find("NumberOfPoints=\"3\" NumberOfVerts=\"3\""), std::string::npos);
