@@ -16,6 +16,10 @@ PKGS=(
   libopenmpi-dev openmpi-bin  # MPI: studies and sweeps over many processes and machines (docs/cluster.md)
   python3 python3-matplotlib python3-numpy  # plots (PNG/SVG)
 )
+# --deep: also what scripts/check_deep.sh needs (clang's libFuzzer and sanitizer runtimes).
+if [ "${1:-}" = "--deep" ]; then
+  PKGS+=(clang libclang-rt-dev)
+fi
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -135,12 +135,13 @@ struct Choices {
 };
 
 void add_choice_options(CLI::App* sub, const std::shared_ptr<Choices>& ch) {
-  sub->add_option("--r", ch->r, "wheel size scalar r (L' = r L)");
-  sub->add_option("--s", ch->s, "wheel mass scalar s (M' = s M)");
-  sub->add_option("--q", ch->q, "wheel gravity scalar q (g' = q g)");
-  sub->add_option("--a", ch->a, "screw size scalar a (p' = a p)");
-  sub->add_option("--b", ch->b, "screw mass scalar b (m' = b m)");
-  sub->add_option("--c", ch->c, "screw gravity scalar c (g' = c g)");
+  // A scalar beyond six decades either way is no scaled pair (and its powers overflow).
+  sub->add_option("--r", ch->r, "wheel size scalar r (L' = r L)")->check(CLI::Range(1e-6, 1e6));
+  sub->add_option("--s", ch->s, "wheel mass scalar s (M' = s M)")->check(CLI::Range(1e-6, 1e6));
+  sub->add_option("--q", ch->q, "wheel gravity scalar q (g' = q g)")->check(CLI::Range(1e-6, 1e6));
+  sub->add_option("--a", ch->a, "screw size scalar a (p' = a p)")->check(CLI::Range(1e-6, 1e6));
+  sub->add_option("--b", ch->b, "screw mass scalar b (m' = b m)")->check(CLI::Range(1e-6, 1e6));
+  sub->add_option("--c", ch->c, "screw gravity scalar c (g' = c g)")->check(CLI::Range(1e-6, 1e6));
   sub->add_option("--gravity", ch->gravity, "companion gravity: earth, moon, mars, ceres or m/s^2");
   sub->add_option("--target", ch->targets,
                   "KEY=VALUE target for the companion: any length of the body (diameter, pitch, outer_radius, ...), "
@@ -403,6 +404,9 @@ int run_predict(const PredictArgs& a, const Choices& ch) {
   }
   const auto runs = runs_of(load_runs(a.runs), a.runs_name.empty() ? base.name : a.runs_name,
                             fmt::format("{}", fmt::join(a.runs, ", ")));
+  std::vector<std::string> warnings = plausibility_warnings(base);
+  for (auto& w : run_plausibility_warnings(runs)) warnings.push_back(std::move(w));
+  print_warnings(warnings);
   fmt::print("{} prediction: {} -> {}  ({})\n", law_name(base.kind), base.name, comp_name, scalars_text(base.kind, sc));
   fmt::print("power P'/P = {}, velocity V'/V = {}\n", num(factor(sc, exponents::power)),
              num(factor(sc, exponents::velocity)));
@@ -470,6 +474,13 @@ int run_compare(const CompareArgs& a) {
   const std::string src = fmt::format("{}", fmt::join(a.runs, ", "));
   const auto br = runs_of(runs, a.base_runs_name.empty() ? b.name : a.base_runs_name, src);
   const auto cr = runs_of(runs, a.companion_runs_name.empty() ? c.name : a.companion_runs_name, src);
+  {
+    std::vector<std::string> warnings = chk.warnings;  // the designs' plausibility, from the check
+    for (const auto* set : {&br, &cr}) {
+      for (auto& w : run_plausibility_warnings(*set)) warnings.push_back(std::move(w));
+    }
+    print_warnings(warnings);
+  }
   const auto motors = motors_of(br);
   if (motors_of(cr) != motors) {
     throw Error(fmt::format("{}: the base runs have motors [{}] and the companion runs [{}]: they must match", src,

@@ -116,7 +116,7 @@ class Reader {
     const auto n = pod<std::uint64_t>();
     if (n > static_cast<std::uint64_t>(end_ - p_) / sizeof(T)) fail("array length exceeds the file");
     std::vector<T, A> v(n);
-    std::memcpy(static_cast<void*>(v.data()), p_, n * sizeof(T));
+    if (n > 0) std::memcpy(static_cast<void*>(v.data()), p_, n * sizeof(T));  // an empty vector's data() may be null
     p_ += n * sizeof(T);
     return v;
   }
@@ -347,7 +347,10 @@ void save_checkpoint(const std::string& path, const DemState& state, const std::
 CheckpointData load_checkpoint(const std::string& path) {
   // Read in one piece into a string of the file's size (a stream buffer copied it twice); a
   // checkpoint is state this machine held, so one larger than its memory is not one of ours.
-  const std::string file = read_regular_file(path, "a checkpoint", usable_memory_bytes());
+  return parse_checkpoint(read_regular_file(path, "a checkpoint", usable_memory_bytes()), path);
+}
+
+CheckpointData parse_checkpoint(const std::string& file, const std::string& path) {
   const std::size_t header = sizeof(kMagic) + sizeof(std::uint32_t) + sizeof(std::uint64_t);
   if (file.size() < header + sizeof(std::uint64_t) || std::memcmp(file.data(), kMagic, sizeof(kMagic)) != 0) {
     throw Error(fmt::format("{}: not a Helica checkpoint (bad magic or too short)", path));

@@ -30,6 +30,8 @@ void save_checkpoint(const std::string& path, const DemState& state, const std::
                      const std::vector<std::string>& material_names, const std::string& metadata_json,
                      const std::string& coupling_state, const std::string& job_state = {});
 CheckpointData load_checkpoint(const std::string& path);
+// The same from the file's bytes; path names it in errors.
+CheckpointData parse_checkpoint(const std::string& file, const std::string& path);
 
 // Serialised bytes of a state (for bit-identity tests and hashing).
 std::string serialize_state(const DemState& state);

@@ -59,7 +59,15 @@ BodyShape read_body_shape(const ConfigTable& root) {
     } catch (const Error& e) {
       t.fail("file", e.what());
     }
-    if (!origin.isZero()) body.mesh.transform(Mat3::Identity(), -origin);
+    if (!origin.isZero()) {
+      if (!(origin.cwiseAbs().maxCoeff() <= kMaxMeshCoordinate)) t.fail("origin", "lies more than 1e4 m from the origin");
+      body.mesh.transform(Mat3::Identity(), -origin);
+      try {
+        check_triangles_have_area(body.mesh, body.mesh_file + " (moved by -origin)");
+      } catch (const Error& e) {
+        t.fail("origin", e.what());
+      }
+    }
   }
   return body;
 }

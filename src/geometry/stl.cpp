@@ -158,7 +158,12 @@ TriangleMesh read_stl(const std::string& path, double scale) {
   if (!(scale > 0.0) || !std::isfinite(scale))
     throw Error(fmt::format("{}: STL scale must be a positive number, got {}", path, scale));
   // 2 GiB is a binary STL of 43 M triangles, far beyond any body a DEM run can resolve.
-  const std::string bytes = read_regular_file(path, "an STL file", std::uint64_t{2} << 30);
+  return parse_stl(read_regular_file(path, "an STL file", std::uint64_t{2} << 30), path, scale);
+}
+
+TriangleMesh parse_stl(const std::string& bytes, const std::string& path, double scale) {
+  if (!(scale > 0.0) || !std::isfinite(scale))
+    throw Error(fmt::format("{}: STL scale must be a positive number, got {}", path, scale));
 
   Soup soup;
   std::uint64_t expected = 0;
@@ -199,21 +204,38 @@ TriangleMesh read_stl(const std::string& path, double scale) {
       // + 0.0 folds -0.0 into 0.0 so that both weld together.
       const std::array<double, 3> key{v.x() + 0.0, v.y() + 0.0, v.z() + 0.0};
       auto [it, inserted] = index.emplace(key, static_cast<std::uint32_t>(mesh.vertices.size()));
-      if (inserted) mesh.vertices.push_back(scale * v);
+      if (inserted) {
+        const Vec3 x = scale * v;
+        if (!(x.cwiseAbs().maxCoeff() <= kMaxMeshCoordinate)) {
+          throw Error(fmt::format("{}: triangle {} has a vertex ({:.4g}, {:.4g}, {:.4g}) m after scale {} , more than "
+                                  "{:.0e} m from the origin: a wrong unit or scale?",
+                                  path, t, x.x(), x.y(), x.z(), scale, kMaxMeshCoordinate));
+        }
+        mesh.vertices.push_back(x);
+      }
       tri[c] = it->second;
     }
-    const Vec3 &a = mesh.vertices[tri[0]], &b = mesh.vertices[tri[1]], &c = mesh.vertices[tri[2]];
-    const double longest =
-        std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-    const double twice_area = (b - a).cross(c - a).norm();
-    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || !(twice_area > 1e-12 * longest))
-      throw Error(fmt::format(
-          "{}: triangle {} has zero area (vertices ({}, {}, {}), ({}, {}, {}), ({}, {}, {}))", path,
-          t, soup[t][0].x(), soup[t][0].y(), soup[t][0].z(), soup[t][1].x(), soup[t][1].y(),
-          soup[t][1].z(), soup[t][2].x(), soup[t][2].y(), soup[t][2].z()));
     mesh.triangles.push_back(tri);
   }
+  check_triangles_have_area(mesh, path);
   return mesh;
+}
+
+void check_triangles_have_area(const TriangleMesh& mesh, const std::string& path) {
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
+    const Vec3 &a = mesh.vertices[tri[0]], &b = mesh.vertices[tri[1]], &c = mesh.vertices[tri[2]];
+    const double longest = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    const double twice_area = (b - a).cross(c - a).norm();
+    // Relative to the triangle's size (a sliver), and absolute: below a nanometre no grain can
+    // meet the triangle, and a coordinate shift (origin) may already have collapsed it.
+    if (tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] || a == b || b == c || a == c ||
+        !(twice_area > 1e-12 * longest) || !(longest >= kMinMeshEdge * kMinMeshEdge)) {
+      throw Error(fmt::format("{}: triangle {} has zero area or is smaller than {:.0e} m (vertices ({}, {}, {}), "
+                              "({}, {}, {}), ({}, {}, {}) m): a wrong unit or scale?",
+                              path, t, kMinMeshEdge, a.x(), a.y(), a.z(), b.x(), b.y(), b.z(), c.x(), c.y(), c.z()));
+    }
+  }
 }
 
 void write_stl(const std::string& path, const TriangleMesh& mesh, bool binary) {

@@ -18,6 +18,15 @@ namespace helica {
 // (with its line), non-finite coordinates, zero-area triangles (repeated vertex, or twice the
 // area below 1e-12 x the longest edge squared), an empty mesh, and a non-positive scale.
 TriangleMesh read_stl(const std::string& path, double scale = 1.0);
+// The same from the file's bytes; path names it in errors.
+TriangleMesh parse_stl(const std::string& bytes, const std::string& path, double scale = 1.0);
+
+// Bounds on a read mesh, in metres after its scale: coordinates within 1e4 m of the origin,
+// every triangle with an edge of at least a nanometre and an area that is not a sliver's.
+inline constexpr double kMaxMeshCoordinate = 1e4, kMinMeshEdge = 1e-9;
+// Throws helica::Error naming the first triangle without area (also after a transform, which
+// can collapse vertices that were distinct).
+void check_triangles_have_area(const TriangleMesh& mesh, const std::string& path);
 
 // Writes the mesh atomically (temporary file + rename). Binary stores float32 coordinates;
 // ASCII prints 17 significant digits, so it round-trips doubles exactly.

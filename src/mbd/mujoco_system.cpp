@@ -19,7 +19,24 @@ MujocoSystem::MujocoSystem(mjModel* m, std::string name)
   }
 }
 
+namespace {
+
+// MuJoCo reports a fatal error by calling mju_user_error, and by default exits the process (an
+// empty model text did): Helica turns it into an error naming the model, as any bad input.
+[[noreturn]] void throw_mujoco_error(const char* message) { throw Error(fmt::format("MuJoCo: {}", message)); }
+
+void route_mujoco_errors() {
+  static const bool routed = [] {
+    mju_user_error = throw_mujoco_error;
+    return true;
+  }();
+  (void)routed;
+}
+
+}  // namespace
+
 MujocoSystem MujocoSystem::from_file(const std::string& path) {
+  route_mujoco_errors();
   char error[1024] = "";
   mjModel* m = mj_loadXML(path.c_str(), nullptr, error, sizeof(error));
   if (!m) throw Error(fmt::format("{}: MuJoCo cannot load this model: {}", path, error));
@@ -27,6 +44,8 @@ MujocoSystem MujocoSystem::from_file(const std::string& path) {
 }
 
 MujocoSystem MujocoSystem::from_xml(const std::string& xml, const std::string& name) {
+  route_mujoco_errors();
+  if (xml.find_first_not_of(" \t\r\n") == std::string::npos) throw Error(fmt::format("{}: the model text is empty", name));
   // MuJoCo 2.2 loads from memory through a virtual file system.
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());

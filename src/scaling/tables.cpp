@@ -102,7 +102,9 @@ int CsvFile::require_column(const std::string& name) const {
 CsvFile parse_csv(const std::string& text, const std::string& path) {
   CsvFile f;
   f.path = path;
-  std::stringstream ss(text);
+  // Spreadsheets save UTF-8 with a byte-order mark, which is no part of the first column's name.
+  const std::string_view bom = "\xEF\xBB\xBF";
+  std::stringstream ss(text.compare(0, bom.size(), bom) == 0 ? text.substr(bom.size()) : text);
   std::string line;
   int lineno = 0;
   while (std::getline(ss, line)) {
@@ -357,6 +359,37 @@ std::vector<Run> read_runs(const std::string& path) {
   ss << in.rdbuf();
   if (path.size() > 5 && path.substr(path.size() - 5) == ".json") return parse_run_summaries(ss.str(), path);
   return parse_runs(ss.str(), path);
+}
+
+std::vector<std::string> run_plausibility_warnings(const std::vector<Run>& runs) {
+  constexpr double kSlip = 30;  // speeds in a table span a few times; a unit slip is 1000
+  std::vector<std::string> out;
+  auto check = [&](const char* what, const char* unit, double Run::*field) {
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      std::vector<double> others;
+      for (std::size_t j = 0; j < runs.size(); ++j) {
+        const double v = runs[j].*field;
+        if (j != i && runs[j].design == runs[i].design && runs[j].motor == runs[i].motor && std::isfinite(v)) {
+          others.push_back(std::abs(v));
+        }
+      }
+      const double v = std::abs(runs[i].*field);
+      if (others.size() < 2 || !std::isfinite(v)) continue;
+      // The lower median: with one slipped value among few, the upper one may be the slip.
+      const std::size_t mid = (others.size() - 1) / 2;
+      std::nth_element(others.begin(), others.begin() + static_cast<long>(mid), others.end());
+      const double median = others[mid];
+      if (median > 0 && (v > kSlip * median || v * kSlip < median)) {
+        out.push_back(fmt::format("{}: {} = {:.6g} {} is {:.3g} times the median {:.6g} {} of the other runs of "
+                                  "design '{}'{}: check its unit",
+                                  runs[i].where, what, runs[i].*field, unit, v / median, median, unit, runs[i].design,
+                                  runs[i].motor.empty() ? "" : fmt::format(" (motor {})", runs[i].motor)));
+      }
+    }
+  };
+  check("power_W", "W", &Run::power);
+  check("velocity_m_s", "m/s", &Run::velocity);
+  return out;
 }
 
 std::vector<Run> runs_of(const std::vector<Run>& runs, const std::string& design, const std::string& source) {

@@ -55,6 +55,10 @@ struct Run {
 std::vector<Run> read_runs(const std::string& path);
 std::vector<Run> parse_runs(const std::string& text, const std::string& path);
 
+// Unit slips in the runs of one design: a power or velocity more than 30 times the median of
+// the design's other runs of the same motor (a value in mW among W, say), one warning each.
+std::vector<std::string> run_plausibility_warnings(const std::vector<Run>& runs);
+
 // Simulation summaries: one JSON object, or an array of them, each with "design", "rpm" (or
 // "omega_rad_s"), the power as "power_W" or a steady-state object "power" with "mean_W"
 // (analysis/steady_json.hpp), and optionally the velocity as "velocity_m_s" or "velocity" with

@@ -17,7 +17,7 @@ BAD_INPUT, SIMULATION, IO, INTERRUPTED = 2, 4, 5, 6
 
 
 def main():
-    helica, source, scratch = sys.argv[1:4]
+    helica, source, scratch = (os.path.abspath(a) for a in sys.argv[1:4])
     shutil.rmtree(scratch, ignore_errors=True)
     os.makedirs(scratch)
     with open(os.path.join(source, "examples", "s1", "p4_ci.toml")) as f:
@@ -70,6 +70,19 @@ def main():
     ]
     for name, edits, message in cases:
         check(name, ["info", config(name.replace(" ", "_"), *edits)], BAD_INPUT, message)
+    # Scaling-law inputs: NaN and overflowing scalars, a power typed in mW among W.
+    design = os.path.join(source, "examples", "scaling", "gsl1_g.toml")
+    runs = os.path.join(source, "examples", "scaling", "example_runs.csv")
+    check("scalar nan", ["scale", "predict", design, "--r", "nan", "--runs", runs], BAD_INPUT, "--r nan: not a finite number")
+    check("scalar 1e308", ["scale", "predict", design, "--r", "1e308", "--s", "1e308", "--runs", runs], BAD_INPUT,
+          "--r: Value 1e308 not in range")
+    with open(runs) as f:
+        slipped = f.read().replace("GSL1-G,29.6,0.40,", "GSL1-G,29.6,400,", 1)
+    slip = os.path.join(scratch, "slip_runs.csv")
+    with open(slip, "w") as f:
+        f.write(slipped)
+    check("power unit slip", ["scale", "predict", design, "--r", "2", "--runs", slip], 0,
+          "power_W = 400 W is")
     # A run that goes unstable while its bed is made is a simulation failure, not a bug.
     unstable = config("unstable", (r"^time_step_fraction = .*", "time_step = 1e-3\nallow_unsafe_time_step = true"))
     check("unstable bed", ["run", unstable, "-o", os.path.join(scratch, "out_unstable"), "-q"], SIMULATION,

@@ -187,6 +187,17 @@ TEST(Stl, RejectsBadFiles) {
               "2\nendloop\nendfacet\nendsolid\n");
   EXPECT_NE(error_of([&] { read_stl(zero); }).find("triangle 0 has zero area"), std::string::npos);
 
+  // Sizes no body has: a triangle of 1e-39 m (it passed the sliver test, then collapsed to a
+  // point when the origin shift was applied) and a scale that overflows the area to infinity.
+  write_bytes(zero, "solid z\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 2e-39 0 0\nvertex 0 2e-39 "
+                    "0\nendloop\nendfacet\nendsolid\n");
+  msg = error_of([&] { read_stl(zero); });
+  EXPECT_NE(msg.find("triangle 0 has zero area or is smaller than 1e-09 m"), std::string::npos) << msg;
+  write_bytes(zero, "solid z\n" + facet + "endsolid\n");
+  msg = error_of([&] { read_stl(zero, 1e300); });
+  EXPECT_NE(msg.find("more than 1e+04 m from the origin: a wrong unit or scale?"), std::string::npos) << msg;
+  EXPECT_EQ(read_stl(zero, 1e-3).size(), 1u);  // a millimetre triangle is fine
+
   // Empty mesh.
   const std::string empty = tmp_path("empty.stl");
   write_bytes(empty, "solid nothing\nendsolid nothing\n");

@@ -217,6 +217,20 @@ TEST(Tables, RunsFile) {
   EXPECT_NE(error_of([&] { motors_of(mixed); }).find("label every run or none"), std::string::npos);
 }
 
+TEST(Tables, AByteOrderMarkIsNoPartOfTheFirstColumnAndAUnitSlipIsNamed) {
+  // Spreadsheets write UTF-8 with a BOM: it gave "unknown column '\ufeffdesign'".
+  const auto bom = parse_runs("\xEF\xBB\xBF" "design,rpm,power_W\nA,30,0.4\nA,45,0.6\nA,60,0.8\n", "b.csv");
+  ASSERT_EQ(bom.size(), 3u);
+  EXPECT_EQ(bom[0].design, "A");
+  EXPECT_TRUE(run_plausibility_warnings(bom).empty());
+  // 400 W among runs of 0.4-0.8 W (mW typed as W) is flagged by row; only that row.
+  const auto slip = parse_runs("design,rpm,power_W\nA,30,0.4\nA,45,400\nA,60,0.8\nB,30,500\nB,60,900\n", "s.csv");
+  const auto w = run_plausibility_warnings(slip);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("s.csv:3: power_W = 400 W is"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("check its unit"), std::string::npos) << w[0];
+}
+
 TEST(Tables, SimulationSummaries) {
   const auto runs = parse_run_summaries(
       R"([{"design": "P6", "rpm": 60, "power": {"steady": true, "mean_W": 0.8, "stddev_W": 0.1},
