@@ -27,8 +27,10 @@ cp -f examples/geometry/*.stl "$build/corpus/stl/" 2>/dev/null || true
 cp -f examples/scaling/*.csv "$build/corpus/scaling_csv/" 2>/dev/null || true
 cp -f fuzz/seeds/*.xml "$build/corpus/mjcf/" 2>/dev/null || true
 if [ -x build/helica ]; then
-  # A generated screw as a second STL seed, and a tiny bed as the checkpoint seed.
-  build/helica geometry examples/geometry/p4.toml --stl "$build/corpus/stl/p4.stl" >/dev/null 2>&1 || true
+  # A coarse generated screw as binary and ASCII STL seeds, and a tiny bed as the checkpoint seed.
+  build/helica geometry fuzz/seeds/coarse_screw.toml --stl "$build/corpus/stl/screw.stl" >/dev/null 2>&1 || true
+  build/helica geometry fuzz/seeds/coarse_screw.toml --stl "$build/corpus/stl/screw_ascii.stl" --ascii \
+    >/dev/null 2>&1 || true
   mkdir -p "$build/seed_bed"
   cp -f fuzz/seeds/tiny_bed.toml "$build/seed_bed/"
   (cd "$build/seed_bed" && "$root/build/helica" bed tiny_bed.toml -q >/dev/null 2>&1 || true)
@@ -51,7 +53,7 @@ for h in "${harnesses[@]}"; do
   # -rss_limit_mb: a reader that allocates past this is a bug (inputs are bounded first).
   # Not stopping at the first crash: -fork=1 keeps fuzzing and collects each crash input.
   set +e
-  "$build/fuzz/fuzz_$h" "$build/corpus/$h" -max_total_time="$seconds" -rss_limit_mb=4096 -timeout=20 \
+  "$build/fuzz/fuzz_$h" "$build/corpus/$h" -max_total_time="$seconds" -rss_limit_mb=4096 -timeout=20 -max_len=65536 \
     -artifact_prefix="$crashes/" -print_funcs=0 -fork=1 -ignore_crashes=1 -ignore_timeouts=1 \
     -ignore_ooms=1 >"$log" 2>&1
   set -e

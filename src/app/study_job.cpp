@@ -407,7 +407,9 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
     }
   }
   create_folder(run.folder);
-  write_json_atomic((fs::path(run.folder) / kStudyPointFile).string(), study_run_json(entry));
+  nlohmann::json point = study_run_json(entry);
+  point["kind"] = "study_point";  // what the file is, checked by --merge
+  write_json_atomic((fs::path(run.folder) / kStudyPointFile).string(), point);
   return entry;
 }
 
@@ -586,6 +588,14 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
         std::ifstream in(file);
         const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
         if (j.is_discarded()) throw Error(fmt::format("{}: not a study point's result (not JSON)", file.string()));
+        if (!j.is_object() || j.value("kind", std::string()) != "study_point") {
+          const std::string what = j.is_object() && j.contains("job") ? fmt::format("a {} job's summary", j["job"].dump())
+                                   : j.is_object() && j.contains("kind") ? fmt::format("kind {}", j["kind"].dump())
+                                                                          : std::string("no kind");
+          throw Error(fmt::format("{}: not a study point's result ({}; a point's result says kind = "
+                                  "\"study_point\"): run the point again with `helica study {} --point {}`",
+                                  file.string(), what, study.config_path, i));
+        }
         try {
           entry = study_run_from_json(j);
         } catch (const nlohmann::json::exception& e) {

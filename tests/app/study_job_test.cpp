@@ -428,6 +428,33 @@ scale_speed_with_gravity = true
 
 // A craft set down first and driven after start_time: simulated_s counts from the set-down,
 // driven_s from the motors' start, which the lunar run's time factor stretches like the rest.
+TEST(StudyMerge, AFileThatIsNoPointResultIsRefusedNamingWhatItIs) {
+  const std::string dir = scratch_dir("merge_kind");
+  const Study s = load_study(write_file(dir, "craft.toml", craft_config("[study]\nrpm = [30]\ngravity = [\"earth\"]\n")));
+  const StudyPlan plan = plan_study(s, {});
+  ASSERT_EQ(plan.runs.size(), 1u);
+  fs::create_directories(plan.runs[0].folder);
+  const std::string point = (fs::path(plan.runs[0].folder) / kStudyPointFile).string();
+  StudyOptions o;
+  o.merge = true;
+  o.run.quiet = true;
+  auto merge_error = [&](const std::string& text) {
+    { std::ofstream(point) << text; }
+    try {
+      run_study(s, o);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // A run's summary.json copied into the point's place, and a point file of another kind.
+  std::string msg = merge_error(R"({"job": "run", "status": "completed"})");
+  EXPECT_NE(msg.find("not a study point's result (a \"run\" job's summary"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("--point 0"), std::string::npos) << msg;
+  msg = merge_error(R"({"kind": "bed"})");
+  EXPECT_NE(msg.find("kind \"bed\""), std::string::npos) << msg;
+}
+
 TEST(StudyRun, DrivenTimeLeavesOutTheSettlingBeforeTheMotorsStart) {
   const std::string dir = scratch_dir("driven");
   std::string text = craft_config("[study]\nrpm = [30]\ngravity = [\"earth\", \"moon\"]\nscale_speed_with_gravity = true\n"
