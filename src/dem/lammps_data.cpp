@@ -11,7 +11,7 @@ namespace helica {
 
 LammpsSphereData read_lammps_sphere_data(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open LAMMPS data file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open LAMMPS data file", path));
   LammpsSphereData d;
   std::string line;
   long long natoms = -1;

@@ -105,7 +105,7 @@ void TimeSeriesWriter::flush() {
 std::vector<std::vector<double>> read_time_series(const std::string& path,
                                                   std::vector<std::string>* columns) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open time series for reading", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open time series for reading", path));
   std::vector<std::string> names;
   std::vector<std::vector<double>> rows;
   std::string line;

@@ -64,7 +64,7 @@ std::vector<std::string> split_csv(const std::string& line) {
 
 RftTable read_rft_table(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open RFT coefficient table", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open RFT coefficient table", path));
   RftTable table;
   std::map<std::string, double*> slots = {
       {"A00", &table.coefficients.A00}, {"A10", &table.coefficients.A10},

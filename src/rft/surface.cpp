@@ -53,7 +53,7 @@ double FreeSurface::height(double x, double y) const {
 FreeSurface read_height_field_csv(const std::string& path, double x0, double y0, double dx,
                                   double dy) {
   std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open height field file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open height field file", path));
   std::vector<double> values;
   int nx = -1, ny = 0, line_no = 0;
   std::string line;

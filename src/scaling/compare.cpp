@@ -280,7 +280,7 @@ Series parse_series(const std::string& text, const std::string& path, const std:
 
 Series read_series(const std::string& path, const std::string& column) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_series(ss.str(), path, column);

@@ -25,7 +25,7 @@ namespace {
 
 std::string read_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open config file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open config file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();

@@ -134,7 +134,7 @@ CsvFile parse_csv(const std::string& text, const std::string& path) {
 
 CsvFile read_csv(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_csv(ss.str(), path);
@@ -214,7 +214,7 @@ std::vector<Design> parse_design_table(const std::string& text, const std::strin
 
 std::vector<Design> read_design_table(const std::string& path, double gravity) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   return parse_design_table(ss.str(), path, gravity);
@@ -354,7 +354,7 @@ std::vector<Run> parse_run_summaries(const std::string& text, const std::string&
 
 std::vector<Run> read_runs(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("{}: cannot open file", path));
+  if (!in) throw IoError(fmt::format("{}: cannot open file", path));
   std::stringstream ss;
   ss << in.rdbuf();
   if (path.size() > 5 && path.substr(path.size() - 5) == ".json") return parse_run_summaries(ss.str(), path);

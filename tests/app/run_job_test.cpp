@@ -159,6 +159,35 @@ TEST(RunJob, ACheckpointWithoutTheRunsTimeSeriesIsRefusedForARestart) {
   }
 }
 
+TEST(RunJob, ACheckpointEndTimeBeyondTheStepBoundOrNotANumberIsRefused) {
+  // An end time of 1e30 s completed with 0 steps: the step count overflowed.
+  const fs::path dir = fs::path(HELICA_BINARY_DIR) / "test_scratch" / "app" / "restart_end_time";
+  fs::remove_all(dir);
+  RunOptions quiet;
+  quiet.quiet = true;
+  const DemSetup setup = stand_setup(dir, "run");
+  run_job(setup, quiet);
+  const std::string ckpt = (dir / "run" / "out" / "checkpoint.ckpt").string();
+  const CheckpointData written = load_checkpoint(ckpt);
+  RunOptions again = quiet;
+  again.restart = true;
+  for (const auto& [end, message] : {std::pair<nlohmann::json, std::string>{1e30, "more than the 1e+12 one run may take"},
+                                     {"soon", "holds no finite end time"}}) {
+    CheckpointData cp = written;
+    nlohmann::json meta = nlohmann::json::parse(cp.metadata_json);
+    meta["t_end"] = end;
+    cp.metadata_json = meta.dump();
+    save_checkpoint(ckpt, cp);
+    try {
+      run_job(setup, again);
+      ADD_FAILURE() << "restarted to t_end = " << end.dump();
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("checkpoint.ckpt"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(RunJob, AConfigThatExtendsABaseRunsAsTheMergedConfig) {
   // The stand as a base in its own folder, and a config beside the run that extends it with a
   // shorter run, a faster screw and its own output; the base's relative bed file stays the base's.
