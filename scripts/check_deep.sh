@@ -16,9 +16,9 @@ if [ ! -f build-asan/CMakeCache.txt ]; then
 fi
 cmake --build build-asan -j"$(nproc)"
 # detect_leaks=0: MuJoCo and OpenMP keep process-lifetime allocations that LeakSanitizer reports.
-# The reference outputs and MPI cases are excluded: the first compare exact bits with the
-# release build's figures (the sanitizers change no result, but run them 3-10x slower), the
-# second start mpirun, whose own allocations the sanitizer reports.
+# Excluded: the MPI cases (mpirun's own allocations are what the sanitizer would report) and
+# the check that the release build's batched contact law vectorises (instrumented code does not).
 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build-asan -j"$(nproc)" --timeout 1800 --label-exclude "mpi" || status=1
+  ctest --test-dir build-asan -j"$(nproc)" --timeout 1800 --label-exclude "mpi" \
+  -E '^Build[.]BatchLawVectorisesInEveryClone$' || status=1
 exit $status

@@ -521,20 +521,20 @@ double DemWorld::finish_chunk(std::size_t chunk, bool kick, bool drift_next) {
   if (!listed && !(drag > 0)) {
     // The same operations as below, on the coordinates, so that the loop vectorises (the
     // divisions of the kick dominated it one grain at a time). Clumps' spins follow in blocks.
-    double* const f = st.body_force.data()->data();
-    double* const v = st.body_v.data()->data();
-    double* const w = st.body_w.data()->data();
-    const double* const t = st.body_torque.data()->data();
-    const double* const inertia = st.body_inertia.data()->data();
+    double* const f = coordinates(st.body_force);
+    double* const v = coordinates(st.body_v);
+    double* const w = coordinates(st.body_w);
+    const double* const t = coordinates(st.body_torque);
+    const double* const inertia = coordinates(st.body_inertia);
     const double* const m = st.body_mass.data();
     const double gx = g.x(), gy = g.y(), gz = g.z();
     if (drift_next) {
       // The finish of this step (below) and the next step's first kick and drift (step()),
       // written as there, in one walk: the arrays are read and written once instead of twice.
       const double dt = model_.settings.time_step;
-      double* const x = st.body_x.data()->data();
-      double* const sx = st.sphere_x.data()->data();
-      const double* const r = st.neighbours.position_at_build.data()->data();
+      double* const x = coordinates(st.body_x);
+      double* const sx = coordinates(st.sphere_x);
+      const double* const r = coordinates(st.neighbours.position_at_build);
       double moved2 = 0;
 #pragma omp simd reduction(max : moved2)
       for (std::uint32_t b = b_begin; b < b_end; ++b) {

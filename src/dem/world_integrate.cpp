@@ -30,9 +30,9 @@ double DemWorld::finish_and_drift_clumps(std::uint32_t b_begin, std::uint32_t b_
   const double dt = model_.settings.time_step;
   const double half = 0.5 * dt;
   const double gx = g.x(), gy = g.y(), gz = g.z();
-  double* const f = st.body_force.data()->data();
-  double* const v = st.body_v.data()->data();
-  double* const x = st.body_x.data()->data();
+  double* const f = coordinates(st.body_force);
+  double* const v = coordinates(st.body_v);
+  double* const x = coordinates(st.body_x);
   const double* const m = st.body_mass.data();
   std::uint32_t ids[kClumpBlock];
 #pragma omp simd
@@ -79,15 +79,15 @@ double DemWorld::drift_grains() {
     // vectorises (the two divisions per grain dominated it one grain at a time).
     const double dt = model_.settings.time_step;
     const double half = 0.5 * dt;
-    double* const x = st.body_x.data()->data();
-    double* const v = st.body_v.data()->data();
-    double* const w = st.body_w.data()->data();
-    double* const sx = st.sphere_x.data()->data();
-    const double* const f = st.body_force.data()->data();
-    const double* const t = st.body_torque.data()->data();
-    const double* const inertia = st.body_inertia.data()->data();
+    double* const x = coordinates(st.body_x);
+    double* const v = coordinates(st.body_v);
+    double* const w = coordinates(st.body_w);
+    double* const sx = coordinates(st.sphere_x);
+    const double* const f = coordinates(st.body_force);
+    const double* const t = coordinates(st.body_torque);
+    const double* const inertia = coordinates(st.body_inertia);
     const double* const m = st.body_mass.data();
-    const double* const r = ref->data();
+    const double* const r = coordinates(st.neighbours.position_at_build);
 #pragma omp parallel for num_threads(team) if (team > 1) schedule(static) reduction(max : moved2)
     for (long b = 0; b < nb; ++b) {
       const long c = 3 * b;
@@ -157,9 +157,9 @@ void DemWorld::load_clump_block(const std::uint32_t* bodies, std::size_t n, Clum
     // which vectorise. Eigen stores a quaternion as x, y, z, w.
     const std::size_t b0 = bodies[0];
     const double* const q = st.body_q.data()->coeffs().data() + 4 * b0;
-    const double* const w = st.body_w.data()->data() + 3 * b0;
-    const double* const t = st.body_torque.data()->data() + 3 * b0;
-    const double* const in = st.body_inertia.data()->data() + 3 * b0;
+    const double* const w = coordinates(st.body_w) + 3 * b0;
+    const double* const t = coordinates(st.body_torque) + 3 * b0;
+    const double* const in = coordinates(st.body_inertia) + 3 * b0;
 #pragma omp simd
     for (std::size_t k = 0; k < n; ++k) {
       block.qw[k] = q[4 * k + 3], block.qx[k] = q[4 * k], block.qy[k] = q[4 * k + 1], block.qz[k] = q[4 * k + 2];

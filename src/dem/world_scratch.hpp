@@ -21,6 +21,13 @@ namespace helica {
 static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
 static_assert(sizeof(Quat) == 4 * sizeof(double), "Quat must be four packed doubles");
 
+// The coordinates of packed Vec3s (or Quats) as one array of doubles; null for an empty vector,
+// whose data() may be null and must not be dereferenced, not even for a member.
+template <class V>
+inline auto coordinates(V& v) -> decltype(v.data()->data()) {
+  return v.empty() ? nullptr : v.data()->data();
+}
+
 // Worst overlap and first crowded sphere one chunk of work saw (merged deterministically).
 struct ForceScan {
   double worst = 0;
