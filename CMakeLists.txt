@@ -65,7 +65,7 @@ add_compile_options(-ffp-contract=off)
 add_compile_options(-fno-math-errno)
 
 # Every subsystem is one folder with one static library, named helica_<folder>.
-set(HELICA_SUBSYSTEMS core parallel materials io geometry dem analysis rft scaling mbd app)
+set(HELICA_SUBSYSTEMS core parallel materials io geometry dem domain analysis rft scaling mbd app)
 foreach(sub IN LISTS HELICA_SUBSYSTEMS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${sub}/CMakeLists.txt)
     add_subdirectory(src/${sub})

@@ -142,3 +142,26 @@ if(HELICA_PYTHON3)
             ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/hostile_inputs)
   set_tests_properties(cli_hostile_inputs PROPERTIES LABELS cli PASS_REGULAR_EXPRESSION "0 of the hostile-input cases failed")
 endif()
+
+# One DEM system over 1-4 MPI ranks (src/domain): each count against the serial engine, run by
+# mpirun on this machine's cores (--oversubscribe: more ranks than cores).
+if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
+  add_executable(test_domain_mpi domain/mpi/distributed_test.cpp)
+  target_link_libraries(test_domain_mpi PRIVATE helica_domain GTest::gtest)
+  target_compile_definitions(test_domain_mpi PRIVATE HELICA_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  # The ~20,000-grain clump bed (~1 min) on 4 ranks only.
+  foreach(n IN ITEMS 1 2 3 4 large)
+    if(n STREQUAL "large")
+      set(np 4)
+      set(filter "DistributedLarge.*")
+    else()
+      set(np ${n})
+      set(filter "-DistributedLarge.*")
+    endif()
+    add_test(NAME domain_mpi_ranks_${n}
+      COMMAND ${MPIEXEC_EXECUTABLE} --allow-run-as-root --oversubscribe -np ${np} $<TARGET_FILE:test_domain_mpi>
+              --gtest_filter=${filter})
+    set_tests_properties(domain_mpi_ranks_${n} PROPERTIES LABELS "domain;mpi" PROCESSORS 2 TIMEOUT 900
+      ENVIRONMENT "OMPI_MCA_btl_vader_single_copy_mechanism=none;OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
+  endforeach()
+endif()

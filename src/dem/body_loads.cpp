@@ -33,6 +33,28 @@ void BodyLoadAccumulator::reset(const Pose& body_pose) {
   outside_force_.setZero();
 }
 
+void BodyLoadAccumulator::append_sums(std::vector<double>& out) const {
+  out.push_back(static_cast<double>(count_));  // exact below 2^53 contacts
+  for (const Vec3* v : {&force_, &moment_, &rolling_, &outside_force_}) out.insert(out.end(), v->data(), v->data() + 3);
+  for (const Vec3& f : slice_force_) out.insert(out.end(), f.data(), f.data() + 3);
+}
+
+void BodyLoadAccumulator::add_sums(const std::vector<double>& in, std::size_t& at) {
+  const std::size_t n = 13 + 3 * slice_force_.size();
+  if (at + n > in.size()) throw Error("body loads: a record of sums is cut short");
+  count_ += static_cast<std::size_t>(in[at]);
+  std::size_t k = at + 1;
+  for (Vec3* v : {&force_, &moment_, &rolling_, &outside_force_}) {
+    *v += Vec3(in[k], in[k + 1], in[k + 2]);
+    k += 3;
+  }
+  for (Vec3& f : slice_force_) {
+    f += Vec3(in[k], in[k + 1], in[k + 2]);
+    k += 3;
+  }
+  at = k;
+}
+
 long BodyLoadAccumulator::slice_of(const Vec3& body_point) const {
   if (spec_.count == 0) return -1;
   const double s = spec_.axis_body.dot(body_point);

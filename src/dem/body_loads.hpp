@@ -42,6 +42,11 @@ class BodyLoadAccumulator {
   // Adds another accumulator's sums (e.g. one per thread, merged in a fixed order for
   // determinism). Both must have been reset with the same pose and built with the same slices.
   void merge(const BodyLoadAccumulator& other);
+  // The sums as plain numbers (count, force, moment, rolling, outside, slices), for sending
+  // between ranks; add_sums adds such a record (from an accumulator with the same slices).
+  void append_sums(std::vector<double>& out) const;
+  // Reads one record from `in` at `at` and moves `at` past it.
+  void add_sums(const std::vector<double>& in, std::size_t& at);
 
   std::size_t contact_count() const { return count_; }
   const Pose& pose() const { return pose_; }

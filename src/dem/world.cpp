@@ -92,19 +92,7 @@ BodyKinematics DemWorld::mesh_body_kinematics(std::size_t b, double t) const {
 void DemWorld::set_state(DemState state) {
   require_finished_state("set_state");
   state_ = std::move(state);
-  scratch_.frozen_since_build.clear();  // how long its frozen grains have rested is not in the state
-  scratch_.body_pair_start.clear();     // made again with the scratch, from this state's list
-  scratch_.body_pairs.clear();
-  init_coupled_state();
-  scratch_.all_spheres = true;
-  scratch_.max_radius = 0;
-  for (std::size_t b = 0; b < state_.body_count(); ++b) {
-    if (state_.body_sphere_count[b] != 1 || !state_.sphere_offset[state_.body_first_sphere[b]].isZero(0.0)) {
-      scratch_.all_spheres = false;
-    }
-  }
-  for (double r : state_.sphere_radius) scratch_.max_radius = std::max(scratch_.max_radius, r);
-  refresh_mesh_speed_bounds();
+  adopt_bodies();
   if (state_.neighbours.valid) {
     if (state_.neighbours.pair_start.size() != state_.sphere_count() + 1 ||
         state_.neighbours.wall_start.size() != state_.sphere_count() + 1 ||
@@ -140,6 +128,33 @@ void DemWorld::set_state(DemState state) {
   } else {
     classify_active();
   }
+}
+
+void DemWorld::adopt_bodies() {
+  scratch_.frozen_since_build.clear();  // how long its frozen grains have rested is not in the state
+  scratch_.body_pair_start.clear();     // made again with the scratch, from this state's list
+  scratch_.body_pairs.clear();
+  init_coupled_state();
+  scratch_.all_spheres = true;
+  scratch_.max_radius = 0;
+  for (std::size_t b = 0; b < state_.body_count(); ++b) {
+    if (state_.body_sphere_count[b] != 1 || !state_.sphere_offset[state_.body_first_sphere[b]].isZero(0.0)) {
+      scratch_.all_spheres = false;
+    }
+  }
+  for (double r : state_.sphere_radius) scratch_.max_radius = std::max(scratch_.max_radius, r);
+  refresh_mesh_speed_bounds();
+}
+
+void DemWorld::set_subdomain(DemSubdomain* subdomain, DemState state, std::size_t owned) {
+  require_finished_state("set_subdomain");
+  if (subdomain == nullptr) throw Error("set_subdomain: no subdomain");
+  if (owned > state.body_count()) throw Error("set_subdomain: more owned grains than grains");
+  subdomain_ = subdomain;
+  owned_ = owned;
+  // The carried histories make a list to drift with; the first step's agreed rebuild replaces it.
+  rebuild_pending_ = state.neighbours.valid;
+  set_state(std::move(state));
 }
 
 std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int material, const Vec3& x,
@@ -241,25 +256,37 @@ void DemWorld::update_spheres() {
   }
 }
 
-void DemWorld::check_state() const {
+std::string DemWorld::state_error() const {
   const auto& st = state_;
   const auto& s = model_.settings;
-  for (std::size_t b = 0; b < st.body_count(); ++b) {
+  for (std::size_t b = 0; b < owned_bodies(); ++b) {
     const Vec3& x = st.body_x[b];
     const Vec3& v = st.body_v[b];
     if (!x.allFinite() || !v.allFinite() || !st.body_w[b].allFinite()) {
-      throw SimulationError(fmt::format("step {} (t = {:.6g} s): particle id {} has a non-finite position or "
-                                        "velocity (last position ({:.6g}, {:.6g}, {:.6g}) m)",
-                                        st.step, st.time, st.body_id[b], x.x(), x.y(), x.z()));
+      return fmt::format("step {} (t = {:.6g} s): particle id {} has a non-finite position or "
+                         "velocity (last position ({:.6g}, {:.6g}, {:.6g}) m)",
+                         st.step, st.time, st.body_id[b], x.x(), x.y(), x.z());
     }
     if ((x.array() < s.domain_lo.array()).any() || (x.array() > s.domain_hi.array()).any()) {
-      throw SimulationError(fmt::format(
+      return fmt::format(
           "step {} (t = {:.6g} s): particle id {} left the domain at ({:.6g}, {:.6g}, {:.6g}) m with velocity "
           "({:.4g}, {:.4g}, {:.4g}) m/s (domain [{:.4g}, {:.4g}, {:.4g}] - [{:.4g}, {:.4g}, {:.4g}])",
           st.step, st.time, st.body_id[b], x.x(), x.y(), x.z(), v.x(), v.y(), v.z(), s.domain_lo.x(),
-          s.domain_lo.y(), s.domain_lo.z(), s.domain_hi.x(), s.domain_hi.y(), s.domain_hi.z()));
+          s.domain_lo.y(), s.domain_lo.z(), s.domain_hi.x(), s.domain_hi.y(), s.domain_hi.z());
     }
   }
+  return {};
+}
+
+void DemWorld::check_state() const { stop_on(state_error()); }
+
+void DemWorld::stop_on(const std::string& message) const {
+  if (subdomain_) {
+    // A collective: every rank stops here together, with the lowest failing rank's diagnostic.
+    if (subdomain_->any(message.empty() ? 0u : 1u) == 0) return;
+    throw SimulationError(subdomain_->first_error(message));
+  }
+  if (!message.empty()) throw SimulationError(message);
 }
 
 void DemWorld::step(bool next_step_follows) {
@@ -278,14 +305,31 @@ void DemWorld::step(bool next_step_follows) {
   // each mesh within skin/2 of its pose at the mesh entries' build, so no centre moves a skin
   // in any body frame: a mesh that moved too far needs only its own entries made again.
   const double trigger = 0.5 * model_.settings.skin;
-  if (moved2 > trigger * trigger) {
+  if (subdomain_) {
+    // The ranks rebuild together (a grain may migrate, and the ghosts are chosen for the list's
+    // lifetime); between rebuilds the ghosts follow their owners at every step.
+    constexpr unsigned kGrains = 1, kMesh = 2;
+    unsigned want = moved2 > trigger * trigger || rebuild_pending_ ? kGrains : 0u;
+    if (!want && !model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) want = kMesh;
+    const unsigned agreed = subdomain_->any(want);
+    if (agreed & kGrains) {
+      owned_ = subdomain_->migrate(st, owned_);
+      adopt_bodies();
+      rebuild_pending_ = false;
+      rebuild_neighbours();
+    } else {
+      subdomain_->refresh_ghosts(st, owned_);
+      if (agreed & kMesh) rebuild_mesh_entries();
+    }
+  } else if (moved2 > trigger * trigger) {
     rebuild_neighbours();
   } else if (!model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) {
     rebuild_mesh_entries();
   }
-  // With the second half kick, and the next step's drift unless this step's state is checked.
+  // With the second half kick, and the next step's drift unless this step's state is checked
+  // (or the ghosts must follow their owners after the drift).
   const bool check = model_.settings.check_interval > 0 && st.step % model_.settings.check_interval == 0;
-  compute_forces(true, next_step_follows && !check);
+  compute_forces(true, next_step_follows && !check && !subdomain_);
   if (check) check_state();
 }
 
@@ -306,7 +350,8 @@ DemStats DemWorld::stats() const {
   const auto& st = state_;
   DemStats s;
   double v2sum = 0;
-  for (std::size_t b = 0; b < st.body_count(); ++b) {
+  const std::size_t nb = owned_bodies(), ns = owned_spheres();
+  for (std::size_t b = 0; b < nb; ++b) {
     const double v2 = st.body_v[b].squaredNorm();
     v2sum += v2;
     s.max_speed = std::max(s.max_speed, std::sqrt(v2));
@@ -315,13 +360,17 @@ DemStats DemWorld::stats() const {
     s.kinetic_energy += 0.5 * wb.dot(st.body_inertia[b].cwiseProduct(wb));
   }
   s.kinetic_energy += s.translational_ke;
-  s.rms_speed = st.body_count() ? std::sqrt(v2sum / static_cast<double>(st.body_count())) : 0;
+  s.rms_speed = nb ? std::sqrt(v2sum / static_cast<double>(nb)) : 0;
   const auto& nl = st.neighbours;
-  if (nl.valid) {
-    s.neighbour_pairs = static_cast<std::int64_t>(nl.pair_j.size());
-    for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
+  if (nl.valid && !rebuild_pending_) {
+    // With ghosts, a pair of an owned and a ghost sphere is counted by the rank that owns the
+    // sphere with the lower id (the other rank lists the same pair).
+    auto counted = [&](std::size_t i, std::uint32_t j) { return j < ns || st.sphere_id[i] < st.sphere_id[j]; };
+    for (std::size_t i = 0; i < ns; ++i) {
       for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
         const std::uint32_t j = nl.pair_j[p];
+        if (!counted(i, j)) continue;
+        ++s.neighbour_pairs;
         const double rs = st.sphere_radius[i] + st.sphere_radius[j];
         if ((st.sphere_x[j] - st.sphere_x[i]).squaredNorm() < rs * rs) ++s.contacts;
       }
@@ -332,8 +381,15 @@ DemStats DemWorld::stats() const {
     }
   }
   s.max_overlap_ratio = scratch_.max_overlap_seen;
-  for (std::uint32_t c : scratch_.mesh_load_count) s.mesh_contacts += c;
-  s.frozen_grains = static_cast<std::int64_t>(scratch_.frozen);
+  const std::size_t owned_entries = nl.valid && !nl.mesh_start.empty() ? nl.mesh_start[ns] : 0;
+  for (std::size_t p = 0; p < std::min(owned_entries, scratch_.mesh_load_count.size()); ++p) {
+    s.mesh_contacts += scratch_.mesh_load_count[p];
+  }
+  if (nb == st.body_count()) {
+    s.frozen_grains = static_cast<std::int64_t>(scratch_.frozen);
+  } else {
+    for (std::size_t b = 0; b < std::min(nb, scratch_.body_active.size()); ++b) s.frozen_grains += scratch_.body_active[b] ? 0 : 1;
+  }
   return s;
 }
 

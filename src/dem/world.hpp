@@ -15,6 +15,7 @@
 #include "core/error.hpp"
 #include "dem/model.hpp"
 #include "dem/state.hpp"
+#include "dem/subdomain.hpp"
 #include "dem/world_scratch.hpp"
 
 namespace helica {
@@ -55,6 +56,20 @@ class DemWorld {
   bool grain_pairs_by_body() const { return !scratch_.body_pair_start.empty(); }
   // Replaces the whole state (restart); the neighbour list in it is used as is.
   void set_state(DemState state);
+  // Domain decomposition (src/domain): this world holds one rank's part of a larger system, the
+  // `owned` grains of `state` first and the ghosts after them; `subdomain` (which must outlive
+  // the world) makes the collective calls. A valid neighbour list in `state` carries the
+  // histories only: the first step builds it again. Statistics and checks then count the owned
+  // grains alone, and the body loads are those of every rank's grains.
+  void set_subdomain(DemSubdomain* subdomain, DemState state, std::size_t owned);
+  // Grains (and their spheres, the first ones) this world owns: all of them without a subdomain.
+  std::size_t owned_bodies() const { return subdomain_ ? owned_ : state_.body_count(); }
+  // Whether the neighbour list only carries histories until the next step (set_subdomain).
+  bool list_pending() const { return rebuild_pending_; }
+  std::size_t owned_spheres() const {
+    const std::size_t nb = owned_bodies();
+    return nb == state_.body_count() ? state_.sphere_count() : state_.body_first_sphere[nb];
+  }
 
   // Adds a grain of shape `shape` scaled by `scale`, COM at x, orientation q. Returns its id.
   std::uint32_t add_body(std::uint32_t shape, double scale, int material, const Vec3& x,
@@ -119,6 +134,12 @@ class DemWorld {
   }
   void require_finished_state(const char* what) const;  // throws std::logic_error after step(true)
   void check_state() const;
+  std::string state_error() const;  // check_state's message, "" when the state passes
+  // Throws SimulationError with `message`, or with the first rank's when a subdomain is set
+  // (every rank then stops at the same point with the same diagnostic).
+  void stop_on(const std::string& message) const;
+  // The scratch that follows from the bodies alone, after the state's bodies were replaced.
+  void adopt_bodies();
   void init_coupled_state();  // sizes DemState::coupled_* for the model's mesh bodies
   void update_spheres();
 
@@ -189,6 +210,7 @@ class DemWorld {
   // Returns the largest squared displacement from the build positions when it drifts too.
   double finish_chunk(std::size_t chunk, bool kick, bool drift_next);
   void check_scan(const ForceScan& scan) const;  // throws on a crowded sphere or a deep overlap
+  std::string scan_error(const ForceScan& scan) const;  // check_scan's message, "" when it passes
   bool scan_stops(const ForceScan& scan) const;   // whether check_scan would throw
   ForceScan merged_chunk_scans() const;           // the force chunks' scans as one serial scan's
 
@@ -215,6 +237,9 @@ class DemWorld {
 
   DemModel model_;
   DemState state_;
+  DemSubdomain* subdomain_ = nullptr;  // domain decomposition: the other ranks (set_subdomain)
+  std::size_t owned_ = 0;              // with a subdomain: bodies [0, owned_) are this rank's
+  bool rebuild_pending_ = false;       // the list only carries histories (set_subdomain)
   double drag_rate_ = 0;
   // The next step's first kick and drift are done (step(true)); moved2_ahead_ is their largest
   // squared displacement from the build positions.

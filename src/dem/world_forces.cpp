@@ -635,25 +635,28 @@ bool DemWorld::scan_stops(const ForceScan& scan) const {
   return scan.crowded >= 0 || scan.worst > model_.settings.max_overlap_ratio;
 }
 
-void DemWorld::check_scan(const ForceScan& scan) const {
+std::string DemWorld::scan_error(const ForceScan& scan) const {
   const auto& st = state_;
   if (scan.crowded >= 0) {
     const auto s = static_cast<std::size_t>(scan.crowded);
-    throw SimulationError(fmt::format("step {} (t = {:.6g} s): sphere id {} touches more than {} separate regions "
-                                      "of one mesh body (a mesh with many overlapping parts or a crushed grain)",
-                                      st.step, st.time, st.sphere_id[s], kMeshSlots));
+    return fmt::format("step {} (t = {:.6g} s): sphere id {} touches more than {} separate regions "
+                       "of one mesh body (a mesh with many overlapping parts or a crushed grain)",
+                       st.step, st.time, st.sphere_id[s], kMeshSlots);
   }
   if (scan.worst > model_.settings.max_overlap_ratio) {
     const auto s = static_cast<std::size_t>(scan.worst_sphere);
     const Vec3 x = st.sphere_x[s];
-    throw SimulationError(fmt::format(
+    return fmt::format(
         "step {} (t = {:.6g} s): overlap of {:.3g} R* at sphere id {} (body id {}) at ({:.6g}, {:.6g}, {:.6g}) m "
         "exceeds the bound {:.3g} R*: the time step is too large for the impact speeds, or grains were "
         "inserted overlapping",
         st.step, st.time, scan.worst, st.sphere_id[s], st.body_id[st.sphere_body[s]], x.x(), x.y(), x.z(),
-        model_.settings.max_overlap_ratio));
+        model_.settings.max_overlap_ratio);
   }
+  return {};
 }
+
+void DemWorld::check_scan(const ForceScan& scan) const { stop_on(scan_error(scan)); }
 
 bool DemWorld::can_drift_ahead() const {
   // The drift's and the finish's plain walks (step(), finish_chunk and finish_and_drift_clumps):

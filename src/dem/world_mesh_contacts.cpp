@@ -228,9 +228,19 @@ void DemWorld::accumulate_body_loads() {
     body_loads_[b].kinematics = scratch_.mesh_kin[b];
     body_loads_[b].loads.reset(scratch_.mesh_kin[b].pose());
   }
-  for (std::size_t p = 0; p < nl.mesh_body.size(); ++p) {
+  // The owned spheres' entries (all of them without a subdomain; the ghosts' loads are their
+  // owners' to count).
+  const std::size_t owned_entries = nl.mesh_start[owned_spheres()];
+  for (std::size_t p = 0; p < owned_entries; ++p) {
     BodyLoadAccumulator& acc = body_loads_[nl.mesh_body[p]].loads;
     for (std::uint32_t c = 0; c < scratch_.mesh_load_count[p]; ++c) acc.add(scratch_.mesh_loads[p * kMeshSlots + c]);
+  }
+  if (subdomain_) {
+    std::vector<BodyLoadAccumulator> sums;
+    sums.reserve(body_loads_.size());
+    for (const MeshBodyLoads& b : body_loads_) sums.push_back(b.loads);
+    subdomain_->sum_body_loads(sums);
+    for (std::size_t b = 0; b < body_loads_.size(); ++b) body_loads_[b].loads = std::move(sums[b]);
   }
   for (std::size_t b = 0; b < body_loads_.size(); ++b) {
     const MeshBodySpec& mb = model_.mesh_bodies[b];

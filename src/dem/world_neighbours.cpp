@@ -127,6 +127,10 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   const double h = 2.0 * scratch_.max_radius + model_.settings.skin;
   const auto nx = static_cast<std::uint64_t>((hi.x() - lo.x()) / h) + 1;
   const auto ny = static_cast<std::uint64_t>((hi.y() - lo.y()) / h) + 1;
+  const auto nz = static_cast<std::uint64_t>((hi.z() - lo.z()) / h) + 1;
+  // Ghosts (a subdomain's bodies from owned_bodies() on) sort after every owned body.
+  const auto owned = static_cast<long>(owned_bodies());
+  const std::uint64_t ghost_key = nx * ny * nz;
   std::vector<std::uint64_t>& key = scratch_.rebuild.key;
   key.resize(nb);
   const long nbl = static_cast<long>(nb);
@@ -135,7 +139,7 @@ void DemWorld::reorder_bodies(std::vector<std::uint32_t>& sphere_order) {
   for (long b = 0; b < nbl; ++b) {
     const Vec3 c = (st.body_x[b] - lo) / h;
     key[b] = (static_cast<std::uint64_t>(c.z()) * ny + static_cast<std::uint64_t>(c.y())) * nx +
-             static_cast<std::uint64_t>(c.x());
+             static_cast<std::uint64_t>(c.x()) + (b < owned ? 0 : ghost_key);
   }
   const bool keep = keep_rebuild_buffers();
   std::vector<std::uint32_t>& order = scratch_.rebuild.order;

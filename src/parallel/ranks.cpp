@@ -148,4 +148,70 @@ std::vector<std::string> Ranks::all_gather(const std::string& mine) const {
   return {mine};
 }
 
+unsigned Ranks::any_bits(unsigned mine) const {
+#if defined(HELICA_WITH_MPI)
+  if (started_mpi_) {
+    unsigned out = 0;
+    check(MPI_Allreduce(&mine, &out, 1, MPI_UNSIGNED, MPI_BOR, MPI_COMM_WORLD), "MPI_Allreduce");
+    return out;
+  }
+#endif
+  return mine;
+}
+
+void Ranks::sum(std::vector<std::int64_t>& values) const {
+#if defined(HELICA_WITH_MPI)
+  if (started_mpi_ && !values.empty()) {
+    if (values.size() > 2147483647u) throw Error("MPI: too many values to sum");
+    check(MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM,
+                        MPI_COMM_WORLD),
+          "MPI_Allreduce");
+  }
+#endif
+  (void)values;
+}
+
+std::vector<std::string> Ranks::exchange(const std::vector<std::string>& out,
+                                         const std::vector<std::size_t>* sizes) const {
+  if (out.size() != static_cast<std::size_t>(size_)) throw Error("Ranks::exchange: one message per rank expected");
+  std::vector<std::string> in(static_cast<std::size_t>(size_));
+#if defined(HELICA_WITH_MPI)
+  if (started_mpi_) {
+    std::vector<long long> send_n(out.size()), recv_n(out.size());
+    for (std::size_t r = 0; r < out.size(); ++r) send_n[r] = static_cast<long long>(out[r].size());
+    if (sizes) {
+      if (sizes->size() != out.size()) throw Error("Ranks::exchange: one size per rank expected");
+      for (std::size_t r = 0; r < out.size(); ++r) recv_n[r] = static_cast<long long>((*sizes)[r]);
+    } else {
+      check(MPI_Alltoall(send_n.data(), 1, MPI_LONG_LONG, recv_n.data(), 1, MPI_LONG_LONG, MPI_COMM_WORLD),
+            "MPI_Alltoall");
+    }
+    std::vector<MPI_Request> requests;
+    requests.reserve(2 * out.size());
+    constexpr int kTag = 7201;
+    for (std::size_t r = 0; r < out.size(); ++r) {
+      if (static_cast<int>(r) == rank_) continue;
+      if (recv_n[r] > 2147483647LL || send_n[r] > 2147483647LL) throw Error("MPI: a message between two ranks exceeds 2 GB");
+      if (recv_n[r] > 0) {
+        in[r].resize(static_cast<std::size_t>(recv_n[r]));
+        requests.emplace_back();
+        check(MPI_Irecv(in[r].data(), static_cast<int>(recv_n[r]), MPI_CHAR, static_cast<int>(r), kTag, MPI_COMM_WORLD,
+                        &requests.back()),
+              "MPI_Irecv");
+      }
+    }
+    for (std::size_t r = 0; r < out.size(); ++r) {
+      if (static_cast<int>(r) == rank_ || send_n[r] == 0) continue;
+      requests.emplace_back();
+      check(MPI_Isend(out[r].data(), static_cast<int>(send_n[r]), MPI_CHAR, static_cast<int>(r), kTag, MPI_COMM_WORLD,
+                      &requests.back()),
+            "MPI_Isend");
+    }
+    check(MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE), "MPI_Waitall");
+  }
+#endif
+  in[static_cast<std::size_t>(rank_)] = out[static_cast<std::size_t>(rank_)];
+  return in;
+}
+
 }  // namespace helica

@@ -2,6 +2,8 @@
 // launcher (mpirun, srun) and built with MPI, else a single rank without MPI at all.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,15 @@ class Ranks {
   std::vector<std::string> gather(const std::string& mine) const;
   // Every rank receives every rank's string, in rank order.
   std::vector<std::string> all_gather(const std::string& mine) const;
+  // The bitwise or of every rank's flags.
+  unsigned any_bits(unsigned mine) const;
+  // Element-wise sums over the ranks (integers: exact, so the same bits in any order).
+  void sum(std::vector<std::int64_t>& values) const;
+  // out[r] goes to rank r; returns what each rank sent this one, in rank order. With `sizes`
+  // (the byte counts each rank sends this one, known to both sides) no counts are exchanged
+  // first, and only ranks with something to send or receive are contacted.
+  std::vector<std::string> exchange(const std::vector<std::string>& out,
+                                    const std::vector<std::size_t>* sizes = nullptr) const;
 
  private:
   int rank_ = 0;

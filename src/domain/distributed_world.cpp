@@ -1,0 +1,723 @@
+#include "domain/distributed_world.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <utility>
+
+#include <fmt/format.h>
+
+#include "core/error.hpp"
+#include "core/wall_clock.hpp"
+
+namespace helica {
+
+namespace {
+
+// Plain little-endian records between ranks of one build (the same program on every rank).
+class Writer {
+ public:
+  explicit Writer(std::string& out) : out_(out) {}
+  template <class T>
+  void put(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void vec(const Vec3& v) {
+    put(v.x()), put(v.y()), put(v.z());
+  }
+
+ private:
+  std::string& out_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& in) : in_(in) {}
+  template <class T>
+  T get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    if (at_ + sizeof(T) > in_.size()) throw Error("domain decomposition: a message between ranks is cut short");
+    T v;
+    std::memcpy(&v, in_.data() + at_, sizeof(T));
+    at_ += sizeof(T);
+    return v;
+  }
+  Vec3 vec() {
+    const double x = get<double>(), y = get<double>(), z = get<double>();
+    return {x, y, z};
+  }
+  bool done() const { return at_ == in_.size(); }
+
+ private:
+  const std::string& in_;
+  std::size_t at_ = 0;
+};
+
+// One grain with its spheres, as it travels.
+struct GrainRecord {
+  std::uint32_t id = 0, shape = 0;
+  Vec3 x, v, w, force, torque, inertia;
+  Quat q;
+  double mass = 0, scale = 0;
+  struct Sphere {
+    std::uint32_t id;
+    std::int32_t material;
+    Vec3 x, offset, at_build;
+    double radius;
+  };
+  std::vector<Sphere> spheres;
+};
+
+struct PairRecord {
+  std::uint32_t a, b;  // sphere ids; the history is oriented from a to b
+  Vec3 hist;
+};
+struct WallRecord {
+  std::uint32_t sphere;
+  std::uint16_t wall;
+  Vec3 hist;
+};
+struct MeshRecord {
+  std::uint32_t sphere;
+  std::uint16_t body;
+  std::array<MeshContactSlot, kMeshSlots> slots;
+};
+
+GrainRecord grain_of(const DemState& st, std::size_t b) {
+  GrainRecord g;
+  g.id = st.body_id[b];
+  g.shape = st.body_shape[b];
+  g.x = st.body_x[b], g.v = st.body_v[b], g.w = st.body_w[b];
+  g.force = st.body_force.size() == st.body_count() ? st.body_force[b] : Vec3::Zero();
+  g.torque = st.body_torque.size() == st.body_count() ? st.body_torque[b] : Vec3::Zero();
+  g.inertia = st.body_inertia[b];
+  g.q = st.body_q[b];
+  g.mass = st.body_mass[b];
+  g.scale = st.body_scale[b];
+  const bool built = st.neighbours.position_at_build.size() == st.sphere_count();
+  for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+    const std::uint32_t s = st.body_first_sphere[b] + k;
+    g.spheres.push_back({st.sphere_id[s], st.sphere_material[s], st.sphere_x[s], st.sphere_offset[s],
+                         built ? Vec3(st.neighbours.position_at_build[s]) : st.sphere_x[s], st.sphere_radius[s]});
+  }
+  return g;
+}
+
+void write_grain(Writer& w, const GrainRecord& g) {
+  w.put(g.id), w.put(g.shape), w.put(static_cast<std::uint32_t>(g.spheres.size()));
+  for (const Vec3* v : {&g.x, &g.v, &g.w, &g.force, &g.torque, &g.inertia}) w.vec(*v);
+  w.put(g.q.x()), w.put(g.q.y()), w.put(g.q.z()), w.put(g.q.w());
+  w.put(g.mass), w.put(g.scale);
+  for (const auto& s : g.spheres) {
+    w.put(s.id), w.put(s.material);
+    w.vec(s.x), w.vec(s.offset), w.vec(s.at_build);
+    w.put(s.radius);
+  }
+}
+
+GrainRecord read_grain(Reader& r) {
+  GrainRecord g;
+  g.id = r.get<std::uint32_t>();
+  g.shape = r.get<std::uint32_t>();
+  const auto n = r.get<std::uint32_t>();
+  for (Vec3* v : {&g.x, &g.v, &g.w, &g.force, &g.torque, &g.inertia}) *v = r.vec();
+  const double qx = r.get<double>(), qy = r.get<double>(), qz = r.get<double>(), qw = r.get<double>();
+  g.q = Quat(qw, qx, qy, qz);
+  g.mass = r.get<double>();
+  g.scale = r.get<double>();
+  g.spheres.resize(n);
+  for (auto& s : g.spheres) {
+    s.id = r.get<std::uint32_t>();
+    s.material = r.get<std::int32_t>();
+    s.x = r.vec(), s.offset = r.vec(), s.at_build = r.vec();
+    s.radius = r.get<double>();
+  }
+  return g;
+}
+
+// What one rank sends another at a migration (or a gather): grains it will own, ghosts, and
+// the histories that go with them.
+struct Parcel {
+  std::vector<GrainRecord> owned, ghosts;
+  std::vector<PairRecord> pairs;
+  std::vector<WallRecord> walls;
+  std::vector<MeshRecord> mesh;
+};
+
+std::string pack(const Parcel& p) {
+  std::string out;
+  Writer w(out);
+  for (const auto* list : {&p.owned, &p.ghosts}) {
+    w.put(static_cast<std::uint64_t>(list->size()));
+    for (const GrainRecord& g : *list) write_grain(w, g);
+  }
+  w.put(static_cast<std::uint64_t>(p.pairs.size()));
+  for (const PairRecord& r : p.pairs) w.put(r.a), w.put(r.b), w.vec(r.hist);
+  w.put(static_cast<std::uint64_t>(p.walls.size()));
+  for (const WallRecord& r : p.walls) w.put(r.sphere), w.put(r.wall), w.vec(r.hist);
+  w.put(static_cast<std::uint64_t>(p.mesh.size()));
+  for (const MeshRecord& r : p.mesh) {
+    w.put(r.sphere), w.put(r.body);
+    for (const MeshContactSlot& s : r.slots) w.vec(s.normal), w.vec(s.tangential);
+  }
+  return out;
+}
+
+void unpack_into(const std::string& in, Parcel& p) {
+  Reader r(in);
+  if (r.done()) return;
+  for (auto* list : {&p.owned, &p.ghosts}) {
+    const auto n = r.get<std::uint64_t>();
+    for (std::uint64_t k = 0; k < n; ++k) list->push_back(read_grain(r));
+  }
+  for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
+    PairRecord rec;
+    rec.a = r.get<std::uint32_t>();
+    rec.b = r.get<std::uint32_t>();
+    rec.hist = r.vec();
+    p.pairs.push_back(rec);
+  }
+  for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
+    WallRecord rec;
+    rec.sphere = r.get<std::uint32_t>();
+    rec.wall = r.get<std::uint16_t>();
+    rec.hist = r.vec();
+    p.walls.push_back(rec);
+  }
+  for (auto n = r.get<std::uint64_t>(); n > 0; --n) {
+    MeshRecord rec;
+    rec.sphere = r.get<std::uint32_t>();
+    rec.body = r.get<std::uint16_t>();
+    for (MeshContactSlot& s : rec.slots) s.normal = r.vec(), s.tangential = r.vec();
+    p.mesh.push_back(rec);
+  }
+  if (!r.done()) throw Error("domain decomposition: a message between ranks has bytes left over");
+}
+
+double bound_radius(const DemState& st, std::size_t b) {
+  double r = 0;
+  for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+    const std::uint32_t s = st.body_first_sphere[b] + k;
+    r = std::max(r, st.sphere_offset[s].norm() + st.sphere_radius[s]);
+  }
+  return r;
+}
+
+// The histories of `st`'s list that `keep(i, j)` selects (sphere indices), by sphere id.
+template <class Keep>
+void pairs_of(const DemState& st, bool live_only, Keep keep, std::vector<PairRecord>& out) {
+  const auto& nl = st.neighbours;
+  if (!nl.valid) return;
+  for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
+    for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+      const Vec3& h = nl.pair_history[p].tangential;
+      if (live_only && h.isZero(0.0)) continue;
+      const std::uint32_t j = nl.pair_j[p];
+      if (keep(i, j)) out.push_back({st.sphere_id[i], st.sphere_id[j], h});
+    }
+  }
+}
+
+void walls_and_mesh_of(const DemState& st, std::size_t i, bool live_only, std::vector<WallRecord>& walls,
+                       std::vector<MeshRecord>& mesh) {
+  const auto& nl = st.neighbours;
+  if (!nl.valid) return;
+  for (std::uint32_t p = nl.wall_start[i]; p < nl.wall_start[i + 1]; ++p) {
+    const Vec3& h = nl.wall_history[p].tangential;
+    if (!live_only || !h.isZero(0.0)) walls.push_back({st.sphere_id[i], nl.wall_index[p], h});
+  }
+  if (nl.mesh_start.size() != st.sphere_count() + 1) return;
+  for (std::uint32_t p = nl.mesh_start[i]; p < nl.mesh_start[i + 1]; ++p) {
+    const MeshContactSlot* slot = &nl.mesh_slots[std::size_t(p) * kMeshSlots];
+    if (live_only && slot[0].normal.isZero(0.0)) continue;
+    MeshRecord rec;
+    rec.sphere = st.sphere_id[i];
+    rec.body = nl.mesh_body[p];
+    std::copy(slot, slot + kMeshSlots, rec.slots.begin());
+    mesh.push_back(rec);
+  }
+}
+
+// A state of `owned` then `ghosts` (each in id order) with the neighbour list the records make
+// (rows in index order, valid when `valid`); the rest (time, ids, coupled poses) from `like`.
+DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vector<GrainRecord> ghosts,
+                  std::vector<PairRecord> pairs, std::vector<WallRecord> walls, std::vector<MeshRecord> mesh,
+                  bool valid, std::size_t mesh_bodies) {
+  auto by_id = [](const GrainRecord& a, const GrainRecord& b) { return a.id < b.id; };
+  std::sort(owned.begin(), owned.end(), by_id);
+  std::sort(ghosts.begin(), ghosts.end(), by_id);
+  DemState st;
+  st.time = like.time;
+  st.step = like.step;
+  st.next_body_id = like.next_body_id;
+  st.next_sphere_id = like.next_sphere_id;
+  st.rng_state = like.rng_state;
+  st.coupled_kinematics = like.coupled_kinematics;
+  st.coupled_time = like.coupled_time;
+  auto& nl = st.neighbours;
+  for (const auto* list : {&owned, &ghosts}) {
+    for (const GrainRecord& g : *list) {
+      st.body_x.push_back(g.x);
+      st.body_v.push_back(g.v);
+      st.body_w.push_back(g.w);
+      st.body_q.push_back(g.q);
+      st.body_force.push_back(g.force);
+      st.body_torque.push_back(g.torque);
+      st.body_mass.push_back(g.mass);
+      st.body_inertia.push_back(g.inertia);
+      st.body_first_sphere.push_back(static_cast<std::uint32_t>(st.sphere_x.size()));
+      st.body_sphere_count.push_back(static_cast<std::uint32_t>(g.spheres.size()));
+      st.body_shape.push_back(g.shape);
+      st.body_scale.push_back(g.scale);
+      st.body_id.push_back(g.id);
+      for (const auto& s : g.spheres) {
+        st.sphere_x.push_back(s.x);
+        st.sphere_offset.push_back(s.offset);
+        st.sphere_radius.push_back(s.radius);
+        st.sphere_body.push_back(static_cast<std::uint32_t>(st.body_x.size() - 1));
+        st.sphere_material.push_back(s.material);
+        st.sphere_id.push_back(s.id);
+        nl.position_at_build.push_back(s.at_build);
+      }
+    }
+  }
+  nl.valid = valid;
+  if (!valid) {
+    nl.position_at_build.clear();
+    return st;
+  }
+  const std::size_t ns = st.sphere_count();
+  // Sphere id -> index.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> index(ns);
+  for (std::size_t s = 0; s < ns; ++s) index[s] = {st.sphere_id[s], static_cast<std::uint32_t>(s)};
+  std::sort(index.begin(), index.end());
+  auto find = [&](std::uint32_t id) -> long {
+    auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(id, std::uint32_t{0}));
+    return it != index.end() && it->first == id ? static_cast<long>(it->second) : -1;
+  };
+  struct Row {
+    std::uint32_t i, j;
+    Vec3 hist;
+  };
+  std::vector<Row> rows;
+  rows.reserve(pairs.size());
+  for (const PairRecord& p : pairs) {
+    const long a = find(p.a), b = find(p.b);
+    if (a < 0 || b < 0 || a == b) continue;
+    if (a < b) rows.push_back({static_cast<std::uint32_t>(a), static_cast<std::uint32_t>(b), p.hist});
+    else rows.push_back({static_cast<std::uint32_t>(b), static_cast<std::uint32_t>(a), -p.hist});
+  }
+  // Sorted by (i, j); a pair sent twice is kept once (the first, in the records' order).
+  std::stable_sort(rows.begin(), rows.end(), [](const Row& x, const Row& y) { return x.i != y.i ? x.i < y.i : x.j < y.j; });
+  rows.erase(std::unique(rows.begin(), rows.end(), [](const Row& x, const Row& y) { return x.i == y.i && x.j == y.j; }),
+             rows.end());
+  nl.pair_start.assign(ns + 1, 0);
+  for (const Row& r : rows) ++nl.pair_start[r.i + 1];
+  for (std::size_t s = 0; s < ns; ++s) nl.pair_start[s + 1] += nl.pair_start[s];
+  nl.pair_j.reserve(rows.size());
+  nl.pair_history.reserve(rows.size());
+  for (const Row& r : rows) {
+    nl.pair_j.push_back(r.j);
+    nl.pair_history.push_back(ContactHistory{r.hist});
+  }
+  // Walls and mesh entries by (sphere index, wall or body).
+  struct WallRow {
+    std::uint32_t i;
+    std::uint16_t w;
+    Vec3 hist;
+  };
+  std::vector<WallRow> wall_rows;
+  for (const WallRecord& r : walls) {
+    const long i = find(r.sphere);
+    if (i >= 0) wall_rows.push_back({static_cast<std::uint32_t>(i), r.wall, r.hist});
+  }
+  std::stable_sort(wall_rows.begin(), wall_rows.end(),
+                   [](const WallRow& x, const WallRow& y) { return x.i != y.i ? x.i < y.i : x.w < y.w; });
+  wall_rows.erase(std::unique(wall_rows.begin(), wall_rows.end(),
+                              [](const WallRow& x, const WallRow& y) { return x.i == y.i && x.w == y.w; }),
+                  wall_rows.end());
+  nl.wall_start.assign(ns + 1, 0);
+  for (const WallRow& r : wall_rows) {
+    ++nl.wall_start[r.i + 1];
+    nl.wall_index.push_back(r.w);
+    nl.wall_history.push_back(ContactHistory{r.hist});
+  }
+  for (std::size_t s = 0; s < ns; ++s) nl.wall_start[s + 1] += nl.wall_start[s];
+  struct MeshRow {
+    std::uint32_t i;
+    const MeshRecord* rec;
+  };
+  std::vector<MeshRow> mesh_rows;
+  for (const MeshRecord& r : mesh) {
+    const long i = find(r.sphere);
+    if (i >= 0) mesh_rows.push_back({static_cast<std::uint32_t>(i), &r});
+  }
+  std::stable_sort(mesh_rows.begin(), mesh_rows.end(), [](const MeshRow& x, const MeshRow& y) {
+    return x.i != y.i ? x.i < y.i : x.rec->body < y.rec->body;
+  });
+  mesh_rows.erase(std::unique(mesh_rows.begin(), mesh_rows.end(),
+                              [](const MeshRow& x, const MeshRow& y) { return x.i == y.i && x.rec->body == y.rec->body; }),
+                  mesh_rows.end());
+  nl.mesh_start.assign(ns + 1, 0);
+  for (const MeshRow& r : mesh_rows) {
+    ++nl.mesh_start[r.i + 1];
+    nl.mesh_body.push_back(r.rec->body);
+    nl.mesh_slots.insert(nl.mesh_slots.end(), r.rec->slots.begin(), r.rec->slots.end());
+  }
+  for (std::size_t s = 0; s < ns; ++s) nl.mesh_start[s + 1] += nl.mesh_start[s];
+  nl.mesh_build_time = like.neighbours.mesh_build_time;
+  nl.mesh_kinematics_at_build = like.neighbours.mesh_kinematics_at_build;
+  if (nl.mesh_kinematics_at_build.size() != mesh_bodies) nl.mesh_kinematics_at_build.clear();
+  nl.builds = like.neighbours.builds;
+  return st;
+}
+
+template <class F>
+auto timed(double& seconds, F&& f) {
+  const auto started = std::chrono::steady_clock::now();
+  if constexpr (std::is_void_v<decltype(f())>) {
+    f();
+    seconds += seconds_since(started);
+  } else {
+    auto out = f();
+    seconds += seconds_since(started);
+    return out;
+  }
+}
+
+}  // namespace
+
+DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options)
+    : ranks_(ranks), options_(options), world_(std::move(model)) {
+  const DemModel& m = world_.model();
+  if (m.settings.active_distance > 0) {
+    throw Error("the active region ([dem] active_distance) is not available on several ranks yet: run it on one "
+                "rank, or without the active region");
+  }
+  if (options_.rebalance_every < 1 || !(options_.imbalance >= 0)) throw Error("domain decomposition: bad rebalance options");
+  skin_ = m.settings.skin;
+  const int nr = ranks_.size(), me = ranks_.rank();
+  const std::size_t nb = whole.body_count();
+  for (std::size_t b = 0; b < nb; ++b) max_bound_ = std::max(max_bound_, bound_radius(whole, b));
+  // Bricks: the grains dealt out among the ranks (each counts its share, the sums cut them).
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+  if (nb > 0) {
+    lo = hi = whole.body_x[0];
+    for (const Vec3& x : whole.body_x) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
+  }
+  const std::vector<std::int64_t> work = owned_work(whole, nb);
+  std::vector<Vec3> share_x;
+  std::vector<std::int64_t> share_work;
+  for (std::size_t b = static_cast<std::size_t>(me); b < nb; b += static_cast<std::size_t>(nr)) {
+    share_x.push_back(whole.body_x[b]);
+    share_work.push_back(work[b]);
+  }
+  tree_ = timed(counters_.exchange_seconds, [&] {
+    return BrickTree::cut(nr, share_x, share_work, lo, hi, [&](std::vector<std::int64_t>& v) { ranks_.sum(v); });
+  });
+  // This rank's grains and ghosts, and the ghost lists both ways; no messages needed.
+  Parcel mine;
+  send_ids_.assign(static_cast<std::size_t>(nr), {});
+  recv_ids_.assign(static_cast<std::size_t>(nr), {});
+  std::vector<char> present(whole.sphere_count(), 0), owned_sphere(whole.sphere_count(), 0);
+  std::vector<int> near;
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Vec3& x = whole.body_x[b];
+    const int owner = tree_.owner(x);
+    const double reach = bound_radius(whole, b) + max_bound_ + skin_;
+    tree_.ranks_within(x, reach, owner, near);
+    const bool ghost_here = std::binary_search(near.begin(), near.end(), me);
+    if (owner == me) {
+      mine.owned.push_back(grain_of(whole, b));
+      for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(whole.body_id[b]);
+    } else if (ghost_here) {
+      mine.ghosts.push_back(grain_of(whole, b));
+      recv_ids_[static_cast<std::size_t>(owner)].push_back(whole.body_id[b]);
+    } else {
+      continue;
+    }
+    for (std::uint32_t k = 0; k < whole.body_sphere_count[b]; ++k) {
+      const std::uint32_t s = whole.body_first_sphere[b] + k;
+      present[s] = 1;
+      owned_sphere[s] = owner == me;
+      if (owner == me) walls_and_mesh_of(whole, s, false, mine.walls, mine.mesh);
+    }
+  }
+  pairs_of(whole, false, [&](std::size_t i, std::uint32_t j) { return present[i] && present[j]; }, mine.pairs);
+  for (auto* ids : {&send_ids_, &recv_ids_}) {
+    for (auto& list : *ids) std::sort(list.begin(), list.end());
+  }
+  const std::size_t owned = mine.owned.size();
+  DemState local = assemble(whole, std::move(mine.owned), std::move(mine.ghosts), std::move(mine.pairs),
+                            std::move(mine.walls), std::move(mine.mesh), whole.neighbours.valid, m.mesh_bodies.size());
+  world_.set_subdomain(this, std::move(local), owned);
+  maps_stale_ = true;
+}
+
+std::vector<std::int64_t> DistributedWorld::owned_work(const DemState& st, std::size_t owned) const {
+  // A grain's integration and a listed contact each count one, a mesh entry four (its triangle
+  // tests); frozen grains are not on several ranks yet.
+  std::vector<std::int64_t> work(owned, 2);
+  const auto& nl = st.neighbours;
+  if (!nl.valid || nl.pair_start.size() != st.sphere_count() + 1) return work;
+  for (std::size_t i = 0; i < st.sphere_count(); ++i) {
+    const std::uint32_t bi = st.sphere_body[i];
+    std::int64_t here = nl.wall_start.size() == nl.pair_start.size() ? nl.wall_start[i + 1] - nl.wall_start[i] : 0;
+    if (nl.mesh_start.size() == nl.pair_start.size()) here += 4 * (nl.mesh_start[i + 1] - nl.mesh_start[i]);
+    if (bi < owned) work[bi] += here;
+    for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+      const std::uint32_t bj = st.sphere_body[nl.pair_j[p]];
+      if (bi < owned) ++work[bi];
+      if (bj < owned) ++work[bj];
+    }
+  }
+  return work;
+}
+
+void DistributedWorld::recut(const DemState& st, std::size_t owned) {
+  // The grains' extent over every rank, then the cuts by the work measured now.
+  std::string box;
+  Writer w(box);
+  Vec3 lo = Vec3::Constant(std::numeric_limits<double>::max()), hi = -lo;
+  for (std::size_t b = 0; b < owned; ++b) lo = lo.cwiseMin(st.body_x[b]), hi = hi.cwiseMax(st.body_x[b]);
+  w.vec(lo), w.vec(hi);
+  for (const std::string& piece : ranks_.all_gather(box)) {
+    Reader r(piece);
+    const Vec3 l = r.vec(), h = r.vec();
+    lo = lo.cwiseMin(l), hi = hi.cwiseMax(h);
+  }
+  if (!(hi.array() >= lo.array()).all()) return;  // no grains anywhere
+  const std::vector<std::int64_t> work = owned_work(st, owned);
+  tree_ = BrickTree::cut(ranks_.size(), std::span<const Vec3>(st.body_x.data(), owned), work, lo, hi,
+                         [&](std::vector<std::int64_t>& v) { ranks_.sum(v); });
+  ++counters_.rebalances;
+}
+
+unsigned DistributedWorld::any(unsigned mine) {
+  return timed(counters_.exchange_seconds, [&] { return ranks_.any_bits(mine); });
+}
+
+std::size_t DistributedWorld::migrate(DemState& st, std::size_t owned) {
+  const auto started = std::chrono::steady_clock::now();
+  const int nr = ranks_.size(), me = ranks_.rank();
+  ++counters_.migrations;
+  if (++agreed_rebuilds_ % options_.rebalance_every == 0 && nr > 1) {
+    // The busiest rank's work against the mean, by the lists of the rebuild before.
+    std::vector<std::int64_t> per_rank(static_cast<std::size_t>(nr), 0);
+    for (std::int64_t w : owned_work(st, owned)) per_rank[static_cast<std::size_t>(me)] += w;
+    ranks_.sum(per_rank);
+    std::int64_t total = 0, busiest = 0;
+    for (std::int64_t w : per_rank) total += w, busiest = std::max(busiest, w);
+    if (total > 0 && static_cast<double>(busiest) > (1 + options_.imbalance) * static_cast<double>(total) / nr) {
+      recut(st, owned);
+    }
+  }
+  std::vector<Parcel> out(static_cast<std::size_t>(nr));
+  std::vector<int> dest_of_body(st.body_count()), near;
+  for (std::size_t b = 0; b < st.body_count(); ++b) dest_of_body[b] = tree_.owner(st.body_x[b]);
+  for (std::size_t b = 0; b < owned; ++b) {
+    const int dest = dest_of_body[b];
+    if (dest != me) ++counters_.grains_moved;
+    const GrainRecord g = grain_of(st, b);
+    tree_.ranks_within(st.body_x[b], bound_radius(st, b) + max_bound_ + skin_, dest, near);
+    for (int r : near) out[static_cast<std::size_t>(r)].ghosts.push_back(g);
+    Parcel& to = out[static_cast<std::size_t>(dest)];
+    for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+      walls_and_mesh_of(st, st.body_first_sphere[b] + k, true, to.walls, to.mesh);
+    }
+    to.owned.push_back(g);
+  }
+  // A live pair's history goes with both spheres, from the rank owning the one with the lower id.
+  const std::size_t owned_spheres = owned == st.body_count() ? st.sphere_count() : st.body_first_sphere[owned];
+  std::vector<PairRecord> pairs;
+  pairs_of(st, true, [&](std::size_t i, std::uint32_t j) {
+    const std::size_t lower = st.sphere_id[i] < st.sphere_id[j] ? i : j;
+    return lower < owned_spheres;
+  }, pairs);
+  {
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> sphere_index(st.sphere_count());
+    for (std::size_t s = 0; s < st.sphere_count(); ++s) sphere_index[s] = {st.sphere_id[s], static_cast<std::uint32_t>(s)};
+    std::sort(sphere_index.begin(), sphere_index.end());
+    auto body_of = [&](std::uint32_t id) {
+      auto it = std::lower_bound(sphere_index.begin(), sphere_index.end(), std::make_pair(id, std::uint32_t{0}));
+      return st.sphere_body[it->second];
+    };
+    for (const PairRecord& p : pairs) {
+      const int da = dest_of_body[body_of(p.a)], db = dest_of_body[body_of(p.b)];
+      out[static_cast<std::size_t>(da)].pairs.push_back(p);
+      if (db != da) out[static_cast<std::size_t>(db)].pairs.push_back(p);
+    }
+  }
+  std::vector<std::string> messages(static_cast<std::size_t>(nr));
+  for (int r = 0; r < nr; ++r) messages[static_cast<std::size_t>(r)] = pack(out[static_cast<std::size_t>(r)]);
+  out.clear();
+  const std::vector<std::string> in = ranks_.exchange(messages);
+  messages.clear();
+  Parcel got;
+  for (const std::string& piece : in) unpack_into(piece, got);  // rank order
+  // The ghost lists both ways: each grain's new owner sends its ghosts from now on (to the
+  // ranks its old owner sent them to, by the same rule).
+  send_ids_.assign(static_cast<std::size_t>(nr), {});
+  for (const GrainRecord& g : got.owned) {
+    double bound = 0;
+    for (const auto& sp : g.spheres) bound = std::max(bound, sp.offset.norm() + sp.radius);
+    tree_.ranks_within(g.x, bound + max_bound_ + skin_, me, near);
+    for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(g.id);
+  }
+  recv_ids_.assign(static_cast<std::size_t>(nr), {});
+  for (const GrainRecord& g : got.ghosts) recv_ids_[static_cast<std::size_t>(tree_.owner(g.x))].push_back(g.id);
+  for (auto* ids : {&send_ids_, &recv_ids_}) {
+    for (auto& list : *ids) std::sort(list.begin(), list.end());
+  }
+  const std::size_t now_owned = got.owned.size();
+  st = assemble(st, std::move(got.owned), std::move(got.ghosts), std::move(got.pairs), std::move(got.walls),
+                std::move(got.mesh), true, world_.model().mesh_bodies.size());
+  maps_stale_ = true;
+  counters_.exchange_seconds += seconds_since(started);
+  return now_owned;
+}
+
+void DistributedWorld::map_ghosts(const DemState& st) {
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> index(st.body_count());
+  for (std::size_t b = 0; b < st.body_count(); ++b) index[b] = {st.body_id[b], static_cast<std::uint32_t>(b)};
+  std::sort(index.begin(), index.end());
+  auto map = [&](const std::vector<std::vector<std::uint32_t>>& ids, std::vector<std::vector<std::uint32_t>>& to) {
+    to.assign(ids.size(), {});
+    for (std::size_t r = 0; r < ids.size(); ++r) {
+      auto it = index.begin();
+      for (std::uint32_t id : ids[r]) {
+        it = std::lower_bound(it, index.end(), std::make_pair(id, std::uint32_t{0}));
+        if (it == index.end() || it->first != id) throw Error(fmt::format("domain decomposition: grain id {} is not on this rank", id));
+        to[r].push_back(it->second);
+      }
+    }
+  };
+  map(send_ids_, send_index_);
+  map(recv_ids_, recv_index_);
+  recv_bytes_.assign(recv_index_.size(), 0);
+  for (std::size_t r = 0; r < recv_index_.size(); ++r) {
+    for (std::uint32_t b : recv_index_[r]) recv_bytes_[r] += sizeof(double) * (13 + 3 * st.body_sphere_count[b]);
+  }
+  mapped_builds_ = st.neighbours.builds;
+  maps_stale_ = false;
+}
+
+void DistributedWorld::refresh_ghosts(DemState& st, std::size_t /*owned*/) {
+  const auto started = std::chrono::steady_clock::now();
+  if (maps_stale_ || mapped_builds_ != st.neighbours.builds) map_ghosts(st);
+  const std::size_t nr = send_index_.size();
+  std::vector<std::string> out(nr);
+  for (std::size_t r = 0; r < nr; ++r) {
+    std::string& m = out[r];
+    Writer w(m);
+    for (std::uint32_t b : send_index_[r]) {
+      w.vec(st.body_x[b]), w.vec(st.body_v[b]), w.vec(st.body_w[b]);
+      w.put(st.body_q[b].x()), w.put(st.body_q[b].y()), w.put(st.body_q[b].z()), w.put(st.body_q[b].w());
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) w.vec(st.sphere_x[st.body_first_sphere[b] + k]);
+    }
+  }
+  const std::vector<std::string> in = ranks_.exchange(out, &recv_bytes_);
+  for (std::size_t r = 0; r < nr; ++r) {
+    if (static_cast<int>(r) == ranks_.rank()) continue;
+    Reader rd(in[r]);
+    for (std::uint32_t b : recv_index_[r]) {
+      st.body_x[b] = rd.vec();
+      st.body_v[b] = rd.vec();
+      st.body_w[b] = rd.vec();
+      const double qx = rd.get<double>(), qy = rd.get<double>(), qz = rd.get<double>(), qw = rd.get<double>();
+      st.body_q[b] = Quat(qw, qx, qy, qz);
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) st.sphere_x[st.body_first_sphere[b] + k] = rd.vec();
+    }
+    if (!rd.done()) throw Error("domain decomposition: a ghost message does not match the ghost list");
+  }
+  ++counters_.ghost_updates;
+  counters_.exchange_seconds += seconds_since(started);
+}
+
+void DistributedWorld::sum_body_loads(std::vector<BodyLoadAccumulator>& loads) {
+  const auto started = std::chrono::steady_clock::now();
+  std::vector<double> mine;
+  for (const BodyLoadAccumulator& a : loads) a.append_sums(mine);
+  std::string bytes(reinterpret_cast<const char*>(mine.data()), mine.size() * sizeof(double));
+  const std::vector<std::string> all = ranks_.all_gather(bytes);
+  for (BodyLoadAccumulator& a : loads) a.reset(a.pose());
+  for (const std::string& piece : all) {  // rank order: the same sums on every rank
+    std::vector<double> values(piece.size() / sizeof(double));
+    std::memcpy(values.data(), piece.data(), values.size() * sizeof(double));
+    std::size_t at = 0;
+    for (BodyLoadAccumulator& a : loads) a.add_sums(values, at);
+  }
+  counters_.exchange_seconds += seconds_since(started);
+}
+
+std::string DistributedWorld::first_error(const std::string& mine) {
+  const std::vector<std::string> all = ranks_.all_gather(mine);
+  for (std::size_t r = 0; r < all.size(); ++r) {
+    if (!all[r].empty()) return ranks_.size() > 1 ? fmt::format("{} (on rank {} of {})", all[r], r, all.size()) : all[r];
+  }
+  return {};
+}
+
+DemStats DistributedWorld::stats() const {
+  const DemStats s = world_.stats();
+  const double n = static_cast<double>(world_.owned_bodies());
+  std::string bytes;
+  Writer w(bytes);
+  for (std::int64_t v : {s.contacts, s.wall_contacts, s.neighbour_pairs, s.mesh_contacts, s.frozen_grains,
+                         static_cast<std::int64_t>(world_.owned_bodies())}) {
+    w.put(v);
+  }
+  for (double v : {s.kinetic_energy, s.translational_ke, s.rms_speed * s.rms_speed * n, s.max_speed, s.max_overlap_ratio}) w.put(v);
+  DemStats all;
+  double v2 = 0;
+  std::int64_t grains = 0;
+  for (const std::string& piece : ranks_.all_gather(bytes)) {
+    Reader r(piece);
+    all.contacts += r.get<std::int64_t>();
+    all.wall_contacts += r.get<std::int64_t>();
+    all.neighbour_pairs += r.get<std::int64_t>();
+    all.mesh_contacts += r.get<std::int64_t>();
+    all.frozen_grains += r.get<std::int64_t>();
+    grains += r.get<std::int64_t>();
+    all.kinetic_energy += r.get<double>();
+    all.translational_ke += r.get<double>();
+    v2 += r.get<double>();
+    all.max_speed = std::max(all.max_speed, r.get<double>());
+    all.max_overlap_ratio = std::max(all.max_overlap_ratio, r.get<double>());
+  }
+  all.rms_speed = grains > 0 ? std::sqrt(v2 / static_cast<double>(grains)) : 0;
+  return all;
+}
+
+std::int64_t DistributedWorld::grain_count() const {
+  std::vector<std::int64_t> n{static_cast<std::int64_t>(world_.owned_bodies())};
+  ranks_.sum(n);
+  return n[0];
+}
+
+DemState DistributedWorld::gathered_state() const {
+  const DemState& st = world_.state();
+  const std::size_t owned = world_.owned_bodies(), ns = world_.owned_spheres();
+  Parcel mine;
+  for (std::size_t b = 0; b < owned; ++b) mine.owned.push_back(grain_of(st, b));
+  if (world_.list_pending()) throw Error("domain decomposition: the whole state is gathered after a step, not before the first");
+  const bool valid = st.neighbours.valid;
+  if (valid) {
+    // Every pair once: by the rank owning the sphere with the lower id (as the statistics count).
+    pairs_of(st, false, [&](std::size_t i, std::uint32_t j) {
+      return i < ns && (j < ns || st.sphere_id[i] < st.sphere_id[j]);
+    }, mine.pairs);
+    for (std::size_t s = 0; s < ns; ++s) walls_and_mesh_of(st, s, false, mine.walls, mine.mesh);
+  }
+  const std::vector<std::string> pieces = ranks_.gather(pack(mine));
+  if (!ranks_.root()) return {};
+  Parcel all;
+  for (const std::string& piece : pieces) unpack_into(piece, all);
+  return assemble(st, std::move(all.owned), {}, std::move(all.pairs), std::move(all.walls), std::move(all.mesh), valid,
+                  world_.model().mesh_bodies.size());
+}
+
+}  // namespace helica

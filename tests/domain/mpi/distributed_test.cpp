@@ -1,0 +1,242 @@
+// One DEM system over the ranks this test was started on (mpirun -np 1..4, CTest label mpi):
+// the serial engine's result to round-off, grains conserved through migrations, per-body loads
+// summed in a fixed order, the same bits twice, checkpoints that any rank count continues,
+// and an error on one rank stopping every rank with the same diagnostic.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/error.hpp"
+#include "dem/checkpoint.hpp"
+#include "domain/distributed_world.hpp"
+#include "geometry/primitives.hpp"
+#include "../domain_test_util.hpp"
+
+namespace helica {
+
+const Ranks* g_ranks = nullptr;  // the test program's ranks (main below)
+
+namespace {
+
+const Ranks& ranks() { return *g_ranks; }
+
+TEST(Distributed, TwoGrainsCollidingAcrossABrickBoundaryGiveTheSerialResult) {
+  // Two 2 mm glass spheres meet head on at 0.5 m/s, without gravity, each on its own rank.
+  DemSetup setup = test::pour_setup(0.016, "sphere");
+  setup.model.settings.gravity = Vec3::Zero();
+  setup.model.walls.clear();
+  DemWorld serial(setup.model);
+  serial.add_body(0, 1.0, 0, Vec3(0.0065, 0.008, 0.02), Quat::Identity(), Vec3(0.5, 0, 0));
+  serial.add_body(0, 1.0, 0, Vec3(0.0095, 0.0081, 0.0201), Quat::Identity(), Vec3(-0.5, 0, 0));
+  const DemState whole = serial.state();
+  DistributedWorld parted(ranks(), setup.model, whole);
+  if (ranks().size() > 1) {
+    EXPECT_NE(parted.bricks().owner(whole.body_x[0]), parted.bricks().owner(whole.body_x[1]));
+  }
+  const double radius = whole.sphere_radius[0];
+  bool touched = false;
+  for (int i = 0; i < 2000; ++i) {
+    serial.step();
+    parted.step();
+    touched = touched || serial.stats().contacts > 0;
+  }
+  EXPECT_TRUE(touched);
+  EXPECT_EQ(parted.grain_count(), 2);
+  const DemState gathered = parted.gathered_state();
+  if (ranks().root()) {
+    const test::StateDifference d = test::difference(serial.state(), gathered);
+    ASSERT_TRUE(d.same_grains);
+    EXPECT_LT(d.position, 1e-12 * radius);
+    EXPECT_LT(d.velocity, 1e-12);
+    EXPECT_LT(gathered.body_v[0].x(), 0);  // they bounced
+  }
+}
+
+TEST(Distributed, APourOfBispheresMatchesOneRankAndKeepsEveryGrain) {
+  // ~1,500 bispheres pouring into a 8 cm box, 2000 steps: grains cross the bricks (migrations)
+  // and collide across them.
+  const DemSetup setup = test::pour_setup(0.08);
+  const DemState whole = test::poured_state(setup);
+  DemWorld serial(setup.model);
+  serial.set_state(whole);
+  DistributedWorld parted(ranks(), setup.model, whole);
+  serial.run(2000);
+  parted.run(2000);
+  EXPECT_EQ(parted.grain_count(), static_cast<std::int64_t>(whole.body_count()));
+  std::vector<std::int64_t> moved{parted.counters().grains_moved};
+  ranks().sum(moved);
+  if (ranks().size() > 1) EXPECT_GT(moved[0], 0);
+  const DemStats a = serial.stats(), b = parted.stats();
+  EXPECT_GT(a.contacts, 500);
+  EXPECT_NEAR(static_cast<double>(b.contacts), static_cast<double>(a.contacts), 0.002 * a.contacts);
+  EXPECT_NEAR(b.kinetic_energy, a.kinetic_energy, 1e-6 * a.kinetic_energy);
+  const DemState gathered = parted.gathered_state();
+  if (ranks().root()) {
+    const test::StateDifference d = test::difference(serial.state(), gathered);
+    ASSERT_TRUE(d.same_grains);
+    std::printf("rank count %d: largest difference from one rank %.3g m, %.3g m/s; %ld migrations\n",
+                ranks().size(), d.position, d.velocity, static_cast<long>(parted.counters().migrations));
+    EXPECT_LT(d.position, 1e-9);  // 1e-6 of a grain: round-off, grown through the collisions
+  }
+}
+
+TEST(DistributedLarge, AClumpBedOf20000GrainsMatchesOneRank) {
+  // ~20,000 bispheres in a 50 x 16 cm pour, 2000 steps (CTest runs it on 4 ranks only).
+  const DemSetup setup = test::pour_setup(1.0);
+  const DemState whole = test::poured_state(setup);
+  DemWorld serial(setup.model);
+  serial.set_state(whole);
+  DistributedWorld parted(ranks(), setup.model, whole);
+  serial.run(2000);
+  parted.run(2000);
+  EXPECT_GT(whole.body_count(), 15000u);
+  EXPECT_EQ(parted.grain_count(), static_cast<std::int64_t>(whole.body_count()));
+  const DemStats a = serial.stats(), b = parted.stats();
+  EXPECT_NEAR(static_cast<double>(b.contacts), static_cast<double>(a.contacts), 0.002 * a.contacts);
+  EXPECT_NEAR(b.kinetic_energy, a.kinetic_energy, 1e-6 * a.kinetic_energy);
+  const DemState gathered = parted.gathered_state();
+  if (ranks().root()) {
+    const test::StateDifference d = test::difference(serial.state(), gathered);
+    ASSERT_TRUE(d.same_grains);
+    std::printf("%zu grains on %d ranks: largest difference from one rank %.3g m, %.3g m/s; contacts %ld / %ld\n",
+                whole.body_count(), ranks().size(), d.position, d.velocity, static_cast<long>(b.contacts),
+                static_cast<long>(a.contacts));
+    EXPECT_LT(d.position, 1e-9);
+  }
+}
+
+TEST(Distributed, TheSameRankCountGivesTheSameBitsTwice) {
+  const DemSetup setup = test::pour_setup(0.048);
+  const DemState whole = test::poured_state(setup);
+  DistributedWorld first(ranks(), setup.model, whole), second(ranks(), setup.model, whole);
+  first.run(700);
+  second.run(700);
+  const DemState a = first.gathered_state(), b = second.gathered_state();
+  if (ranks().root()) EXPECT_EQ(serialize_state(a), serialize_state(b));
+}
+
+TEST(Distributed, AGatheredStateContinuesOnOneRankAndOnTheseRanks) {
+  const DemSetup setup = test::pour_setup(0.048);
+  const DemState whole = test::poured_state(setup);
+  DistributedWorld through(ranks(), setup.model, whole);
+  through.run(500);
+  const DemState half = through.gathered_state();  // the checkpoint
+  // Rank 0 writes it; every rank reads it, as a restart does.
+  const std::string path = std::string(HELICA_BINARY_DIR) + "/test_scratch/domain_restart_" +
+                           std::to_string(ranks().size()) + ".ckpt";
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  if (ranks().root()) save_checkpoint(path, half, setup.model.shapes, {"glass_beads", "abs"}, "{}", "");
+  ranks().barrier();
+  const DemState restored = load_checkpoint(path).state;
+  DistributedWorld resumed(ranks(), setup.model, restored);
+  through.run(500);
+  resumed.run(500);
+  const DemState a = through.gathered_state(), b = resumed.gathered_state();
+  if (ranks().root()) {
+    DemWorld serial(setup.model);
+    serial.set_state(restored);  // one rank, its list used as is
+    serial.run(500);
+    const test::StateDifference to_serial = test::difference(a, serial.state());
+    const test::StateDifference to_resumed = test::difference(a, b);
+    ASSERT_TRUE(to_serial.same_grains && to_resumed.same_grains);
+    EXPECT_LT(to_serial.position, 1e-9);
+    EXPECT_LT(to_resumed.position, 1e-9);
+  }
+}
+
+TEST(Distributed, AScrewLikeRodGivesTheSerialLoads) {
+  // A 3 mm rod standing in the middle of the box, spinning at 120 rpm and moving through the
+  // pouring grains at 0.5 m/s: its force and axial torque from every rank's contacts, summed in rank order.
+  DemSetup setup = test::pour_setup(0.048, "sphere");
+  DemState whole = test::poured_state(setup);
+  const double rod = 0.003;
+  std::vector<std::array<double, 2>> profile{{0, 0.001}, {rod, 0.001}, {rod, 0.03}, {0, 0.03}};
+  const TriangleMesh mesh = make_revolved_solid(profile, 24);
+  PrescribedMotion spin;
+  spin.rpm = 120;
+  spin.velocity = Vec3(0.5, 0, 0);  // and ploughing along the box
+  const Vec3 centre(0.024, 0.008, 0);
+  spin.axis_point = centre;
+  Pose pose;
+  pose.position = centre;
+  setup.model.mesh_bodies.push_back(make_mesh_body("rod", mesh, 1, pose, spin, {}, whole.time));
+  {
+    DemWorld carve(setup.model);
+    carve.set_state(whole);
+    std::vector<bool> keep(whole.body_count());
+    for (std::size_t b = 0; b < keep.size(); ++b) {
+      const Vec3 d = whole.body_x[b] - centre;
+      keep[b] = std::hypot(d.x(), d.y()) > rod + 0.00115;  // a 0.15 mm gap to the grains' surface
+    }
+    carve.remove_bodies(keep);
+    whole = carve.state();
+  }
+  DemWorld serial(setup.model);
+  serial.set_state(whole);
+  DistributedWorld parted(ranks(), setup.model, whole);
+  double worst_force = 0, worst_torque = 0, largest = 0;
+  std::int64_t touching = 0;
+  for (int i = 0; i < 1500; ++i) {
+    serial.step();
+    parted.step();
+    const MeshBodyLoads& s = serial.body_loads()[0];
+    const MeshBodyLoads& p = parted.body_loads()[0];
+    worst_force = std::max(worst_force, (s.loads.force_world() - p.loads.force_world()).norm());
+    worst_torque = std::max(worst_torque, std::abs(s.axis_torque - p.axis_torque));
+    largest = std::max(largest, s.loads.force_world().norm());
+    touching = std::max<std::int64_t>(touching, static_cast<std::int64_t>(s.loads.contact_count()));
+    EXPECT_EQ(s.loads.contact_count(), p.loads.contact_count()) << "step " << i;
+  }
+  EXPECT_GT(touching, 5);
+  EXPECT_GT(largest, 0);
+  // The grains' round-off differences (another summation order) grow through the contacts;
+  // a contact's stiffness turns 1e-12 m into ~1e-6 N: 1e-6 of the largest load.
+  EXPECT_LT(worst_force, 1e-6 * largest);
+  EXPECT_LT(worst_torque, 1e-6 * largest * rod);
+  // Every rank holds the same sums, bit for bit.
+  const auto& loads = parted.body_loads()[0].loads;
+  const Vec3 f = loads.force_world();
+  const std::string mine(reinterpret_cast<const char*>(f.data()), sizeof(double) * 3);
+  for (const std::string& other : ranks().all_gather(mine)) EXPECT_EQ(other, mine);
+}
+
+TEST(Distributed, AGrainLeavingTheDomainStopsEveryRankWithOneDiagnostic) {
+  DemSetup setup = test::pour_setup(0.048);
+  setup.model.settings.check_interval = 1;
+  DemState whole = test::poured_state(setup);
+  // The last grain in id order is lifted just below the domain's top and thrown upwards: out
+  // of the domain within a few steps, on whichever rank owns it.
+  const Vec3 lift(0, 0, setup.model.settings.domain_hi.z() - 1e-4 - whole.body_x.back().z());
+  whole.body_x.back() += lift;
+  for (std::uint32_t k = 0; k < whole.body_sphere_count.back(); ++k) whole.sphere_x[whole.body_first_sphere.back() + k] += lift;
+  whole.body_v.back() = Vec3(0, 0, 5.0);
+  whole.neighbours.valid = false;
+  DistributedWorld parted(ranks(), setup.model, whole);
+  std::string message;
+  try {
+    parted.run(400);
+  } catch (const SimulationError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("left the domain"), std::string::npos) << message;
+  EXPECT_NE(message.find("particle id " + std::to_string(whole.body_id.back())), std::string::npos) << message;
+  for (const std::string& other : ranks().all_gather(message)) EXPECT_EQ(other, message);
+}
+
+}  // namespace
+}  // namespace helica
+
+int main(int argc, char** argv) {
+  helica::Ranks ranks(&argc, &argv);
+  helica::g_ranks = &ranks;
+  ::testing::InitGoogleTest(&argc, argv);
+  if (!ranks.root()) {
+    // One report: the other ranks run the same tests (the collectives need them) quietly.
+    auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+    delete listeners.Release(listeners.default_result_printer());
+  }
+  const int failed = RUN_ALL_TESTS();
+  return ranks.any(failed != 0) ? 1 : 0;
+}
