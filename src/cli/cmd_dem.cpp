@@ -22,6 +22,7 @@
 #include "dem/checkpoint.hpp"
 #include "dem/lammps_data.hpp"
 #include "dem/setup.hpp"
+#include "domain/distributed_world.hpp"
 #include "geometry/body_kind.hpp"
 #include "geometry/screw.hpp"
 #include "io/config.hpp"
@@ -296,7 +297,9 @@ struct BenchArgs {
 
 // The reference bed of ../shared/bench: walls at x = 0, xhi, y = 0, yhi, z = 0 (top open),
 // one material for grains and walls with the model of bench/RESULTS.md.
-int bench(const BenchArgs& a) {
+int bench_on_ranks(const BenchArgs& a, const DemWorld& whole, const Ranks& ranks);
+
+int bench(const BenchArgs& a, const Ranks& ranks) {
   const auto t0 = std::chrono::steady_clock::now();
   // The file's arrays are freed before the run, so the peak RSS counts the engine's memory.
   auto build = [&a]() {
@@ -392,6 +395,7 @@ int bench(const BenchArgs& a) {
     return w;
   };
   DemWorld w = build();
+  if (ranks.size() > 1) return bench_on_ranks(a, w, ranks);
   // Peak of the setup (file parsing, the grains' arrays growing) apart from the run's own.
   const long setup_peak = peak_rss_bytes();
   const bool run_peak_known = reset_peak_rss();
@@ -454,6 +458,61 @@ int bench(const BenchArgs& a) {
   std::printf("end_rss_bytes = %ld\nend_bytes_per_particle = %.1f\n", now, now / n);
   std::printf("whole_process_seconds = %.3f\n",
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  return 0;
+}
+
+// The same bed as one system over the ranks (src/domain): every rank reads the data file, keeps
+// its brick's grains and ghosts; the figures are the whole system's, the loop's wall time rank
+// 0's, and the share of the loop each rank spent exchanging and summing.
+int bench_on_ranks(const BenchArgs& a, const DemWorld& whole, const Ranks& ranks) {
+  if (a.relax_drag > 0 || !a.save_state.empty()) {
+    throw Error("bench on several ranks: --relax-drag and --save-state are for one process (make the relaxed state "
+                "once without mpirun, then give it as --start-state)");
+  }
+  DistributedWorld w(ranks, whole.model(), whole.state());
+  w.run(a.warmup);
+  const std::int64_t builds0 = w.local().state().neighbours.builds;
+  const DecompositionCounters c0 = w.counters();
+  if (ranks.root()) {
+    std::printf("BENCH-TIMED-RUN-BEGIN\n");
+    std::fflush(stdout);
+  }
+  ranks.barrier();
+  const auto t1 = std::chrono::steady_clock::now();
+  w.run(a.steps);
+  const double my_loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  const double my_exchange = w.counters().exchange_seconds - c0.exchange_seconds;
+  const std::int64_t moved = w.counters().grains_moved - c0.grains_moved;
+  const std::string mine = fmt::format("{} {} {} {} {}", my_loop, my_exchange, w.local().owned_bodies(),
+                                       w.local().state().body_count() - w.local().owned_bodies(), moved);
+  const std::vector<std::string> per_rank = ranks.gather(mine);
+  const DemStats st = w.stats();
+  const std::int64_t grains = w.grain_count();
+  if (!ranks.root()) return 0;
+  double loop = 0;
+  std::string shares, owned, ghosts;
+  std::int64_t migrated = 0;
+  for (std::size_t r = 0; r < per_rank.size(); ++r) {
+    double l = 0, x = 0;
+    long o = 0, g = 0, m = 0;
+    std::sscanf(per_rank[r].c_str(), "%lf %lf %ld %ld %ld", &l, &x, &o, &g, &m);
+    loop = std::max(loop, l);
+    shares += fmt::format("{}{:.3f}", r ? " " : "", l > 0 ? x / l : 0.0);
+    owned += fmt::format("{}{}", r ? " " : "", o);
+    ghosts += fmt::format("{}{}", r ? " " : "", g);
+    migrated += m;
+  }
+  const double n = static_cast<double>(grains);
+  std::printf("Loop time of %.6f on %d procs (%d ranks x %d threads) for %ld steps with %ld atoms\n", loop,
+              ranks.size() * a.threads, ranks.size(), a.threads, a.steps, static_cast<long>(grains));
+  std::printf("particle_steps_per_second = %.6g\n", n * a.steps / loop);
+  std::printf("contacts_per_particle = %.4f\n", 2.0 * st.contacts / n);
+  std::printf("Ave neighs/atom = %.4f\n", st.neighbour_pairs / n);
+  std::printf("Neighbor list builds = %ld\n", static_cast<long>(w.local().state().neighbours.builds - builds0));
+  std::printf("kinetic_energy = %.6g J\n", st.kinetic_energy);
+  std::printf("rank_owned_grains = %s\nrank_ghost_grains = %s\n", owned.c_str(), ghosts.c_str());
+  std::printf("rank_exchange_share = %s\ngrains_migrated = %ld\n", shares.c_str(), static_cast<long>(migrated));
+  if (a.screw_rpm > 0) std::printf("screw_axis_torque = %.6g N m\n", w.body_loads()[0].axis_torque);
   return 0;
 }
 
@@ -540,7 +599,7 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
                     "start from the grains of this checkpoint (from --save-state, same --shape) instead of the "
                     "data file's")
         ->check(CLI::ExistingFile);
-    commands.add(sub, [a] { return bench(*a); });
+    commands.add(sub, [a, &commands] { return bench(*a, commands.ranks()); }, true);
   }
 }
 
