@@ -164,4 +164,13 @@ if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
     set_tests_properties(domain_mpi_ranks_${n} PROPERTIES LABELS "domain;mpi" PROCESSORS 2 TIMEOUT 900
       ENVIRONMENT "OMPI_MCA_btl_vader_single_copy_mechanism=none;OMP_WAIT_POLICY=passive;OMP_NUM_THREADS=1")
   endforeach()
+  # `helica run` over ranks through the real program: the CI-sized S1 stand on 2 ranks, stopped
+  # and continued on 3 and on one process, against one process.
+  if(HELICA_PYTHON3)
+    add_test(NAME cli_run_on_ranks
+      COMMAND ${HELICA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_on_ranks.py $<TARGET_FILE:helica> ${MPIEXEC_EXECUTABLE}
+              ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/run_on_ranks)
+    set_tests_properties(cli_run_on_ranks PROPERTIES LABELS "cli;mpi" PROCESSORS 2
+      PASS_REGULAR_EXPRESSION "0 of the run-on-ranks checks failed")
+  endif()
 endif()

@@ -81,8 +81,9 @@ std::vector<std::string> material_names(const DemModel& m) {
   return out;
 }
 
-void write_particles(const std::string& path, const DemWorld& world) {
-  const DemState& s = world.state();
+void write_particles(const std::string& path, const DemWorld& world) { write_particles(path, world.state()); }
+
+void write_particles(const std::string& path, const DemState& s) {
   std::vector<VtkField> fields;
   VtkField vel{"velocity_m_s", 3, {}}, id{"body_id", 1, {}}, mat{"material", 1, {}}, speed{"speed_m_s", 1, {}};
   for (std::size_t k = 0; k < s.sphere_count(); ++k) {

@@ -46,6 +46,7 @@ DemWorld world_from_checkpoint(const DemSetup& setup, const std::string& path, n
 std::vector<std::string> material_names(const DemModel& m);
 // A ParaView frame of the grains: spheres with velocity, speed, body id and material.
 void write_particles(const std::string& path, const DemWorld& world);
+void write_particles(const std::string& path, const DemState& state);
 
 struct BedJobResult {
   std::string config_path, config_hash;

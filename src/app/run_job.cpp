@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <limits>
+#include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -16,6 +18,7 @@
 #include "core/step_count.hpp"
 #include "core/wall_clock.hpp"
 #include "dem/checkpoint.hpp"
+#include "domain/distributed_world.hpp"
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "io/file_lock.hpp"
@@ -67,6 +70,61 @@ std::size_t carve_mesh_bodies(DemWorld& world, const std::vector<MeshBodySpec>& 
   if (removed > 0) world.remove_bodies(keep);
   return removed;
 }
+// Runs f on every rank (or on rank 0 alone: files only it writes) and shares how it ended, so
+// that no rank waits at the next exchange for one that stopped: every rank throws the first
+// failing rank's error, of the same kind.
+template <class F>
+void agreed(const Ranks* ranks, bool root_only, F&& f) {
+  if (!ranks) {
+    f();
+    return;
+  }
+  char kind = 0;
+  std::string what;
+  if (!root_only || ranks->root()) {
+    try {
+      f();
+    } catch (const IoError& e) {
+      kind = 'i', what = e.what();
+    } catch (const Error& e) {
+      kind = 'e', what = e.what();
+    } catch (const SimulationError& e) {
+      kind = 's', what = e.what();
+    }
+  }
+  for (const std::string& piece : ranks->all_gather(kind ? std::string(1, kind) + what : std::string())) {
+    if (piece.empty()) continue;
+    const std::string message = piece.substr(1);
+    if (piece[0] == 'i') throw IoError(message);
+    if (piece[0] == 's') throw SimulationError(message);
+    throw Error(message);
+  }
+}
+
+// The world a run steps: this process's, or one system over the ranks (whose local world holds
+// this rank's grains; time and step are the same on every rank).
+struct SteppedWorld {
+  DemWorld* serial = nullptr;
+  std::unique_ptr<DistributedWorld> parted;
+  const DemWorld& local() const { return parted ? parted->local() : *serial; }
+  const DemState& state() const { return local().state(); }
+  const DemModel& model() const { return local().model(); }
+  const std::vector<MeshBodyLoads>& body_loads() const { return local().body_loads(); }
+  bool drifted_ahead() const { return local().drifted_ahead(); }
+  void step(bool next_follows) {
+    if (parted) parted->step();
+    else serial->step(next_follows);
+  }
+  // Collectives under ranks.
+  DemStats stats() const { return parted ? parted->stats() : serial->stats(); }
+  std::size_t grains() const { return parted ? static_cast<std::size_t>(parted->grain_count()) : serial->state().body_count(); }
+  std::size_t spheres() const {
+    return parted ? static_cast<std::size_t>(parted->sphere_count()) : serial->state().sphere_count();
+  }
+  // The whole state on rank 0 (on every other rank an empty one).
+  DemState whole_state() const { return parted ? parted->gathered_state() : serial->state(); }
+};
+
 }  // namespace
 
 RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, CoSimulator* cosim) {
@@ -78,10 +136,22 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   }
   DemSetup setup = setup_in;
   if (options.threads_override > 0) setup.model.settings.threads = options.threads_override;
+  // Over several ranks: each steps its brick of the one system; rank 0 writes every file.
+  const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
+  const bool root = !ranks || ranks->root();
+  const bool quiet = options.quiet || !root;
+  if (ranks && cosim) {
+    throw Error(fmt::format("{}: a vehicle run (MuJoCo co-simulation) on several MPI ranks is not available yet: start "
+                            "it as one process (with --threads), or share a study's runs among ranks",
+                            setup.config_path));
+  }
   const auto t_wall0 = std::chrono::steady_clock::now();
   const fs::path out(setup.output.directory);
-  create_folder(out.string());
-  const OutputFolderLock folder_lock(out.string());
+  std::optional<OutputFolderLock> folder_lock;
+  agreed(ranks, true, [&] {
+    create_folder(out.string());
+    folder_lock.emplace(out.string());
+  });
   const std::string ckpt = (out / "checkpoint.ckpt").string();
   const std::string series_path = (out / "series.csv").string();
   const std::string pvd_path = (out / "particles.pvd").string();
@@ -115,7 +185,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   double bed_surface_z = std::nan("");  // the settled bed's mean surface height, m
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
-    world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state);
+    agreed(ranks, false, [&] { world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state); });
     if (const std::string kind = meta.value("kind", ""); kind != "run" && !kind.empty()) {
       throw Error(fmt::format("{}: this is a {} checkpoint, not a run's (its metadata says kind = \"{}\"): a run "
                               "continues only from the checkpoint.ckpt it wrote; run it again without --restart",
@@ -145,17 +215,19 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     shift_bodies(setup, body_lift);
     restarted = true;
   } else {
-    bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet);
+    // Rank 0 makes (or checks) the bed file; the other ranks then read it.
+    agreed(ranks, true, [&] { bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet); });
+    if (ranks) agreed(ranks, false, [&] { if (!root) bed = prepare_bed(world, bed_setup, false, true); });
     bed_surface_z = bed.surface_mean;
     body_lift = place_bodies_below_surface(setup, bed.surface_mean);
-    for (std::size_t b = 0; b < body_lift.size() && !options.quiet; ++b) {
+    for (std::size_t b = 0; b < body_lift.size() && !quiet; ++b) {
       if (b >= setup.body_top_below_surface.size() || std::isnan(setup.body_top_below_surface[b])) continue;
       std::fprintf(stderr, "bodies: %s placed with its top %.4g m below the bed surface (z = %.5g m), moved by %.4g m\n",
                    setup.model.mesh_bodies[b].name.c_str(), setup.body_top_below_surface[b], bed.surface_mean,
                    body_lift[b]);
     }
     const std::size_t carved = carve_mesh_bodies(world, setup.model.mesh_bodies);
-    if (carved > 0 && !options.quiet) std::fprintf(stderr, "bodies: removed %zu grains they overlap\n", carved);
+    if (carved > 0 && !quiet) std::fprintf(stderr, "bodies: removed %zu grains they overlap\n", carved);
     const double duration = options.duration_override >= 0 ? options.duration_override : setup.duration;
     t_end = world.state().time + duration;
   }
@@ -167,6 +239,9 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     world = DemWorld(setup.model);
     world.set_state(std::move(state));
   }
+  SteppedWorld sim;
+  sim.serial = &world;
+  if (ranks) sim.parted = std::make_unique<DistributedWorld>(*ranks, setup.model, world.state());
   if (cosim) {
     if (restarted) {
       cosim->restore(world, coupling_state);
@@ -186,9 +261,13 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   series_record.columns = all_columns;
   // series.csv is written from the record: on a restart its rows up to the checkpoint come back
   // from the checkpoint, and those the interrupted run wrote after it are dropped.
-  TimeSeriesWriter series(series_path, all_columns);
-  for (const auto& row : series_record.rows) series.append(row);
-  PvdCollection pvd = restarted ? PvdCollection::resume(pvd_path, t_start) : PvdCollection(pvd_path);
+  std::optional<TimeSeriesWriter> series;
+  std::optional<PvdCollection> pvd;
+  agreed(ranks, true, [&] {
+    series.emplace(series_path, all_columns);
+    for (const auto& row : series_record.rows) series->append(row);
+    pvd.emplace(restarted ? PvdCollection::resume(pvd_path, t_start) : PvdCollection(pvd_path));
+  });
 
   const double dt = setup.model.settings.time_step;
   auto steps_for = [&](double interval, std::string_view what) {
@@ -199,9 +278,9 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   const std::int64_t vtk_every = steps_for(setup.output.vtk_interval, "[output] vtk_interval");
   // A checkpoint's end time before its own time is a damaged file (the kind and hash matched).
   const std::int64_t total_steps =
-      steps_in(std::max(0.0, t_end - world.state().time), dt,
+      steps_in(std::max(0.0, t_end - sim.state().time), dt,
                restarted ? fmt::format("{}: the run's end time {:.6g} s", ckpt, t_end) : std::string("the run's duration"));
-  const std::int64_t first_step = world.state().step;
+  const std::int64_t first_step = sim.state().step;
   const std::int64_t last_step = first_step + total_steps;
   // Output cadences count from the step the run started at (kept in the checkpoint), so that
   // a restart writes its rows and frames at the same steps as an uninterrupted run.
@@ -221,31 +300,35 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   std::string checkpointed_end;
   auto record = [&] {
     checkpointed_step = -1;  // the co-simulator's state may take the row in
-    const DemStats st = world.stats();
-    std::vector<double> row = {world.state().time, st.kinetic_energy, st.translational_ke, st.rms_speed,
+    const DemStats st = sim.stats();
+    std::vector<double> row = {sim.state().time, st.kinetic_energy, st.translational_ke, st.rms_speed,
                                st.max_speed, static_cast<double>(st.contacts), static_cast<double>(st.wall_contacts),
-                               st.max_overlap_ratio, static_cast<double>(world.state().neighbours.builds)};
+                               st.max_overlap_ratio, static_cast<double>(sim.state().neighbours.builds)};
     // Per mesh body: world-frame force, torque about the current spin-axis point, drive power.
-    for (std::size_t b = 0; b < world.body_loads().size(); ++b) {
-      const MeshBodyLoads& l = world.body_loads()[b];
+    for (std::size_t b = 0; b < sim.body_loads().size(); ++b) {
+      const MeshBodyLoads& l = sim.body_loads()[b];
       const Vec3 f = l.loads.force_world(), t = l.loads.torque_world(l.axis_point);
       row.insert(row.end(), {f.x(), f.y(), f.z(), t.x(), t.y(), t.z(), l.axis_torque, l.drive_power,
                              l.rolling_drive_power, static_cast<double>(l.loads.contact_count())});
-      const Vec3 axis = world.model().mesh_bodies[b].slices.axis_body.normalized();
+      const Vec3 axis = sim.model().mesh_bodies[b].slices.axis_body.normalized();
       for (const Vec3& sf : l.loads.slice_forces_body()) row.push_back(sf.dot(axis));
     }
     if (cosim) cosim->append_series(world, row);
-    series.append(row);
+    if (series) series->append(row);
     series_record.rows.push_back(std::move(row));
   };
   auto snapshot = [&] {
-    const std::string name = fmt::format("particles_{:08d}.vtp", world.state().step);
-    write_particles((out / name).string(), world);
-    pvd.add(world.state().time, (out / name).string());
-    pvd.write();
+    const std::string name = fmt::format("particles_{:08d}.vtp", sim.state().step);
+    const DemState whole = sim.parted ? sim.parted->gathered_state() : DemState{};
+    agreed(ranks, true, [&] {
+      if (sim.parted) write_particles((out / name).string(), whole);
+      else write_particles((out / name).string(), world);
+      pvd->add(sim.state().time, (out / name).string());
+      pvd->write();
+    });
   };
   auto checkpoint = [&] {
-    series.flush();
+    if (series) series->flush();
     const std::string metadata = nlohmann::json{{"kind", "run"},
                                                 {"config", setup.config_path},
                                                 {"config_hash", setup.config_hash},
@@ -256,9 +339,14 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
                                                 {"bed_surface_z_m", bed_surface_z},
                                                 {"end_reason", end_reason}}
                                      .dump();
-    save_checkpoint(ckpt, world.state(), world.model().shapes, material_names(world.model()), metadata,
-                    cosim ? cosim->save_state() : std::string(), series_record.serialize());
-    checkpointed_step = world.state().step;
+    // Over ranks, the whole state gathered on rank 0: the same file as one process writes, which
+    // a restart on any number of ranks reads.
+    const DemState whole = sim.parted ? sim.parted->gathered_state() : DemState{};
+    agreed(ranks, true, [&] {
+      save_checkpoint(ckpt, sim.parted ? whole : world.state(), sim.model().shapes, material_names(sim.model()),
+                      metadata, cosim ? cosim->save_state() : std::string(), series_record.serialize());
+    });
+    checkpointed_step = sim.state().step;
     checkpointed_end = end_reason;
   };
   if (!restarted) {
@@ -267,42 +355,47 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     checkpoint();
   }
 
-  ProgressLine progress(options.quiet || !(setup.output.progress_interval > 0) ? 1e300 : setup.output.progress_interval,
-                        static_cast<long long>(world.state().body_count()));
-  const double rebuild0 = world.rebuild_wall_seconds();
-  const DemWorld::PhaseSeconds phases0 = world.phase_seconds();
-  const std::int64_t mesh_rebuilds0 = world.mesh_only_rebuilds();
-  const std::int64_t carried0 = world.carried_pair_rows();
-  const std::int64_t builds0 = world.state().neighbours.builds;
+  const std::size_t grains = sim.grains();
+  ProgressLine progress(quiet || !(setup.output.progress_interval > 0) ? 1e300 : setup.output.progress_interval,
+                        static_cast<long long>(grains));
+  const double rebuild0 = sim.local().rebuild_wall_seconds();
+  const DemWorld::PhaseSeconds phases0 = sim.local().phase_seconds();
+  const std::int64_t mesh_rebuilds0 = sim.local().mesh_only_rebuilds();
+  const std::int64_t carried0 = sim.local().carried_pair_rows();
+  const std::int64_t builds0 = sim.state().neighbours.builds;
   const auto t_loop0 = std::chrono::steady_clock::now();
   std::string failure;
   bool interrupted = false;
-  double last_good_checkpoint = world.state().time;
+  double last_good_checkpoint = sim.state().time;
   try {
-    while (world.state().step < stop_step) {
+    while (sim.state().step < stop_step) {
       // A stop request ends the run where its state is whole (not drifted half a step ahead),
       // with a checkpoint below: --restart continues it.
-      if (!world.drifted_ahead() && interrupt_requested()) {
+      // Over ranks, they agree on it every kInterruptCheckSteps steps (one exchange).
+      constexpr std::int64_t kInterruptCheckSteps = 20;
+      const bool asked = ranks ? sim.state().step % kInterruptCheckSteps == 0 && ranks->any(interrupt_requested())
+                               : interrupt_requested();
+      if (!sim.drifted_ahead() && asked) {
         interrupted = true;
         break;
       }
       if (cosim) cosim->before_step(world);
       // Nothing reads the grains until the next step (no output after this one, no vehicle,
       // whose checks may stop the run between steps): the next step's drift rides on this one.
-      const std::int64_t k_after = world.state().step + 1 - origin_step;
-      const bool next_follows = !cosim && world.state().step + 1 < stop_step &&
+      const std::int64_t k_after = sim.state().step + 1 - origin_step;
+      const bool next_follows = !cosim && sim.state().step + 1 < stop_step &&
                                 !(series_every && k_after % series_every == 0) &&
                                 !(vtk_every && k_after % vtk_every == 0) && !(ckpt_every && k_after % ckpt_every == 0);
-      world.step(next_follows);
+      sim.step(next_follows);
       if (cosim) cosim->after_step(world);
-      const std::int64_t k = world.state().step - origin_step;
+      const std::int64_t k = sim.state().step - origin_step;
       if (series_every && k % series_every == 0) record();
       if (vtk_every && k % vtk_every == 0) snapshot();
       if (ckpt_every && k % ckpt_every == 0) {
         checkpoint();
-        last_good_checkpoint = world.state().time;
+        last_good_checkpoint = sim.state().time;
       }
-      progress.update(world.state().time, world.state().step, t_end);
+      progress.update(sim.state().time, sim.state().step, t_end);
       if (cosim) {
         end_reason = cosim->end_reason(world);
         if (!end_reason.empty()) break;
@@ -312,20 +405,20 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     failure = e.what();
   }
   const double loop_seconds = seconds_since(t_loop0);
-  const std::int64_t steps_done = world.state().step - first_step;
-  const std::int64_t steps_since_origin = world.state().step - origin_step;
-  const bool stopped_early = failure.empty() && end_reason.empty() && world.state().step < last_step;
+  const std::int64_t steps_done = sim.state().step - first_step;
+  const std::int64_t steps_since_origin = sim.state().step - origin_step;
+  const bool stopped_early = failure.empty() && end_reason.empty() && sim.state().step < last_step;
   if (failure.empty()) {
     // Final row and frame, unless the loop just wrote them (times must increase).
     if (!stopped_early && steps_done > 0) {
       if (!series_every || steps_since_origin % series_every != 0) record();
       if (!vtk_every || steps_since_origin % vtk_every != 0) snapshot();
     }
-    if (checkpointed_step != world.state().step || checkpointed_end != end_reason) checkpoint();
-  } else {
-    series.flush();
+    if (checkpointed_step != sim.state().step || checkpointed_end != end_reason) checkpoint();
+  } else if (series) {
+    series->flush();
   }
-  const double particle_steps = static_cast<double>(steps_done) * static_cast<double>(world.state().body_count());
+  const double particle_steps = static_cast<double>(steps_done) * static_cast<double>(grains);
   RunResult r;
   r.config_path = setup.config_path;
   r.config_hash = setup.config_hash;
@@ -337,11 +430,11 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
                               : RunStatus::completed;
   r.threads = setup.model.settings.threads;
   r.time_step = setup.time_step;
-  r.grains = world.state().body_count();
-  r.spheres = world.state().sphere_count();
-  r.walls = world.model().walls.size();
+  r.grains = grains;
+  r.spheres = sim.spheres();
+  r.walls = sim.model().walls.size();
   r.start_time = t_start;
-  r.end_time = world.state().time;
+  r.end_time = sim.state().time;
   r.target_end_time = t_end;
   r.steps = steps_done;
   RunTiming& tm = r.timing;
@@ -349,15 +442,15 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   tm.loop_seconds = loop_seconds;
   tm.steps_per_second = loop_seconds > 0 ? steps_done / loop_seconds : 0.0;
   tm.particle_steps_per_second = loop_seconds > 0 ? particle_steps / loop_seconds : 0.0;
-  tm.force_seconds = world.phase_seconds().forces - phases0.forces;
-  tm.drift_seconds = world.phase_seconds().drift - phases0.drift;
-  tm.finish_seconds = world.phase_seconds().finish - phases0.finish;
-  tm.rebuild_seconds = world.rebuild_wall_seconds() - rebuild0;
-  tm.neighbour_builds = world.state().neighbours.builds - builds0;
-  tm.mesh_only_rebuilds = world.mesh_only_rebuilds() - mesh_rebuilds0;
-  tm.carried_pair_rows = world.carried_pair_rows() - carried0;
-  r.final_stats = world.stats();
-  r.neighbour_builds = world.state().neighbours.builds;
+  tm.force_seconds = sim.local().phase_seconds().forces - phases0.forces;
+  tm.drift_seconds = sim.local().phase_seconds().drift - phases0.drift;
+  tm.finish_seconds = sim.local().phase_seconds().finish - phases0.finish;
+  tm.rebuild_seconds = sim.local().rebuild_wall_seconds() - rebuild0;
+  tm.neighbour_builds = sim.state().neighbours.builds - builds0;
+  tm.mesh_only_rebuilds = sim.local().mesh_only_rebuilds() - mesh_rebuilds0;
+  tm.carried_pair_rows = sim.local().carried_pair_rows() - carried0;
+  r.final_stats = sim.stats();
+  r.neighbour_builds = sim.state().neighbours.builds;
   r.series_path = series_path;
   r.particles_path = pvd_path;
   r.checkpoint_path = ckpt;
@@ -388,8 +481,9 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
 namespace {
 
 // Writes summary.json, then refuses a failed run with what a user needs to continue it.
-RunResult finished(RunResult r) {
-  write_run_summary(r);
+RunResult finished(RunResult r, const RunOptions& options) {
+  const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
+  agreed(ranks, true, [&] { write_run_summary(r); });
   if (r.status == RunStatus::failed) {
     throw Error(fmt::format("{}\nthe last good checkpoint ({}) is at t = {:.6g} s; outputs up to the failure are in {}",
                             r.error, r.checkpoint_path, r.last_good_checkpoint_time, r.output_directory));
@@ -400,7 +494,7 @@ RunResult finished(RunResult r) {
 }  // namespace
 
 RunResult run_job(const DemSetup& setup, const RunOptions& options) {
-  return finished(run_simulation(setup, options, nullptr));
+  return finished(run_simulation(setup, options, nullptr), options);
 }
 
 RunResult run_vehicle_job(const DemSetup& setup, VehicleCoSimulator& cosim, const RunOptions& options) {
@@ -422,7 +516,7 @@ RunResult run_vehicle_job(const DemSetup& setup, VehicleCoSimulator& cosim, cons
   } catch (const Error& e) {
     r.vehicle_error = e.what();
   }
-  return finished(std::move(r));
+  return finished(std::move(r), options);
 }
 
 }  // namespace helica

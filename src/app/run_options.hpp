@@ -4,6 +4,8 @@
 
 namespace helica {
 
+class Ranks;
+
 struct RunOptions {
   bool restart = false;       // continue from <output>/checkpoint.ckpt
   int threads_override = 0;   // > 0 replaces [simulation] threads
@@ -11,6 +13,9 @@ struct RunOptions {
   bool quiet = false;         // no progress lines
   bool rebuild_bed = false;   // ignore an existing bed file
   double stop_after = -1;     // > 0: stop after this much simulated time; --restart continues
+  // More than one: the run is one system divided among these MPI ranks (src/domain); rank 0
+  // writes the files. Null or one rank: this process alone.
+  const Ranks* ranks = nullptr;
 };
 
 }  // namespace helica

@@ -156,11 +156,25 @@ void print_body_loads(const RunResult& r) {
   }
 }
 
-int run(const DemArgs& a) {
+int run(const DemArgs& a, const Ranks& ranks) {
   std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a, &vehicle);
   RunResult r;
-  if (vehicle) {
+  RunOptions options = run_options(a);
+  options.ranks = &ranks;
+  if (ranks.size() > 1) {
+    // One system divided among the ranks (docs/cluster.md); rank 0 writes and prints.
+    if (vehicle) {
+      throw Error(fmt::format("{}: a vehicle run (MuJoCo co-simulation) on several MPI ranks is not available yet: "
+                              "start it as one process (with --threads), or share a study's runs among ranks",
+                              s.config_path));
+    }
+    r = run_job(s, options);
+    if (!ranks.root()) {
+      if (r.status == RunStatus::interrupted) return kExitInterrupted;
+      return 0;
+    }
+  } else if (vehicle) {
     VehicleCoSimulator cosim(*vehicle, s);
     r = run_vehicle_job(s, cosim, run_options(a));
     // The vehicle's time-series figure; a missing matplotlib costs the figure, not the run.
@@ -168,11 +182,12 @@ int run(const DemArgs& a) {
         add_vehicle_figure(r, fmt::format("helica run {}", std::filesystem::path(s.config_path).filename().string()));
     if (!figure_note.empty()) std::fprintf(stderr, "helica: warning: no vehicle figure: %s\n", figure_note.c_str());
   } else {
-    r = run_job(s, run_options(a));
+    r = run_job(s, options);
   }
   const RunTiming& t = r.timing;
   fmt::print("run {} ({})\n", s.config_path, run_status_name(r.status));
-  fmt::print("  grains {}  spheres {}  threads {}\n", r.grains, r.spheres, r.threads);
+  fmt::print("  grains {}  spheres {}  threads {}{}\n", r.grains, r.spheres, r.threads,
+             ranks.size() > 1 ? fmt::format(" on each of {} ranks", ranks.size()) : std::string());
   fmt::print("  simulated {:.4g} s -> {:.4g} s in {} steps of {:.4g} s\n", r.start_time, r.end_time, r.steps,
              s.time_step.time_step);
   fmt::print("  wall {:.2f} s, {:.3g} particle-steps/s\n", t.wall_seconds, t.particle_steps_per_second);
@@ -552,7 +567,7 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
         ->check(CLI::Range(1e-12, 1e6));
     sub->add_flag("--restart", a->restart, "continue from the run folder's checkpoint");
     sub->add_flag("--rebuild-bed", a->rebuild_bed, "build the bed again even if its file exists");
-    commands.add(sub, [a] { return run(*a); });
+    commands.add(sub, [a, &commands] { return run(*a, commands.ranks()); }, true);
   }
   {
     auto a = std::make_shared<SweepArgs>();

@@ -152,9 +152,23 @@ void DemWorld::set_subdomain(DemSubdomain* subdomain, DemState state, std::size_
   if (owned > state.body_count()) throw Error("set_subdomain: more owned grains than grains");
   subdomain_ = subdomain;
   owned_ = owned;
-  // The carried histories make a list to drift with; the first step's agreed rebuild replaces it.
-  rebuild_pending_ = state.neighbours.valid;
+  const bool carried = state.neighbours.valid;
   set_state(std::move(state));
+  if (!carried) return;  // the first step builds the list and the loads, as for a new world
+  // The list from the carried histories now (no other rank is asked: every rank's ghosts are
+  // exact copies), keeping the loads the state came with: the next drift uses them, as after a
+  // restart in one process. The rebuild reorders the grains and zeroes the loads.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> by_id(state_.body_count());
+  for (std::size_t b = 0; b < by_id.size(); ++b) by_id[b] = {state_.body_id[b], static_cast<std::uint32_t>(b)};
+  std::sort(by_id.begin(), by_id.end());
+  std::vector<Vec3> force(state_.body_force.begin(), state_.body_force.end());
+  std::vector<Vec3> torque(state_.body_torque.begin(), state_.body_torque.end());
+  rebuild_neighbours();
+  for (std::size_t b = 0; b < state_.body_count(); ++b) {
+    const auto it = std::lower_bound(by_id.begin(), by_id.end(), std::make_pair(state_.body_id[b], std::uint32_t{0}));
+    state_.body_force[b] = force[it->second];
+    state_.body_torque[b] = torque[it->second];
+  }
 }
 
 std::uint32_t DemWorld::add_body(std::uint32_t shape_index, double scale, int material, const Vec3& x,
@@ -309,13 +323,12 @@ void DemWorld::step(bool next_step_follows) {
     // The ranks rebuild together (a grain may migrate, and the ghosts are chosen for the list's
     // lifetime); between rebuilds the ghosts follow their owners at every step.
     constexpr unsigned kGrains = 1, kMesh = 2;
-    unsigned want = moved2 > trigger * trigger || rebuild_pending_ ? kGrains : 0u;
+    unsigned want = moved2 > trigger * trigger ? kGrains : 0u;
     if (!want && !model_.mesh_bodies.empty() && mesh_travel_bound() > trigger) want = kMesh;
     const unsigned agreed = subdomain_->any(want);
     if (agreed & kGrains) {
       owned_ = subdomain_->migrate(st, owned_);
       adopt_bodies();
-      rebuild_pending_ = false;
       rebuild_neighbours();
     } else {
       subdomain_->refresh_ghosts(st, owned_);
@@ -362,7 +375,7 @@ DemStats DemWorld::stats() const {
   s.kinetic_energy += s.translational_ke;
   s.rms_speed = nb ? std::sqrt(v2sum / static_cast<double>(nb)) : 0;
   const auto& nl = st.neighbours;
-  if (nl.valid && !rebuild_pending_) {
+  if (nl.valid) {
     // With ghosts, a pair of an owned and a ghost sphere is counted by the rank that owns the
     // sphere with the lower id (the other rank lists the same pair).
     auto counted = [&](std::size_t i, std::uint32_t j) { return j < ns || st.sphere_id[i] < st.sphere_id[j]; };

@@ -59,13 +59,11 @@ class DemWorld {
   // Domain decomposition (src/domain): this world holds one rank's part of a larger system, the
   // `owned` grains of `state` first and the ghosts after them; `subdomain` (which must outlive
   // the world) makes the collective calls. A valid neighbour list in `state` carries the
-  // histories only: the first step builds it again. Statistics and checks then count the owned
-  // grains alone, and the body loads are those of every rank's grains.
+  // histories only: the list is built from them at once, the state's loads kept. Statistics and
+  // checks then count the owned grains alone, and the body loads are those of every rank's grains.
   void set_subdomain(DemSubdomain* subdomain, DemState state, std::size_t owned);
   // Grains (and their spheres, the first ones) this world owns: all of them without a subdomain.
   std::size_t owned_bodies() const { return subdomain_ ? owned_ : state_.body_count(); }
-  // Whether the neighbour list only carries histories until the next step (set_subdomain).
-  bool list_pending() const { return rebuild_pending_; }
   std::size_t owned_spheres() const {
     const std::size_t nb = owned_bodies();
     return nb == state_.body_count() ? state_.sphere_count() : state_.body_first_sphere[nb];
@@ -239,7 +237,6 @@ class DemWorld {
   DemState state_;
   DemSubdomain* subdomain_ = nullptr;  // domain decomposition: the other ranks (set_subdomain)
   std::size_t owned_ = 0;              // with a subdomain: bodies [0, owned_) are this rank's
-  bool rebuild_pending_ = false;       // the list only carries histories (set_subdomain)
   double drag_rate_ = 0;
   // The next step's first kick and drift are done (step(true)); moved2_ahead_ is their largest
   // squared displacement from the build positions.

@@ -698,12 +698,17 @@ std::int64_t DistributedWorld::grain_count() const {
   return n[0];
 }
 
+std::int64_t DistributedWorld::sphere_count() const {
+  std::vector<std::int64_t> n{static_cast<std::int64_t>(world_.owned_spheres())};
+  ranks_.sum(n);
+  return n[0];
+}
+
 DemState DistributedWorld::gathered_state() const {
   const DemState& st = world_.state();
   const std::size_t owned = world_.owned_bodies(), ns = world_.owned_spheres();
   Parcel mine;
   for (std::size_t b = 0; b < owned; ++b) mine.owned.push_back(grain_of(st, b));
-  if (world_.list_pending()) throw Error("domain decomposition: the whole state is gathered after a step, not before the first");
   const bool valid = st.neighbours.valid;
   if (valid) {
     // Every pair once: by the rank owning the sphere with the lower id (as the statistics count).

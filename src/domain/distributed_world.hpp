@@ -33,8 +33,8 @@ struct DecompositionCounters {
 class DistributedWorld final : public DemSubdomain {
  public:
   // Every rank passes the same model and the same whole state (a bed or a checkpoint read by
-  // each rank); each keeps its brick's grains and their neighbours. The first step rebuilds the
-  // neighbour lists with the state's contact histories.
+  // each rank); each keeps its brick's grains and their neighbours, and builds its neighbour
+  // list with the state's contact histories.
   DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options = {});
   DistributedWorld(const DistributedWorld&) = delete;  // the world keeps a pointer to this
   DistributedWorld& operator=(const DistributedWorld&) = delete;
@@ -56,6 +56,7 @@ class DistributedWorld final : public DemSubdomain {
   // Collectives.
   DemStats stats() const;  // the whole system's
   std::int64_t grain_count() const;
+  std::int64_t sphere_count() const;
   // The whole state on rank 0, grains in id order, with its neighbour list and histories (a
   // serial world continues from it, and any rank count starts from it); empty on other ranks.
   DemState gathered_state() const;

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""`helica run` as one system over MPI ranks, through the real program: the CI-sized S1 stand
+(a spinning screw in a settled bed) on 2 ranks gives the one-process time series (energies,
+contacts, the screw's thrust and torque) to round-off; stopped on 2 ranks it continues on 3 and
+on one process to the same series; the same rank count gives the same bytes twice.
+
+usage: run_on_ranks.py HELICA MPIEXEC SOURCE_DIR SCRATCH_DIR
+"""
+import csv
+import os
+import shutil
+import subprocess
+import sys
+
+
+def main():
+    helica, mpiexec, source, scratch = sys.argv[1], sys.argv[2], os.path.abspath(sys.argv[3]), os.path.abspath(sys.argv[4])
+    shutil.rmtree(scratch, ignore_errors=True)
+    os.makedirs(scratch)
+    config = os.path.join(source, "examples", "s1", "p4_ci.toml")
+    env = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none", OMP_NUM_THREADS="1")
+    failures = []
+
+    def run(name, ranks, *extra):
+        out = os.path.join(scratch, name)
+        cmd = [helica, "run", config, "-o", out, "-q", "-t", "1", *extra]
+        if ranks:
+            cmd = [mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + cmd
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+        if done.returncode != 0:
+            failures.append(f"{name}: exit {done.returncode}\n{done.stdout[-800:]}\n{done.stderr[-800:]}")
+        return out
+
+    def series(out):
+        with open(os.path.join(out, "series.csv")) as f:
+            rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+        return rows[0], [[float(x) for x in r] for r in rows[1:]]
+
+    def compare(name, a, b):
+        (head, ra), (_, rb) = series(a), series(b)
+        if len(ra) != len(rb) or len(ra) < 10:
+            failures.append(f"{name}: {len(rb)} rows against {len(ra)}")
+            return
+        scale = {c: max(abs(r[i]) for r in ra) for i, c in enumerate(head)}
+        worst = {}
+        for r, s in zip(ra, rb):
+            for i, c in enumerate(head):
+                if c == "neighbour_builds":  # the ranks build their lists once more when they start
+                    continue
+                if c in ("contacts", "wall_contacts") or c.endswith("_contacts"):
+                    if abs(r[i] - s[i]) > 2:
+                        failures.append(f"{name}: {c} {s[i]} against {r[i]} at t = {r[0]}")
+                    continue
+                d = abs(r[i] - s[i]) / scale[c] if scale[c] > 0 else 0.0
+                worst[c] = max(worst.get(c, 0.0), d)
+        # Round-off of another summation order, grown through the contacts over the run.
+        for c, d in worst.items():
+            if d > 1e-6:
+                failures.append(f"{name}: {c} differs by {d:.3g} of its largest value")
+        print(f"{name}: largest relative difference {max(worst.values()):.3g} "
+              f"(thrust {worst.get('screw_fx_N', 0):.3g}, torque {worst.get('screw_axis_torque_Nm', 0):.3g})")
+
+    one = run("one_process", 0)
+    two = run("two_ranks", 2)
+    again = run("two_ranks_again", 2)
+    compare("2 ranks against one process", one, two)
+    with open(os.path.join(two, "series.csv"), "rb") as f, open(os.path.join(again, "series.csv"), "rb") as g:
+        if f.read() != g.read():
+            failures.append("two runs on 2 ranks wrote different series.csv bytes")
+    # Stopped half way on 2 ranks; continued on 3 ranks, and (a copy) on one process.
+    half = run("stopped_on_two", 2, "--stop-after", "0.005")
+    copy = os.path.join(scratch, "stopped_on_two_copy")
+    shutil.copytree(half, copy)
+    os.remove(os.path.join(copy, ".helica.lock")) if os.path.exists(os.path.join(copy, ".helica.lock")) else None
+    run("stopped_on_two", 3, "--restart")
+    run("stopped_on_two_copy", 0, "--restart")
+    compare("2 ranks then 3 against one process", one, half)
+    compare("2 ranks then one process against one process", one, copy)
+    for f in failures:
+        print("FAIL:", f)
+    print(f"{len(failures)} of the run-on-ranks checks failed")
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
