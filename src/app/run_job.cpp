@@ -241,7 +241,19 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   }
   SteppedWorld sim;
   sim.serial = &world;
-  if (ranks) sim.parted = std::make_unique<DistributedWorld>(*ranks, setup.model, world.state());
+  if (ranks) {
+    sim.parted = std::make_unique<DistributedWorld>(*ranks, setup.model, world.state());
+    // A bed too small for its ranks leaves some without grains: they wait on the others.
+    std::vector<std::int64_t> owned(static_cast<std::size_t>(ranks->size()), 0);
+    owned[static_cast<std::size_t>(ranks->rank())] = static_cast<std::int64_t>(sim.local().owned_bodies());
+    ranks->sum(owned);
+    const auto idle = std::count(owned.begin(), owned.end(), std::int64_t{0});
+    if (idle > 0 && root) {
+      std::fprintf(stderr, "helica: warning: %ld of the %d ranks hold no grains (%zu grains in all): fewer ranks "
+                           "would run this bed as fast\n",
+                   static_cast<long>(idle), ranks->size(), world.state().body_count());
+    }
+  }
   if (cosim) {
     if (restarted) {
       cosim->restore(world, coupling_state);

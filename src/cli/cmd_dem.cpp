@@ -518,8 +518,9 @@ int bench_on_ranks(const BenchArgs& a, const DemWorld& whole, const Ranks& ranks
     migrated += m;
   }
   const double n = static_cast<double>(grains);
-  std::printf("Loop time of %.6f on %d procs (%d ranks x %d threads) for %ld steps with %ld atoms\n", loop,
-              ranks.size() * a.threads, ranks.size(), a.threads, a.steps, static_cast<long>(grains));
+  std::printf("Loop time of %.6f on %d procs for %ld steps with %ld atoms\n", loop, ranks.size() * a.threads, a.steps,
+              static_cast<long>(grains));
+  std::printf("ranks = %d\nthreads_per_rank = %d\n", ranks.size(), a.threads);
   std::printf("particle_steps_per_second = %.6g\n", n * a.steps / loop);
   std::printf("contacts_per_particle = %.4f\n", 2.0 * st.contacts / n);
   std::printf("Ave neighs/atom = %.4f\n", st.neighbour_pairs / n);

@@ -54,8 +54,9 @@ class CommandSet {
         if (ranks().root()) {
           std::fprintf(stderr,
                        "helica: error: `helica %s` runs as one process, and was started on %d MPI ranks. Of the "
-                       "commands, `helica study` shares its runs among ranks (one run is not divided among them): "
-                       "start this one without mpirun/srun, and use --threads for the cores of one node\n",
+                       "commands, `helica run` and `helica bench` divide one run among ranks and `helica study` "
+                       "shares its runs among them: start this one without mpirun/srun, and use --threads for the "
+                       "cores of one node\n",
                        e.sub->get_name().c_str(), ranks().size());
         }
         return kExitBadInput;
