@@ -498,6 +498,10 @@ int bench_on_ranks(const BenchArgs& a, const DemWorld& whole, const Ranks& ranks
   const double my_loop = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
   const double my_exchange = w.counters().exchange_seconds - c0.exchange_seconds;
   const std::int64_t moved = w.counters().grains_moved - c0.grains_moved;
+  const double my_migration = w.counters().migration_seconds - c0.migration_seconds;
+  const double my_rebuild = w.local().rebuild_wall_seconds();
+  std::fprintf(stderr, "rank %d: migrations %.3f s, rebuilds %.3f s (all), loop %.3f s\n", ranks.rank(), my_migration,
+               my_rebuild, my_loop);
   const std::string mine = fmt::format("{} {} {} {} {}", my_loop, my_exchange, w.local().owned_bodies(),
                                        w.local().state().body_count() - w.local().owned_bodies(), moved);
   const std::vector<std::string> per_rank = ranks.gather(mine);

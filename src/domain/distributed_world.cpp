@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 #include <fmt/format.h>
@@ -241,6 +242,35 @@ void walls_and_mesh_of(const DemState& st, std::size_t i, bool live_only, std::v
   }
 }
 
+// Appends grain g (with its spheres and their build positions) to st.
+void append_grain(DemState& st, const GrainRecord& g) {
+  st.body_x.push_back(g.x);
+  st.body_v.push_back(g.v);
+  st.body_w.push_back(g.w);
+  st.body_q.push_back(g.q);
+  st.body_force.push_back(g.force);
+  st.body_torque.push_back(g.torque);
+  st.body_mass.push_back(g.mass);
+  st.body_inertia.push_back(g.inertia);
+  st.body_first_sphere.push_back(static_cast<std::uint32_t>(st.sphere_x.size()));
+  st.body_sphere_count.push_back(static_cast<std::uint32_t>(g.spheres.size()));
+  st.body_shape.push_back(g.shape);
+  st.body_scale.push_back(g.scale);
+  st.body_id.push_back(g.id);
+  for (const auto& s : g.spheres) {
+    st.sphere_x.push_back(s.x);
+    st.sphere_offset.push_back(s.offset);
+    st.sphere_radius.push_back(s.radius);
+    st.sphere_body.push_back(static_cast<std::uint32_t>(st.body_x.size() - 1));
+    st.sphere_material.push_back(s.material);
+    st.sphere_id.push_back(s.id);
+    st.neighbours.position_at_build.push_back(s.at_build);
+  }
+}
+
+void attach_histories(DemState& st, const DemState& like, std::vector<PairRecord> pairs, std::vector<WallRecord> walls,
+                      std::vector<MeshRecord> mesh, bool valid, std::size_t mesh_bodies);
+
 // A state of `owned` then `ghosts` (each in id order) with the neighbour list the records make
 // (rows in index order, valid when `valid`); the rest (time, ids, coupled poses) from `like`.
 DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vector<GrainRecord> ghosts,
@@ -257,37 +287,26 @@ DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vec
   st.rng_state = like.rng_state;
   st.coupled_kinematics = like.coupled_kinematics;
   st.coupled_time = like.coupled_time;
-  auto& nl = st.neighbours;
   for (const auto* list : {&owned, &ghosts}) {
-    for (const GrainRecord& g : *list) {
-      st.body_x.push_back(g.x);
-      st.body_v.push_back(g.v);
-      st.body_w.push_back(g.w);
-      st.body_q.push_back(g.q);
-      st.body_force.push_back(g.force);
-      st.body_torque.push_back(g.torque);
-      st.body_mass.push_back(g.mass);
-      st.body_inertia.push_back(g.inertia);
-      st.body_first_sphere.push_back(static_cast<std::uint32_t>(st.sphere_x.size()));
-      st.body_sphere_count.push_back(static_cast<std::uint32_t>(g.spheres.size()));
-      st.body_shape.push_back(g.shape);
-      st.body_scale.push_back(g.scale);
-      st.body_id.push_back(g.id);
-      for (const auto& s : g.spheres) {
-        st.sphere_x.push_back(s.x);
-        st.sphere_offset.push_back(s.offset);
-        st.sphere_radius.push_back(s.radius);
-        st.sphere_body.push_back(static_cast<std::uint32_t>(st.body_x.size() - 1));
-        st.sphere_material.push_back(s.material);
-        st.sphere_id.push_back(s.id);
-        nl.position_at_build.push_back(s.at_build);
-      }
-    }
+    for (const GrainRecord& g : *list) append_grain(st, g);
   }
+  attach_histories(st, like, std::move(pairs), std::move(walls), std::move(mesh), valid, mesh_bodies);
+  return st;
+}
+
+// The neighbour list of st's grains from history records (by sphere id): rows in index order,
+// each pair once (the first record), valid when `valid`; build time, poses and count from `like`.
+void attach_histories(DemState& st, const DemState& like, std::vector<PairRecord> pairs, std::vector<WallRecord> walls,
+                      std::vector<MeshRecord> mesh, bool valid, std::size_t mesh_bodies) {
+  auto& nl = st.neighbours;
+  nl.pair_start.clear(), nl.pair_j.clear(), nl.pair_history.clear();
+  nl.wall_start.clear(), nl.wall_index.clear(), nl.wall_history.clear();
+  nl.mesh_start.clear(), nl.mesh_body.clear(), nl.mesh_slots.clear();
+  nl.moving_at_build.clear();
   nl.valid = valid;
   if (!valid) {
     nl.position_at_build.clear();
-    return st;
+    return;
   }
   const std::size_t ns = st.sphere_count();
   // Sphere id -> index.
@@ -372,7 +391,6 @@ DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vec
   nl.mesh_kinematics_at_build = like.neighbours.mesh_kinematics_at_build;
   if (nl.mesh_kinematics_at_build.size() != mesh_bodies) nl.mesh_kinematics_at_build.clear();
   nl.builds = like.neighbours.builds;
-  return st;
 }
 
 template <class F>
@@ -515,68 +533,144 @@ std::size_t DistributedWorld::migrate(DemState& st, std::size_t owned) {
       recut(st, owned);
     }
   }
+  // Grains that stay are kept where they are (no copy through a message); those that leave,
+  // every ghost copy, and the histories another rank needs travel.
   std::vector<Parcel> out(static_cast<std::size_t>(nr));
   std::vector<int> dest_of_body(st.body_count()), near;
   for (std::size_t b = 0; b < st.body_count(); ++b) dest_of_body[b] = tree_.owner(st.body_x[b]);
+  Parcel kept;  // this rank's own histories of the grains it keeps
   for (std::size_t b = 0; b < owned; ++b) {
     const int dest = dest_of_body[b];
-    if (dest != me) ++counters_.grains_moved;
-    const GrainRecord g = grain_of(st, b);
     tree_.ranks_within(st.body_x[b], bound_radius(st, b) + max_bound_ + skin_, dest, near);
-    for (int r : near) out[static_cast<std::size_t>(r)].ghosts.push_back(g);
-    Parcel& to = out[static_cast<std::size_t>(dest)];
+    if (dest == me && near.empty()) {
+      for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
+        walls_and_mesh_of(st, st.body_first_sphere[b] + k, true, kept.walls, kept.mesh);
+      }
+      continue;
+    }
+    const GrainRecord g = grain_of(st, b);
+    // A grain that leaves may stay here as a ghost of its new owner's.
+    for (int r : near) (r == me ? kept : out[static_cast<std::size_t>(r)]).ghosts.push_back(g);
+    Parcel& to = dest == me ? kept : out[static_cast<std::size_t>(dest)];
     for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
       walls_and_mesh_of(st, st.body_first_sphere[b] + k, true, to.walls, to.mesh);
     }
-    to.owned.push_back(g);
+    if (dest != me) {
+      out[static_cast<std::size_t>(dest)].owned.push_back(g);
+      ++counters_.grains_moved;
+    }
   }
   // A live pair's history goes with both spheres, from the rank owning the one with the lower id.
   const std::size_t owned_spheres = owned == st.body_count() ? st.sphere_count() : st.body_first_sphere[owned];
-  std::vector<PairRecord> pairs;
-  pairs_of(st, true, [&](std::size_t i, std::uint32_t j) {
-    const std::size_t lower = st.sphere_id[i] < st.sphere_id[j] ? i : j;
-    return lower < owned_spheres;
-  }, pairs);
   {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> sphere_index(st.sphere_count());
-    for (std::size_t s = 0; s < st.sphere_count(); ++s) sphere_index[s] = {st.sphere_id[s], static_cast<std::uint32_t>(s)};
-    std::sort(sphere_index.begin(), sphere_index.end());
-    auto body_of = [&](std::uint32_t id) {
-      auto it = std::lower_bound(sphere_index.begin(), sphere_index.end(), std::make_pair(id, std::uint32_t{0}));
-      return st.sphere_body[it->second];
-    };
-    for (const PairRecord& p : pairs) {
-      const int da = dest_of_body[body_of(p.a)], db = dest_of_body[body_of(p.b)];
-      out[static_cast<std::size_t>(da)].pairs.push_back(p);
-      if (db != da) out[static_cast<std::size_t>(db)].pairs.push_back(p);
+    const auto& nl = st.neighbours;
+    if (nl.valid) {
+      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
+        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
+          const Vec3& h = nl.pair_history[p].tangential;
+          if (h.isZero(0.0)) continue;
+          const std::uint32_t j = nl.pair_j[p];
+          const std::size_t lower = st.sphere_id[i] < st.sphere_id[j] ? i : j;
+          if (lower >= owned_spheres) continue;
+          const PairRecord rec{st.sphere_id[i], st.sphere_id[j], h};
+          const int da = dest_of_body[st.sphere_body[i]], db = dest_of_body[st.sphere_body[j]];
+          if (da == me || db == me) kept.pairs.push_back(rec);
+          if (da != me) out[static_cast<std::size_t>(da)].pairs.push_back(rec);
+          if (db != me && db != da) out[static_cast<std::size_t>(db)].pairs.push_back(rec);
+        }
+      }
     }
   }
   std::vector<std::string> messages(static_cast<std::size_t>(nr));
-  for (int r = 0; r < nr; ++r) messages[static_cast<std::size_t>(r)] = pack(out[static_cast<std::size_t>(r)]);
+  for (int r = 0; r < nr; ++r) {
+    if (r != me) messages[static_cast<std::size_t>(r)] = pack(out[static_cast<std::size_t>(r)]);
+  }
   out.clear();
   const std::vector<std::string> in = ranks_.exchange(messages);
   messages.clear();
   Parcel got;
-  for (const std::string& piece : in) unpack_into(piece, got);  // rank order
-  // The ghost lists both ways: each grain's new owner sends its ghosts from now on (to the
-  // ranks its old owner sent them to, by the same rule).
+  for (int r = 0; r < nr; ++r) {
+    if (r != me) unpack_into(in[static_cast<std::size_t>(r)], got);  // rank order
+  }
+  // The grains kept, in their order, compacted in place; then those received (owned, then
+  // ghosts, each in id order).
+  std::size_t nb = 0, ns = 0;
+  auto& nl = st.neighbours;
+  const bool built = nl.position_at_build.size() == st.sphere_count();
+  for (std::size_t b = 0; b < owned; ++b) {
+    if (dest_of_body[b] != me) continue;
+    st.body_x[nb] = st.body_x[b], st.body_v[nb] = st.body_v[b], st.body_w[nb] = st.body_w[b];
+    st.body_q[nb] = st.body_q[b];
+    st.body_force[nb] = st.body_force[b], st.body_torque[nb] = st.body_torque[b];
+    st.body_mass[nb] = st.body_mass[b], st.body_inertia[nb] = st.body_inertia[b];
+    st.body_shape[nb] = st.body_shape[b], st.body_scale[nb] = st.body_scale[b], st.body_id[nb] = st.body_id[b];
+    const std::uint32_t first = st.body_first_sphere[b], count = st.body_sphere_count[b];
+    st.body_first_sphere[nb] = static_cast<std::uint32_t>(ns);
+    st.body_sphere_count[nb] = count;
+    for (std::uint32_t k = 0; k < count; ++k, ++ns) {
+      const std::uint32_t s = first + k;
+      st.sphere_x[ns] = st.sphere_x[s], st.sphere_offset[ns] = st.sphere_offset[s];
+      st.sphere_radius[ns] = st.sphere_radius[s], st.sphere_material[ns] = st.sphere_material[s];
+      st.sphere_id[ns] = st.sphere_id[s];
+      st.sphere_body[ns] = static_cast<std::uint32_t>(nb);
+      if (built) nl.position_at_build[ns] = nl.position_at_build[s];
+    }
+    ++nb;
+  }
+  auto shrink = [](auto& v, std::size_t n) { v.resize(n); };
+  for (auto* v : {&st.body_x, &st.body_v, &st.body_w, &st.body_inertia}) shrink(*v, nb);
+  shrink(st.body_force, nb), shrink(st.body_torque, nb), shrink(st.body_q, nb), shrink(st.body_mass, nb);
+  shrink(st.body_shape, nb), shrink(st.body_scale, nb), shrink(st.body_id, nb);
+  shrink(st.body_first_sphere, nb), shrink(st.body_sphere_count, nb);
+  for (auto* v : {&st.sphere_x, &st.sphere_offset}) shrink(*v, ns);
+  shrink(st.sphere_radius, ns), shrink(st.sphere_material, ns), shrink(st.sphere_id, ns), shrink(st.sphere_body, ns);
+  nl.position_at_build.resize(built ? ns : 0);
+  if (!built) nl.position_at_build.assign(st.sphere_x.begin(), st.sphere_x.end());
+  got.ghosts.insert(got.ghosts.end(), kept.ghosts.begin(), kept.ghosts.end());
+  auto by_id = [](const GrainRecord& a, const GrainRecord& b) { return a.id < b.id; };
+  std::sort(got.owned.begin(), got.owned.end(), by_id);
+  std::sort(got.ghosts.begin(), got.ghosts.end(), by_id);
+  for (const GrainRecord& g : got.owned) append_grain(st, g);
+  const std::size_t now_owned = st.body_count();
+  for (const GrainRecord& g : got.ghosts) append_grain(st, g);
+  // The ghost lists both ways: each grain's owner sends its ghosts (by the rule above).
   send_ids_.assign(static_cast<std::size_t>(nr), {});
-  for (const GrainRecord& g : got.owned) {
-    double bound = 0;
-    for (const auto& sp : g.spheres) bound = std::max(bound, sp.offset.norm() + sp.radius);
-    tree_.ranks_within(g.x, bound + max_bound_ + skin_, me, near);
-    for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(g.id);
+  for (std::size_t b = 0; b < now_owned; ++b) {
+    tree_.ranks_within(st.body_x[b], bound_radius(st, b) + max_bound_ + skin_, me, near);
+    for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(st.body_id[b]);
   }
   recv_ids_.assign(static_cast<std::size_t>(nr), {});
   for (const GrainRecord& g : got.ghosts) recv_ids_[static_cast<std::size_t>(tree_.owner(g.x))].push_back(g.id);
   for (auto* ids : {&send_ids_, &recv_ids_}) {
     for (auto& list : *ids) std::sort(list.begin(), list.end());
   }
-  const std::size_t now_owned = got.owned.size();
-  st = assemble(st, std::move(got.owned), std::move(got.ghosts), std::move(got.pairs), std::move(got.walls),
-                std::move(got.mesh), true, world_.model().mesh_bodies.size());
+  {
+    // Each rank's ghost list from this one must be what this one sends (a mismatch would pair
+    // the next step's messages wrongly): checked at every migration, one small exchange.
+    std::vector<std::string> counts(static_cast<std::size_t>(nr));
+    for (int r = 0; r < nr; ++r) {
+      const std::uint64_t n = send_ids_[static_cast<std::size_t>(r)].size();
+      counts[static_cast<std::size_t>(r)].assign(reinterpret_cast<const char*>(&n), sizeof(n));
+    }
+    const std::vector<std::string> expected = ranks_.exchange(counts);
+    for (int r = 0; r < nr; ++r) {
+      std::uint64_t n = 0;
+      std::memcpy(&n, expected[static_cast<std::size_t>(r)].data(), sizeof(n));
+      if (n != recv_ids_[static_cast<std::size_t>(r)].size()) {
+        throw std::logic_error(fmt::format("domain decomposition: rank {} sends {} ghosts to rank {}, which expects {}", r,
+                                           n, me, recv_ids_[static_cast<std::size_t>(r)].size()));
+      }
+    }
+  }
+  // Histories: this rank's first (in its list's order), then the received ones, rank order.
+  kept.pairs.insert(kept.pairs.end(), got.pairs.begin(), got.pairs.end());
+  kept.walls.insert(kept.walls.end(), got.walls.begin(), got.walls.end());
+  kept.mesh.insert(kept.mesh.end(), got.mesh.begin(), got.mesh.end());
+  attach_histories(st, st, std::move(kept.pairs), std::move(kept.walls), std::move(kept.mesh), true,
+                   world_.model().mesh_bodies.size());
   maps_stale_ = true;
   counters_.exchange_seconds += seconds_since(started);
+  counters_.migration_seconds += seconds_since(started);
   return now_owned;
 }
 

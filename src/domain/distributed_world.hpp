@@ -27,7 +27,8 @@ struct DecompositionCounters {
   std::int64_t grains_moved = 0;    // owned grains that went to another rank, this rank
   std::int64_t rebalances = 0;      // times the bricks were cut again
   std::int64_t ghost_updates = 0;   // steps whose ghosts followed their owners
-  double exchange_seconds = 0;      // wall time in this rank's exchanges and sums
+  double exchange_seconds = 0;      // wall time in this rank's exchanges and sums (migrations too)
+  double migration_seconds = 0;     // of which in migrations
 };
 
 class DistributedWorld final : public DemSubdomain {
