@@ -2,15 +2,18 @@
 """`helica run` as one system over MPI ranks, through the real program: the CI-sized S1 stand
 (a spinning screw in a settled bed) on 2 ranks gives the one-process time series (energies,
 contacts, the screw's thrust and torque) to round-off; stopped on 2 ranks it continues on 3 and
-on one process to the same series; the same rank count gives the same bytes twice.
+on one process to the same series; the same rank count gives the same bytes twice; SIGTERM to mpirun stops every rank at one step
+with a checkpoint, from which --restart continues to the one-process series.
 
 usage: run_on_ranks.py HELICA MPIEXEC SOURCE_DIR SCRATCH_DIR
 """
 import csv
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 
 def main():
@@ -76,6 +79,36 @@ def main():
     run("stopped_on_two_copy", 0, "--restart")
     compare("2 ranks then 3 against one process", one, half)
     compare("2 ranks then one process against one process", one, copy)
+    # SIGTERM (what Slurm sends before the wall-time kill) to mpirun while the ranks run.
+    # Over 0.8 s the stirred bed is chaotic: round-off grows to per cent (one process against 2
+    # ranks: 5e-2 of the kinetic energy after 0.4 s), so the reference is 2 ranks uninterrupted.
+    long_two = run("long_two_ranks", 2, "-d", "0.8")
+    out = os.path.join(scratch, "interrupted")
+    cmd = [mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", "2", helica, "run", config, "-o", out, "-q",
+           "-t", "1", "-d", "0.8"]
+    job = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    series_file = os.path.join(out, "series.csv")
+    deadline = time.time() + 120
+    while time.time() < deadline and job.poll() is None:
+        if os.path.exists(series_file) and sum(1 for _ in open(series_file)) > 30:
+            break
+        time.sleep(0.1)
+    job.send_signal(signal.SIGTERM)
+    stdout, stderr = job.communicate(timeout=120)
+    if "(interrupted)" not in stdout or "checkpoint written" not in stderr:
+        failures.append(f"SIGTERM on 2 ranks: no interrupted run with a checkpoint\n{stdout[-400:]}\n{stderr[-400:]}")
+    else:
+        run("interrupted", 2, "-d", "0.8", "--restart")
+        (head, ra), (_, rb) = series(long_two), series(out)
+        # The same bits up to the checkpoint; after it the restart's lists are built anew (another
+        # summation order): round-off, for the next 50 rows still below 1e-9 of the energy.
+        stop = next((n for n, (x, y) in enumerate(zip(ra, rb)) if x != y), len(ra))
+        ke = head.index("kinetic_energy_J")
+        near = max((abs(x[ke] - y[ke]) / abs(x[ke]) for x, y in zip(ra[stop:stop + 50], rb[stop:stop + 50])), default=0)
+        if len(ra) != len(rb) or stop < 5 or stop == len(ra) or near > 1e-9:
+            failures.append(f"SIGTERM on 2 ranks: {len(rb)} rows against {len(ra)}, the same up to row {stop}, "
+                            f"then {near:.3g} of the kinetic energy")
+        print(f"interrupted on 2 ranks and continued: the same bits for {stop} rows, then within {near:.3g}")
     for f in failures:
         print("FAIL:", f)
     print(f"{len(failures)} of the run-on-ranks checks failed")
