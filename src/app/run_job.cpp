@@ -116,6 +116,9 @@ struct SteppedWorld {
     else serial->step(next_follows);
   }
   // Collectives under ranks.
+  // What a co-simulator drives: over ranks it runs on every rank, from the loads summed in rank
+  // order (the same bits everywhere), so every rank sets the same poses without a broadcast.
+  DemWorld& coupled() { return parted ? parted->local_for_coupling() : *serial; }
   DemStats stats() const { return parted ? parted->stats() : serial->stats(); }
   std::size_t grains() const { return parted ? static_cast<std::size_t>(parted->grain_count()) : serial->state().body_count(); }
   std::size_t spheres() const {
@@ -140,11 +143,6 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
   const bool root = !ranks || ranks->root();
   const bool quiet = options.quiet || !root;
-  if (ranks && cosim) {
-    throw Error(fmt::format("{}: a vehicle run (MuJoCo co-simulation) on several MPI ranks is not available yet: start "
-                            "it as one process (with --threads), or share a study's runs among ranks",
-                            setup.config_path));
-  }
   const auto t_wall0 = std::chrono::steady_clock::now();
   const fs::path out(setup.output.directory);
   std::optional<OutputFolderLock> folder_lock;
@@ -256,9 +254,9 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   }
   if (cosim) {
     if (restarted) {
-      cosim->restore(world, coupling_state);
+      cosim->restore(sim.coupled(), coupling_state);
     } else {
-      cosim->start(world, bed.surface_mean);
+      cosim->start(sim.coupled(), bed.surface_mean);
     }
   }
   std::vector<std::string> all_columns = columns;
@@ -325,7 +323,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
       const Vec3 axis = sim.model().mesh_bodies[b].slices.axis_body.normalized();
       for (const Vec3& sf : l.loads.slice_forces_body()) row.push_back(sf.dot(axis));
     }
-    if (cosim) cosim->append_series(world, row);
+    if (cosim) cosim->append_series(sim.coupled(), row);
     if (series) series->append(row);
     series_record.rows.push_back(std::move(row));
   };
@@ -391,7 +389,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
         interrupted = true;
         break;
       }
-      if (cosim) cosim->before_step(world);
+      if (cosim) cosim->before_step(sim.coupled());
       // Nothing reads the grains until the next step (no output after this one, no vehicle,
       // whose checks may stop the run between steps): the next step's drift rides on this one.
       const std::int64_t k_after = sim.state().step + 1 - origin_step;
@@ -399,7 +397,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
                                 !(series_every && k_after % series_every == 0) &&
                                 !(vtk_every && k_after % vtk_every == 0) && !(ckpt_every && k_after % ckpt_every == 0);
       sim.step(next_follows);
-      if (cosim) cosim->after_step(world);
+      if (cosim) cosim->after_step(sim.coupled());
       const std::int64_t k = sim.state().step - origin_step;
       if (series_every && k % series_every == 0) record();
       if (vtk_every && k % vtk_every == 0) snapshot();
@@ -409,7 +407,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
       }
       progress.update(sim.state().time, sim.state().step, t_end);
       if (cosim) {
-        end_reason = cosim->end_reason(world);
+        end_reason = cosim->end_reason(sim.coupled());
         if (!end_reason.empty()) break;
       }
     }

@@ -162,27 +162,19 @@ int run(const DemArgs& a, const Ranks& ranks) {
   RunResult r;
   RunOptions options = run_options(a);
   options.ranks = &ranks;
-  if (ranks.size() > 1) {
-    // One system divided among the ranks (docs/cluster.md); rank 0 writes and prints.
-    if (vehicle) {
-      throw Error(fmt::format("{}: a vehicle run (MuJoCo co-simulation) on several MPI ranks is not available yet: "
-                              "start it as one process (with --threads), or share a study's runs among ranks",
-                              s.config_path));
-    }
-    r = run_job(s, options);
-    if (!ranks.root()) {
-      if (r.status == RunStatus::interrupted) return kExitInterrupted;
-      return 0;
-    }
-  } else if (vehicle) {
+  // Over several ranks one system is divided among them (docs/cluster.md); rank 0 writes and
+  // prints, the others end with the run's status.
+  if (vehicle) {
     VehicleCoSimulator cosim(*vehicle, s);
-    r = run_vehicle_job(s, cosim, run_options(a));
+    r = run_vehicle_job(s, cosim, options);
+    if (!ranks.root()) return r.status == RunStatus::interrupted ? kExitInterrupted : 0;
     // The vehicle's time-series figure; a missing matplotlib costs the figure, not the run.
     const std::string figure_note =
         add_vehicle_figure(r, fmt::format("helica run {}", std::filesystem::path(s.config_path).filename().string()));
     if (!figure_note.empty()) std::fprintf(stderr, "helica: warning: no vehicle figure: %s\n", figure_note.c_str());
   } else {
     r = run_job(s, options);
+    if (!ranks.root()) return r.status == RunStatus::interrupted ? kExitInterrupted : 0;
   }
   const RunTiming& t = r.timing;
   fmt::print("run {} ({})\n", s.config_path, run_status_name(r.status));

@@ -47,6 +47,9 @@ class DistributedWorld final : public DemSubdomain {
   double time() const { return world_.state().time; }
   std::int64_t step_count() const { return world_.state().step; }
   const DemWorld& local() const { return world_; }  // this rank's grains (owned first) and ghosts
+  // The same, for a co-simulator that sets the coupled bodies' poses: every rank must set the
+  // same ones (a multibody model run on every rank from the same summed loads does).
+  DemWorld& local_for_coupling() { return world_; }
   const BrickTree& bricks() const { return tree_; }
   const DecompositionCounters& counters() const { return counters_; }
   // The loads of every rank's grains on each mesh body (the same bits on every rank).

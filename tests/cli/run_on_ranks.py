@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """`helica run` as one system over MPI ranks, through the real program: the CI-sized S1 stand
 (a spinning screw in a settled bed) on 2 ranks gives the one-process time series (energies,
-contacts, the screw's thrust and torque) to round-off; stopped on 2 ranks it continues on 3 and
+contacts, the screw's thrust and torque) to round-off, and so does the CI-sized S2 craft
+(MuJoCo co-simulation) on 2 ranks, and stopped on 2 and continued on 3; stopped on 2 ranks it continues on 3 and
 on one process to the same series; the same rank count gives the same bytes twice; SIGTERM to mpirun stops every rank at one step
 with a checkpoint, from which --restart continues to the one-process series.
 
@@ -24,9 +25,9 @@ def main():
     env = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none", OMP_NUM_THREADS="1")
     failures = []
 
-    def run(name, ranks, *extra):
+    def run(name, ranks, *extra, cfg=config):
         out = os.path.join(scratch, name)
-        cmd = [helica, "run", config, "-o", out, "-q", "-t", "1", *extra]
+        cmd = [helica, "run", cfg, "-o", out, "-q", "-t", "1", *extra]
         if ranks:
             cmd = [mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + cmd
         done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
@@ -39,7 +40,7 @@ def main():
             rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
         return rows[0], [[float(x) for x in r] for r in rows[1:]]
 
-    def compare(name, a, b):
+    def compare(name, a, b, tolerance=1e-6):
         (head, ra), (_, rb) = series(a), series(b)
         if len(ra) != len(rb) or len(ra) < 10:
             failures.append(f"{name}: {len(rb)} rows against {len(ra)}")
@@ -58,7 +59,7 @@ def main():
                 worst[c] = max(worst.get(c, 0.0), d)
         # Round-off of another summation order, grown through the contacts over the run.
         for c, d in worst.items():
-            if d > 1e-6:
+            if d > tolerance:
                 failures.append(f"{name}: {c} differs by {d:.3g} of its largest value")
         print(f"{name}: largest relative difference {max(worst.values()):.3g} "
               f"(thrust {worst.get('screw_fx_N', 0):.3g}, torque {worst.get('screw_axis_torque_Nm', 0):.3g})")
@@ -79,6 +80,14 @@ def main():
     run("stopped_on_two_copy", 0, "--restart")
     compare("2 ranks then 3 against one process", one, half)
     compare("2 ranks then one process against one process", one, copy)
+    # The CI-sized S2 craft: MuJoCo on every rank from the same summed loads; 2 ranks, and
+    # stopped on 2 and continued on 3, against one process over 0.05 s.
+    craft = os.path.join(source, "examples", "mbd", "s2_p6_ci.toml")
+    craft_one = run("craft_one_process", 0, "-d", "0.05", cfg=craft)
+    compare("craft on 2 ranks against one process", craft_one, run("craft_two_ranks", 2, "-d", "0.05", cfg=craft))
+    craft_half = run("craft_stopped_on_two", 2, "-d", "0.05", "--stop-after", "0.02", cfg=craft)
+    run("craft_stopped_on_two", 3, "-d", "0.05", "--restart", cfg=craft)
+    compare("craft on 2 ranks then 3 against one process", craft_one, craft_half)
     # SIGTERM (what Slurm sends before the wall-time kill) to mpirun while the ranks run.
     # Over 0.8 s the stirred bed is chaotic: round-off grows to per cent (one process against 2
     # ranks: 5e-2 of the kinetic energy after 0.4 s), so the reference is 2 ranks uninterrupted.
