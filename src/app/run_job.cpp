@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 
 #include "app/rft_beside_body.hpp"
+#include "app/rank_agreement.hpp"
 #include "app/rft_beside_vehicle.hpp"
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
@@ -70,37 +71,6 @@ std::size_t carve_mesh_bodies(DemWorld& world, const std::vector<MeshBodySpec>& 
   if (removed > 0) world.remove_bodies(keep);
   return removed;
 }
-// Runs f on every rank (or on rank 0 alone: files only it writes) and shares how it ended, so
-// that no rank waits at the next exchange for one that stopped: every rank throws the first
-// failing rank's error, of the same kind.
-template <class F>
-void agreed(const Ranks* ranks, bool root_only, F&& f) {
-  if (!ranks) {
-    f();
-    return;
-  }
-  char kind = 0;
-  std::string what;
-  if (!root_only || ranks->root()) {
-    try {
-      f();
-    } catch (const IoError& e) {
-      kind = 'i', what = e.what();
-    } catch (const Error& e) {
-      kind = 'e', what = e.what();
-    } catch (const SimulationError& e) {
-      kind = 's', what = e.what();
-    }
-  }
-  for (const std::string& piece : ranks->all_gather(kind ? std::string(1, kind) + what : std::string())) {
-    if (piece.empty()) continue;
-    const std::string message = piece.substr(1);
-    if (piece[0] == 'i') throw IoError(message);
-    if (piece[0] == 's') throw SimulationError(message);
-    throw Error(message);
-  }
-}
-
 // The world a run steps: this process's, or one system over the ranks (whose local world holds
 // this rank's grains; time and step are the same on every rank).
 struct SteppedWorld {

@@ -1,5 +1,7 @@
 #include "app/sweep_job.hpp"
 
+#include "app/rank_agreement.hpp"
+
 #include "analysis/steady_json.hpp"
 #include "app/run_job.hpp"
 
@@ -123,7 +125,10 @@ SweepResult run_sweep(const DemSetup& setup, const SweepOptions& options) {
   const std::size_t body = swept_body(setup, options.body);
   const std::vector<double> speeds = swept_speeds(setup, options.rpm);
   const fs::path root(setup.output.directory);
-  create_folder(root.string());
+  // Over several ranks each run is divided among them (run_job); rank 0 writes the tables.
+  const Ranks* ranks = options.run.ranks && options.run.ranks->size() > 1 ? options.run.ranks : nullptr;
+  const bool quiet = options.run.quiet || (ranks && !ranks->root());
+  agreed(ranks, true, [&] { create_folder(root.string()); });
   SweepResult sweep;
   sweep.config_path = setup.config_path;
   sweep.config_hash = setup.config_hash;
@@ -142,7 +147,7 @@ SweepResult run_sweep(const DemSetup& setup, const SweepOptions& options) {
     RunOptions ro = options.run;
     ro.rebuild_bed = options.run.rebuild_bed && i == 0;
     ro.restart = options.run.restart && fs::exists(fs::path(run.output.directory) / "checkpoint.ckpt");
-    if (!ro.quiet) {
+    if (!quiet) {
       std::fprintf(stderr, "sweep: run %zu of %zu, %s at %g rpm -> %s%s\n", i + 1, speeds.size(),
                    sweep.body.c_str(), speeds[i], run.output.directory.c_str(), ro.restart ? " (restart)" : "");
     }
@@ -171,11 +176,13 @@ SweepResult run_sweep(const DemSetup& setup, const SweepOptions& options) {
       entry.status = "failed";
       entry.error = e.what();
       ++sweep.failed_runs;
-      if (!ro.quiet) std::fprintf(stderr, "sweep: the run at %g rpm failed: %s\n", speeds[i], e.what());
+      if (!quiet) std::fprintf(stderr, "sweep: the run at %g rpm failed: %s\n", speeds[i], e.what());
     }
     sweep.runs.push_back(std::move(entry));
-    write_file_atomic((root / "sweep.csv").string(), sweep_table(sweep));
-    write_json_atomic((root / "sweep.json").string(), sweep_json(sweep));
+    agreed(ranks, true, [&] {
+      write_file_atomic((root / "sweep.csv").string(), sweep_table(sweep));
+      write_json_atomic((root / "sweep.json").string(), sweep_json(sweep));
+    });
   }
   return sweep;
 }

@@ -212,7 +212,7 @@ struct SweepArgs {
   std::string body;
 };
 
-int sweep(const SweepArgs& a) {
+int sweep(const SweepArgs& a, const Ranks& ranks) {
   std::optional<CraftSpec> vehicle;
   const DemSetup s = load_setup(a.dem, &vehicle);
   if (vehicle) {
@@ -223,7 +223,9 @@ int sweep(const SweepArgs& a) {
   o.rpm = a.rpm;
   o.body = a.body;
   o.run = run_options(a.dem);
+  o.run.ranks = &ranks;
   const SweepResult result = run_sweep(s, o);
+  if (!ranks.root()) return result.failed_runs > 0 ? kExitSimulation : 0;
   fmt::print("sweep {} (body {}) -> {}/sweep.csv\n", s.config_path, result.body, result.output);
   fmt::print("  {:>8} {:>11} {:>10} {:>12} {:>12} {:>10} {:>7} {:>8}\n", "rpm", "thrust N", "sd N", "vertical N",
              "torque N m", "power W", "steady", "wall s");
@@ -583,7 +585,7 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     sub->add_flag("--restart", a->dem.restart,
                   "continue each run that has a checkpoint in its folder (runs without one start afresh)");
     sub->add_flag("--rebuild-bed", a->dem.rebuild_bed, "build the bed again (before the first run) even if its file exists");
-    commands.add(sub, [a] { return sweep(*a); });
+    commands.add(sub, [a, &commands] { return sweep(*a, commands.ranks()); }, true);
   }
   {
     auto a = std::make_shared<BenchArgs>();

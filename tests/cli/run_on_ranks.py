@@ -80,6 +80,27 @@ def main():
     run("stopped_on_two_copy", 0, "--restart")
     compare("2 ranks then 3 against one process", one, half)
     compare("2 ranks then one process against one process", one, copy)
+    # A sweep of two speeds on 2 ranks (each run divided): the one-process sweep.csv to round-off.
+    def sweep(name, ranks):
+        out = os.path.join(scratch, name)
+        cmd = [helica, "sweep", config, "-o", out, "-q", "-t", "1", "--rpm", "30", "--rpm", "60"]
+        if ranks:
+            cmd = [mpiexec, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks)] + cmd
+        done = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+        if done.returncode != 0:
+            failures.append(f"{name}: exit {done.returncode}\n{done.stderr[-800:]}")
+        with open(os.path.join(out, "sweep.csv")) as f:
+            return [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    one_sweep, two_sweep = sweep("sweep_one_process", 0), sweep("sweep_two_ranks", 2)
+    worst = 0.0
+    for a, b in zip(one_sweep[1:], two_sweep[1:]):
+        for x, y in zip(a, b):
+            x, y = float(x), float(y)
+            if x != y:
+                worst = max(worst, abs(x - y) / max(abs(x), abs(y)))
+    if len(one_sweep) != 3 or len(two_sweep) != 3 or worst > 1e-9:
+        failures.append(f"sweep on 2 ranks: {len(two_sweep) - 1} rows, largest relative difference {worst:.3g}")
+    print(f"sweep on 2 ranks against one process: largest relative difference {worst:.3g}")
     # The CI-sized S2 craft: MuJoCo on every rank from the same summed loads; 2 ranks, and
     # stopped on 2 and continued on 3, against one process over 0.05 s.
     craft = os.path.join(source, "examples", "mbd", "s2_p6_ci.toml")
