@@ -21,7 +21,12 @@ def main():
     helica, mpiexec, source, scratch = sys.argv[1], sys.argv[2], os.path.abspath(sys.argv[3]), os.path.abspath(sys.argv[4])
     shutil.rmtree(scratch, ignore_errors=True)
     os.makedirs(scratch)
-    config = os.path.join(source, "examples", "s1", "p4_ci.toml")
+    # Copies of the configs, so that their beds are made and kept here (tests beside this one run
+    # the examples' own folders).
+    config = os.path.join(scratch, "p4_ci.toml")
+    shutil.copy(os.path.join(source, "examples", "s1", "p4_ci.toml"), config)
+    craft = os.path.join(scratch, "s2_p6_ci.toml")
+    shutil.copy(os.path.join(source, "examples", "mbd", "s2_p6_ci.toml"), craft)
     env = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none", OMP_NUM_THREADS="1")
     failures = []
 
@@ -103,7 +108,6 @@ def main():
     print(f"sweep on 2 ranks against one process: largest relative difference {worst:.3g}")
     # The CI-sized S2 craft: MuJoCo on every rank from the same summed loads; 2 ranks, and
     # stopped on 2 and continued on 3, against one process over 0.05 s.
-    craft = os.path.join(source, "examples", "mbd", "s2_p6_ci.toml")
     craft_one = run("craft_one_process", 0, "-d", "0.05", cfg=craft)
     compare("craft on 2 ranks against one process", craft_one, run("craft_two_ranks", 2, "-d", "0.05", cfg=craft))
     craft_half = run("craft_stopped_on_two", 2, "-d", "0.05", "--stop-after", "0.02", cfg=craft)
