@@ -207,19 +207,27 @@ double bound_radius(const DemState& st, std::size_t b) {
   return r;
 }
 
-// The histories of `st`'s list that `keep(i, j)` selects (sphere indices), by sphere id.
-template <class Keep>
-void pairs_of(const DemState& st, bool live_only, Keep keep, std::vector<PairRecord>& out) {
+// Each pair (i, j) of st's list (sphere indices, i < j) with its history: visit(i, j, hist);
+// with live_only, the pairs in contact (a non-zero history) alone.
+template <class Visit>
+void each_pair(const DemState& st, bool live_only, Visit visit) {
   const auto& nl = st.neighbours;
   if (!nl.valid) return;
   for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
     for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
       const Vec3& h = nl.pair_history[p].tangential;
       if (live_only && h.isZero(0.0)) continue;
-      const std::uint32_t j = nl.pair_j[p];
-      if (keep(i, j)) out.push_back({st.sphere_id[i], st.sphere_id[j], h});
+      visit(i, nl.pair_j[p], h);
     }
   }
+}
+
+// The histories of st's list that keep(i, j) selects, by sphere id.
+template <class Keep>
+void pairs_of(const DemState& st, bool live_only, Keep keep, std::vector<PairRecord>& out) {
+  each_pair(st, live_only, [&](std::size_t i, std::uint32_t j, const Vec3& h) {
+    if (keep(i, j)) out.push_back({st.sphere_id[i], st.sphere_id[j], h});
+  });
 }
 
 void walls_and_mesh_of(const DemState& st, std::size_t i, bool live_only, std::vector<WallRecord>& walls,
@@ -562,25 +570,15 @@ std::size_t DistributedWorld::migrate(DemState& st, std::size_t owned) {
   }
   // A live pair's history goes with both spheres, from the rank owning the one with the lower id.
   const std::size_t owned_spheres = owned == st.body_count() ? st.sphere_count() : st.body_first_sphere[owned];
-  {
-    const auto& nl = st.neighbours;
-    if (nl.valid) {
-      for (std::size_t i = 0; i + 1 < nl.pair_start.size(); ++i) {
-        for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
-          const Vec3& h = nl.pair_history[p].tangential;
-          if (h.isZero(0.0)) continue;
-          const std::uint32_t j = nl.pair_j[p];
-          const std::size_t lower = st.sphere_id[i] < st.sphere_id[j] ? i : j;
-          if (lower >= owned_spheres) continue;
-          const PairRecord rec{st.sphere_id[i], st.sphere_id[j], h};
-          const int da = dest_of_body[st.sphere_body[i]], db = dest_of_body[st.sphere_body[j]];
-          if (da == me || db == me) kept.pairs.push_back(rec);
-          if (da != me) out[static_cast<std::size_t>(da)].pairs.push_back(rec);
-          if (db != me && db != da) out[static_cast<std::size_t>(db)].pairs.push_back(rec);
-        }
-      }
-    }
-  }
+  each_pair(st, true, [&](std::size_t i, std::uint32_t j, const Vec3& h) {
+    const std::size_t lower = st.sphere_id[i] < st.sphere_id[j] ? i : j;
+    if (lower >= owned_spheres) return;
+    const PairRecord rec{st.sphere_id[i], st.sphere_id[j], h};
+    const int da = dest_of_body[st.sphere_body[i]], db = dest_of_body[st.sphere_body[j]];
+    if (da == me || db == me) kept.pairs.push_back(rec);
+    if (da != me) out[static_cast<std::size_t>(da)].pairs.push_back(rec);
+    if (db != me && db != da) out[static_cast<std::size_t>(db)].pairs.push_back(rec);
+  });
   std::vector<std::string> messages(static_cast<std::size_t>(nr));
   for (int r = 0; r < nr; ++r) {
     if (r != me) messages[static_cast<std::size_t>(r)] = pack(out[static_cast<std::size_t>(r)]);
