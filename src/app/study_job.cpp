@@ -19,6 +19,7 @@
 #include "io/csv.hpp"
 #include "io/summary.hpp"
 #include "mbd/vehicle_cosim.hpp"
+#include "parallel/ranks.hpp"
 #include "scaling/plot.hpp"
 
 namespace helica {
@@ -338,6 +339,8 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
   const StudyDesign& design = study.designs[run.design];
   const StudyGravity& gravity = plan.gravities[run.gravity];
   RunOptions ro = options.run;
+  // A run divided among a group of ranks: the group's first writes its files.
+  const bool root = !ro.ranks || ro.ranks->root();
   ro.duration_override = run.duration;
   ro.rebuild_bed = false;
   ro.restart = options.run.restart && fs::exists(fs::path(run.folder) / "checkpoint.ckpt");
@@ -365,7 +368,7 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
     // The run's time-series figure (vehicle_series.png/.svg in its folder); a missing
     // matplotlib costs the figure, not the run.
     const std::string figure_note =
-        options.run_figures ? add_vehicle_figure(summary, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name,
+        options.run_figures && root ? add_vehicle_figure(summary, fmt::format("{} at {} ({:g} m/s^2), {:.4g} rpm", design.name,
                                                                       gravity.label, gravity.magnitude, run.rpm))
                             : std::string();
     if (!figure_note.empty() && !ro.quiet) std::fprintf(stderr, "study: no run figure: %s\n", figure_note.c_str());
@@ -406,6 +409,7 @@ StudyRunResult run_study_point(const Study& study, const StudyPlan& plan, std::s
                    gravity.label.c_str(), run.rpm, entry.error.c_str());
     }
   }
+  if (!root) return entry;
   create_folder(run.folder);
   nlohmann::json point = study_run_json(entry);
   point["kind"] = "study_point";  // what the file is, checked by --merge

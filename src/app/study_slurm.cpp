@@ -46,13 +46,19 @@ std::string study_beds_script(const SlurmOptions& o) {
 std::string study_array_script(const SlurmOptions& o) {
   std::string s = header(o, "helica-study", o.output + "/slurm/point_%a.log");
   s.insert(s.find("#SBATCH --ntasks"), fmt::format("#SBATCH --array=0-{}\n", o.points - 1));
+  if (o.ranks_per_run > 1) {
+    s.replace(s.find("#SBATCH --ntasks=1"), 18, fmt::format("#SBATCH --ntasks={}", o.ranks_per_run));
+    s += fmt::format("# Each point's run divided among {} MPI ranks (srun starts them; helica cuts the bed\n"
+                     "# into as many bricks), each with $OMP_NUM_THREADS OpenMP threads.\n",
+                     o.ranks_per_run);
+  }
   s += fmt::format(
       "# One run of the study per task: point $SLURM_ARRAY_TASK_ID of {} (`helica study --dry-run` lists\n"
       "# them). --restart continues a task that was requeued or cut short from its checkpoint; a finished\n"
       "# point is only summarised again. The beds job made the beds; a point whose bed is missing\n"
       "# settles it, and points that share it wait for the first (a lock beside the bed file).\n"
-      "{} study {} --output {} --point \"$SLURM_ARRAY_TASK_ID\" --restart --threads \"$OMP_NUM_THREADS\" --quiet{}\n",
-      o.points, quoted(o.helica), quoted(o.config), quoted(o.output), o.extra_args.empty() ? "" : " " + o.extra_args);
+      "{}{} study {} --output {} --point \"$SLURM_ARRAY_TASK_ID\" --restart --threads \"$OMP_NUM_THREADS\" --quiet{}\n",
+      o.points, o.ranks_per_run > 1 ? "srun " : "", quoted(o.helica), quoted(o.config), quoted(o.output), o.extra_args.empty() ? "" : " " + o.extra_args);
   return s;
 }
 

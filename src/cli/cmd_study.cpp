@@ -2,6 +2,7 @@
 // study.csv / study.json and the gravity-variant scaling law side by side (app/study_job.hpp).
 #include <algorithm>
 #include <filesystem>
+#include <map>
 #include <cmath>
 #include <memory>
 #include <set>
@@ -13,6 +14,7 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
+#include "app/rank_agreement.hpp"
 #include "app/study_job.hpp"
 #include "app/study_slurm.hpp"
 #include "io/atomic_file.hpp"
@@ -41,6 +43,7 @@ struct StudyArgs {
   bool beds = false;           // make the plan's beds and run nothing else
   std::string slurm_time = "24:00:00";
   std::string slurm_partition;
+  int ranks_per_run = 1;       // MPI ranks that divide each run among themselves
 };
 
 double number_or_nan(const nlohmann::json& j, const char* key) {
@@ -246,6 +249,7 @@ int write_slurm(const StudyArgs& a, const Study& s, const StudyOptions& o) {
   so.output = s.output;
   so.points = plan.runs.size();
   so.cpus_per_task = a.threads > 0 ? a.threads : s.designs.front().setup.model.settings.threads;
+  so.ranks_per_run = a.ranks_per_run;
   so.time = a.slurm_time;
   so.partition = a.slurm_partition;
   std::vector<std::string> extra;
@@ -270,24 +274,41 @@ int write_slurm(const StudyArgs& a, const Study& s, const StudyOptions& o) {
   return 0;
 }
 
-// The runs shared among the ranks of an MPI job: beds first, one rank each, then each rank its
-// share of the plan; rank 0 gathers the results and writes the study's tables and figures.
-StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks) {
+// The runs shared among the ranks of an MPI job, in groups of `per_run` ranks that each divide
+// one run among themselves: beds first, one group each (made by its first rank), then each
+// group its share of the plan; rank 0 gathers the results and writes the study's tables and
+// figures.
+StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks, int per_run) {
+  if (per_run < 1 || ranks.size() % per_run != 0) {
+    throw Error(fmt::format("study: --ranks-per-run {} does not divide the {} ranks it was started on: start it on a "
+                            "multiple of {} ranks, or give a divisor of {}",
+                            per_run, ranks.size(), per_run, ranks.size()));
+  }
+  const int groups = ranks.size() / per_run, group = ranks.rank() / per_run;
+  const std::unique_ptr<Ranks> mates = ranks.split(group);
+  const bool leader = mates->root();
   std::string why;
-  // Each bed by one rank; a bed that could not be made fails its runs on every rank.
-  const std::map<std::string, std::string> my_failed_beds = prepare_study_beds(s, o, {}, ranks.rank(), ranks.size());
+  // Each bed by one group's first rank; a bed that could not be made fails its runs everywhere.
+  std::map<std::string, std::string> my_failed_beds;
+  try {
+    if (leader) my_failed_beds = prepare_study_beds(s, o, {}, group, groups);
+  } catch (const std::exception& e) {
+    why = e.what();
+  }
   StudyOptions mine = o;
   for (const std::string& part : ranks.all_gather(nlohmann::json(my_failed_beds).dump())) {
     const nlohmann::json beds = nlohmann::json::parse(part);
     for (const auto& [bed, reason] : beds.items()) mine.failed_beds[bed] = reason.get<std::string>();
   }
   const StudyPlan plan = plan_study(s, o);
-  mine.points = study_points_of_rank(plan, ranks.rank(), ranks.size());
+  mine.points = study_points_of_rank(plan, group, groups);
   mine.write_tables = false;
   mine.beds_ready = true;
+  mine.run.ranks = mates.get();
+  mine.run.quiet = o.run.quiet || !leader;
   nlohmann::json done = nlohmann::json::array();
   try {
-    if (!mine.points.empty()) {
+    if (why.empty() && !mine.points.empty()) {
       const StudyResult part = run_study(s, mine);
       for (std::size_t k = 0; k < part.runs.size(); ++k) {
         done.push_back({{"point", mine.points[k]}, {"run", study_run_json(part.runs[k])}});
@@ -304,7 +325,8 @@ StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks) {
     if (!whys[r].empty()) errors.push_back(fmt::format("rank {}: {}", r, whys[r]));
   }
   if (!errors.empty()) throw Error(fmt::format("study: {}", fmt::join(errors, "; ")));
-  const std::vector<std::string> parts = ranks.gather(done.dump());
+  // A group's runs are reported by its first rank.
+  const std::vector<std::string> parts = ranks.gather(leader ? done.dump() : std::string("[]"));
   if (!ranks.root()) return {};
   std::vector<StudyRunResult> runs(plan.runs.size());
   std::vector<bool> have(plan.runs.size(), false);
@@ -337,10 +359,20 @@ int study(const StudyArgs& a, const Ranks& ranks) {
   if ((a.point >= 0) + a.merge + a.beds + a.slurm + a.dry_run > 1) {
     throw Error("study: --point, --merge, --beds, --slurm and --dry-run are each a job of their own: give one of them");
   }
-  if (ranks.size() > 1 && (a.point >= 0 || a.merge || a.beds || a.slurm || a.dry_run)) {
-    throw Error(fmt::format("study: --point, --merge, --beds, --slurm and --dry-run are for one process; under mpirun "
+  if (ranks.size() > 1 && (a.merge || a.beds || a.slurm || a.dry_run)) {
+    throw Error(fmt::format("study: --merge, --beds, --slurm and --dry-run are for one process; under mpirun "
                             "({} ranks) the ranks share the study's beds and runs themselves",
                             ranks.size()));
+  }
+  if (a.ranks_per_run > 1 && ranks.size() == 1 && !a.slurm && !a.dry_run) {
+    throw Error(fmt::format("study: --ranks-per-run {} divides each run among {} MPI ranks, and this study was started "
+                            "as one process: start it with `mpirun -np M` (M a multiple of {}), or leave the option out",
+                            a.ranks_per_run, a.ranks_per_run, a.ranks_per_run));
+  }
+  if (a.point >= 0 && ranks.size() > 1 && a.ranks_per_run != 1 && a.ranks_per_run != ranks.size()) {
+    throw Error(fmt::format("study: --point under mpirun divides its one run among all {} ranks; --ranks-per-run {} "
+                            "is for a study of many points",
+                            ranks.size(), a.ranks_per_run));
   }
   if (a.dry_run) {
     print_plan(s, plan_study(s, o));
@@ -362,7 +394,20 @@ int study(const StudyArgs& a, const Ranks& ranks) {
     // are the merge's.
     o.points = {static_cast<std::size_t>(a.point)};
     o.write_tables = false;
+    if (ranks.size() > 1) {
+      // Its run divided among the ranks; its bed made (or checked) by rank 0 first.
+      std::map<std::string, std::string> failed;
+      agreed(&ranks, true, [&] { failed = prepare_study_beds(s, o, o.points, 0, 1); });
+      const std::vector<std::string> shared = ranks.all_gather(ranks.root() ? nlohmann::json(failed).dump() : "");
+      for (const auto& [bed, reason] : nlohmann::json::parse(shared.front()).items()) {
+        o.failed_beds[bed] = reason.get<std::string>();
+      }
+      o.beds_ready = true;
+      o.run.ranks = &ranks;
+      o.run.quiet = o.run.quiet || !ranks.root();
+    }
     const StudyResult r = run_study(s, o);
+    if (!ranks.root()) return 0;
     const StudyRunResult& run = r.runs.front();
     fmt::print("study {} point {}: {} at {}, {:.4g} rpm: {} ({})\n", s.config_path, a.point, run.design, run.gravity,
                run.rpm, run.ok ? "ok" : "failed", run.folder);
@@ -370,7 +415,7 @@ int study(const StudyArgs& a, const Ranks& ranks) {
     return 0;
   }
   o.merge = a.merge;
-  const StudyResult result = ranks.size() > 1 ? study_on_ranks(s, o, ranks) : run_study(s, o);
+  const StudyResult result = ranks.size() > 1 ? study_on_ranks(s, o, ranks, a.ranks_per_run) : run_study(s, o);
   if (!ranks.root()) return 0;
   print_results(result);
   if (result.failed_runs > 0) {
@@ -424,6 +469,11 @@ void register_study_commands(CLI::App& app, CommandSet& commands) {
                 "study, before its points)");
   sub->add_flag("--slurm", a->slurm,
                 "write a Slurm job array (one task per point), its merge job and a submit script into the study folder");
+  sub->add_option("--ranks-per-run", a->ranks_per_run,
+                  "under mpirun: the MPI ranks that divide each run among themselves (a divisor of the ranks; the "
+                  "groups run the study's points side by side; default 1: one rank per run). With --slurm: the tasks "
+                  "(ranks) of each array task's run")
+      ->check(CLI::Range(1, 1 << 20));
   sub->add_option("--slurm-time", a->slurm_time, "wall-time limit of each Slurm task (default 24:00:00)");
   sub->add_option("--slurm-partition", a->slurm_partition, "Slurm partition (default: the cluster's)");
   commands.add(sub, [a, &commands] { return study(*a, commands.ranks()); }, /*shares_ranks=*/true);

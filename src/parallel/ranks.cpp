@@ -33,6 +33,8 @@ long launched_processes() {
 #endif
 
 #if defined(HELICA_WITH_MPI)
+MPI_Comm comm_of(int handle) { return MPI_Comm_f2c(static_cast<MPI_Fint>(handle)); }
+
 void check(int rc, const char* what) {
   if (rc != MPI_SUCCESS) throw Error(std::string("MPI: ") + what + " failed");
 }
@@ -78,6 +80,8 @@ Ranks::Ranks(int* argc, char*** argv) {
   int provided = 0;
   check(MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided), "MPI_Init_thread");
   started_mpi_ = true;
+  with_mpi_ = true;
+  comm_ = static_cast<int>(MPI_Comm_c2f(MPI_COMM_WORLD));
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
 #else
@@ -95,21 +99,42 @@ Ranks::Ranks(int* argc, char*** argv) {
 
 Ranks::~Ranks() {
 #if defined(HELICA_WITH_MPI)
+  if (owns_comm_) {
+    MPI_Comm c = comm_of(comm_);
+    MPI_Comm_free(&c);
+  }
   if (started_mpi_) MPI_Finalize();
 #endif
 }
 
+std::unique_ptr<Ranks> Ranks::split(int group) const {
+  if (group < 0) throw Error("Ranks::split: a group is a number >= 0");
+  auto out = std::make_unique<Ranks>();
+#if defined(HELICA_WITH_MPI)
+  if (with_mpi_) {
+    MPI_Comm c = MPI_COMM_NULL;
+    check(MPI_Comm_split(comm_of(comm_), group, rank_, &c), "MPI_Comm_split");
+    out->with_mpi_ = true;
+    out->owns_comm_ = true;
+    out->comm_ = static_cast<int>(MPI_Comm_c2f(c));
+    MPI_Comm_rank(c, &out->rank_);
+    MPI_Comm_size(c, &out->size_);
+  }
+#endif
+  return out;
+}
+
 void Ranks::barrier() const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) check(MPI_Barrier(MPI_COMM_WORLD), "MPI_Barrier");
+  if (with_mpi_) check(MPI_Barrier(comm_of(comm_)), "MPI_Barrier");
 #endif
 }
 
 bool Ranks::any(bool mine) const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) {
+  if (with_mpi_) {
     int in = mine ? 1 : 0, out = 0;
-    check(MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, MPI_COMM_WORLD), "MPI_Allreduce");
+    check(MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, comm_of(comm_)), "MPI_Allreduce");
     return out != 0;
   }
 #endif
@@ -118,13 +143,13 @@ bool Ranks::any(bool mine) const {
 
 std::vector<std::string> Ranks::gather(const std::string& mine) const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) {
+  if (with_mpi_) {
     const long long n = static_cast<long long>(mine.size());
     std::vector<long long> sizes(root() ? static_cast<std::size_t>(size_) : 0);
-    check(MPI_Gather(&n, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, 0, MPI_COMM_WORLD), "MPI_Gather");
+    check(MPI_Gather(&n, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, 0, comm_of(comm_)), "MPI_Gather");
     Layout at = layout(sizes);
     check(MPI_Gatherv(mine.data(), static_cast<int>(n), MPI_CHAR, at.all.data(), at.counts.data(), at.offsets.data(),
-                      MPI_CHAR, 0, MPI_COMM_WORLD),
+                      MPI_CHAR, 0, comm_of(comm_)),
           "MPI_Gatherv");
     return at.pieces();
   }
@@ -134,13 +159,13 @@ std::vector<std::string> Ranks::gather(const std::string& mine) const {
 
 std::vector<std::string> Ranks::all_gather(const std::string& mine) const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) {
+  if (with_mpi_) {
     const long long n = static_cast<long long>(mine.size());
     std::vector<long long> sizes(static_cast<std::size_t>(size_));
-    check(MPI_Allgather(&n, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, MPI_COMM_WORLD), "MPI_Allgather");
+    check(MPI_Allgather(&n, 1, MPI_LONG_LONG, sizes.data(), 1, MPI_LONG_LONG, comm_of(comm_)), "MPI_Allgather");
     Layout at = layout(sizes);
     check(MPI_Allgatherv(mine.data(), static_cast<int>(n), MPI_CHAR, at.all.data(), at.counts.data(),
-                         at.offsets.data(), MPI_CHAR, MPI_COMM_WORLD),
+                         at.offsets.data(), MPI_CHAR, comm_of(comm_)),
           "MPI_Allgatherv");
     return at.pieces();
   }
@@ -150,9 +175,9 @@ std::vector<std::string> Ranks::all_gather(const std::string& mine) const {
 
 unsigned Ranks::any_bits(unsigned mine) const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) {
+  if (with_mpi_) {
     unsigned out = 0;
-    check(MPI_Allreduce(&mine, &out, 1, MPI_UNSIGNED, MPI_BOR, MPI_COMM_WORLD), "MPI_Allreduce");
+    check(MPI_Allreduce(&mine, &out, 1, MPI_UNSIGNED, MPI_BOR, comm_of(comm_)), "MPI_Allreduce");
     return out;
   }
 #endif
@@ -161,10 +186,10 @@ unsigned Ranks::any_bits(unsigned mine) const {
 
 void Ranks::sum(std::vector<std::int64_t>& values) const {
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_ && !values.empty()) {
+  if (with_mpi_ && !values.empty()) {
     if (values.size() > 2147483647u) throw Error("MPI: too many values to sum");
     check(MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM,
-                        MPI_COMM_WORLD),
+                        comm_of(comm_)),
           "MPI_Allreduce");
   }
 #endif
@@ -176,14 +201,14 @@ std::vector<std::string> Ranks::exchange(const std::vector<std::string>& out,
   if (out.size() != static_cast<std::size_t>(size_)) throw Error("Ranks::exchange: one message per rank expected");
   std::vector<std::string> in(static_cast<std::size_t>(size_));
 #if defined(HELICA_WITH_MPI)
-  if (started_mpi_) {
+  if (with_mpi_) {
     std::vector<long long> send_n(out.size()), recv_n(out.size());
     for (std::size_t r = 0; r < out.size(); ++r) send_n[r] = static_cast<long long>(out[r].size());
     if (sizes) {
       if (sizes->size() != out.size()) throw Error("Ranks::exchange: one size per rank expected");
       for (std::size_t r = 0; r < out.size(); ++r) recv_n[r] = static_cast<long long>((*sizes)[r]);
     } else {
-      check(MPI_Alltoall(send_n.data(), 1, MPI_LONG_LONG, recv_n.data(), 1, MPI_LONG_LONG, MPI_COMM_WORLD),
+      check(MPI_Alltoall(send_n.data(), 1, MPI_LONG_LONG, recv_n.data(), 1, MPI_LONG_LONG, comm_of(comm_)),
             "MPI_Alltoall");
     }
     std::vector<MPI_Request> requests;
@@ -195,7 +220,7 @@ std::vector<std::string> Ranks::exchange(const std::vector<std::string>& out,
       if (recv_n[r] > 0) {
         in[r].resize(static_cast<std::size_t>(recv_n[r]));
         requests.emplace_back();
-        check(MPI_Irecv(in[r].data(), static_cast<int>(recv_n[r]), MPI_CHAR, static_cast<int>(r), kTag, MPI_COMM_WORLD,
+        check(MPI_Irecv(in[r].data(), static_cast<int>(recv_n[r]), MPI_CHAR, static_cast<int>(r), kTag, comm_of(comm_),
                         &requests.back()),
               "MPI_Irecv");
       }
@@ -203,7 +228,7 @@ std::vector<std::string> Ranks::exchange(const std::vector<std::string>& out,
     for (std::size_t r = 0; r < out.size(); ++r) {
       if (static_cast<int>(r) == rank_ || send_n[r] == 0) continue;
       requests.emplace_back();
-      check(MPI_Isend(out[r].data(), static_cast<int>(send_n[r]), MPI_CHAR, static_cast<int>(r), kTag, MPI_COMM_WORLD,
+      check(MPI_Isend(out[r].data(), static_cast<int>(send_n[r]), MPI_CHAR, static_cast<int>(r), kTag, comm_of(comm_),
                       &requests.back()),
             "MPI_Isend");
     }

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -17,9 +18,13 @@ class Ranks {
   // main thread) when this build has MPI and a launcher started the program; else one rank. A
   // build without MPI started on several processes throws helica::Error.
   Ranks(int* argc, char*** argv);
-  ~Ranks();  // MPI_Finalize when this object started MPI
+  ~Ranks();  // MPI_Finalize when this object started MPI; a group frees its communicator
   Ranks(const Ranks&) = delete;
   Ranks& operator=(const Ranks&) = delete;
+
+  // A collective: the ranks that pass the same `group` (>= 0) form new Ranks of their own,
+  // numbered in this one's order (rank groups that each run one job side by side).
+  std::unique_ptr<Ranks> split(int group) const;
 
   int rank() const { return rank_; }
   int size() const { return size_; }
@@ -46,7 +51,10 @@ class Ranks {
  private:
   int rank_ = 0;
   int size_ = 1;
-  bool started_mpi_ = false;
+  bool started_mpi_ = false;  // this object started MPI (and finalises it)
+  bool with_mpi_ = false;     // its collectives go through MPI (a started world, or a group of one)
+  bool owns_comm_ = false;    // a group: its communicator is freed with it
+  int comm_ = 0;              // the communicator as a Fortran handle (keeps mpi.h out of this header)
 };
 
 }  // namespace helica

@@ -6,7 +6,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "core/error.hpp"
 #include "dem/checkpoint.hpp"
@@ -21,6 +25,27 @@ const Ranks* g_ranks = nullptr;  // the test program's ranks (main below)
 namespace {
 
 const Ranks& ranks() { return *g_ranks; }
+
+TEST(Ranks, GroupsOfTwoNumberTheirRanksAndSumWithinTheGroupOnly) {
+  // Ranks 0-1 form group 0, ranks 2-3 group 1 (a study's --ranks-per-run 2).
+  const int group = ranks().rank() / 2;
+  const std::unique_ptr<Ranks> mates = ranks().split(group);
+  const int expected_size = std::min(2, ranks().size() - 2 * group);
+  EXPECT_EQ(mates->size(), expected_size);
+  EXPECT_EQ(mates->rank(), ranks().rank() % 2);
+  std::vector<std::int64_t> v{ranks().rank() + 1};
+  mates->sum(v);
+  std::int64_t expected = 0;
+  for (int r = 2 * group; r < 2 * group + expected_size; ++r) expected += r + 1;
+  EXPECT_EQ(v[0], expected);
+  const std::vector<std::string> names = mates->all_gather(std::to_string(ranks().rank()));
+  ASSERT_EQ(names.size(), static_cast<std::size_t>(expected_size));
+  EXPECT_EQ(names.front(), std::to_string(2 * group));
+  // The whole still works after the groups.
+  std::vector<std::int64_t> all{1};
+  ranks().sum(all);
+  EXPECT_EQ(all[0], ranks().size());
+}
 
 TEST(Distributed, TwoGrainsCollidingAcrossABrickBoundaryGiveTheSerialResult) {
   // Two 2 mm glass spheres meet head on at 0.5 m/s, without gravity, each on its own rank.
@@ -67,7 +92,9 @@ TEST(Distributed, APourOfBispheresMatchesOneRankAndKeepsEveryGrain) {
   EXPECT_EQ(parted.grain_count(), static_cast<std::int64_t>(whole.body_count()));
   std::vector<std::int64_t> moved{parted.counters().grains_moved};
   ranks().sum(moved);
-  if (ranks().size() > 1) EXPECT_GT(moved[0], 0);
+  if (ranks().size() > 1) {
+    EXPECT_GT(moved[0], 0);
+  }
   const DemStats a = serial.stats(), b = parted.stats();
   EXPECT_GT(a.contacts, 500);
   EXPECT_NEAR(static_cast<double>(b.contacts), static_cast<double>(a.contacts), 0.002 * a.contacts);
@@ -114,7 +141,9 @@ TEST(Distributed, TheSameRankCountGivesTheSameBitsTwice) {
   first.run(700);
   second.run(700);
   const DemState a = first.gathered_state(), b = second.gathered_state();
-  if (ranks().root()) EXPECT_EQ(serialize_state(a), serialize_state(b));
+  if (ranks().root()) {
+    EXPECT_EQ(serialize_state(a), serialize_state(b));
+  }
 }
 
 TEST(Distributed, AGatheredStateContinuesOnOneRankAndOnTheseRanks) {
