@@ -172,6 +172,11 @@ if(HELICA_WITH_MPI AND MPIEXEC_EXECUTABLE)
               ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/run_on_ranks)
     set_tests_properties(cli_run_on_ranks PROPERTIES LABELS "cli;mpi" PROCESSORS 2
       PASS_REGULAR_EXPRESSION "0 of the run-on-ranks checks failed")
+    add_test(NAME cli_bed_on_ranks
+      COMMAND ${HELICA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli/bed_on_ranks.py $<TARGET_FILE:helica>
+              ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/bed_on_ranks)
+    set_tests_properties(cli_bed_on_ranks PROPERTIES LABELS "cli;mpi" PROCESSORS 2
+      PASS_REGULAR_EXPRESSION "0 of the bed-on-ranks checks failed")
     add_test(NAME cli_study_rank_groups
       COMMAND ${HELICA_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/cli/study_rank_groups.py $<TARGET_FILE:helica>
               ${MPIEXEC_EXECUTABLE} ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}/test_scratch/study_rank_groups)

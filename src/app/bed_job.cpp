@@ -6,14 +6,17 @@
 #include <cstdlib>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
 #include "analysis/steady_json.hpp"
+#include "app/rank_agreement.hpp"
 #include "core/error.hpp"
 #include "core/wall_clock.hpp"
 #include "dem/checkpoint.hpp"
+#include "domain/bed_settler.hpp"
 #include "io/file_lock.hpp"
 #include "io/hash.hpp"
 #include "io/summary.hpp"
@@ -296,11 +299,18 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
   return all;
 }
 
-BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet) {
+BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet, const Ranks* ranks) {
+  if (ranks && ranks->size() < 2) ranks = nullptr;
+  const bool root = !ranks || ranks->root();
+  quiet = quiet || !root;
   // Processes of one study or sweep may need the same bed at once: one builds it, the others
-  // wait here and then reuse it.
-  const FileLock lock(setup.bed.file);
-  if (!rebuild && fs::exists(setup.bed.file)) {
+  // wait here and then reuse it. Over ranks the first holds the lock for all (the others would
+  // wait on it beside it), and says whether the file is there to reuse.
+  std::optional<FileLock> lock;
+  agreed(ranks, true, [&] { lock.emplace(setup.bed.file); });
+  bool reuse = root && !rebuild && fs::exists(setup.bed.file);
+  if (ranks) reuse = ranks->any(reuse);
+  if (reuse) {
     nlohmann::json meta;
     DemWorld loaded = [&] {
       try {
@@ -326,7 +336,7 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
             setup.bed.file, setup.config_path, meta.value("bed_inputs_hash", "?"), bed_inputs_hash(current),
             fmt::join(diff, "\n  ")));
       }
-    } else {
+    } else if (root) {
       std::fprintf(stderr,
                    "helica: warning: %s was saved before bed files recorded their inputs, so it cannot be checked "
                    "against %s; reusing it as it is. If the medium, materials, container, [bed], gravity or time "
@@ -361,14 +371,17 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
   // progress_interval = 0 means no progress lines (docs/dem.md), not one line per step.
   ProgressLine progress(setup.output.progress_interval > 0 ? setup.output.progress_interval : 1e300);
   const double t_max = setup.bed.settle_time_max;
+  // Over ranks each settling phase is one system divided among them.
+  std::optional<DistributedBedSettler> on_ranks;
+  if (ranks) on_ranks.emplace(*ranks);
   BedReport rep = build_bed(world, setup, [&](const SettleProgress& p) {
     if (quiet) return;
     progress.set_particles(static_cast<long long>(world.state().body_count()));
-    if (progress.update(p.time, world.state().step, t_max)) {
+    if (progress.update(p.time, p.step, t_max)) {
       std::fprintf(stderr, "  settling: rms speed %.3g m/s, max %.3g m/s (at rest below %.3g)\n", p.rms_speed,
                    p.max_speed, setup.bed.settle_speed);
     }
-  });
+  }, on_ranks ? &*on_ranks : nullptr);
   const nlohmann::json inputs = bed_inputs_json(setup);
   const std::string metadata = nlohmann::json{{"kind", "bed"},
                                               {"config", setup.config_path},
@@ -378,7 +391,9 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
                                               {"bed_inputs", inputs},
                                               {"bed_inputs_hash", bed_inputs_hash(inputs)}}
                                    .dump();
-  save_checkpoint(setup.bed.file, world.state(), world.model().shapes, material_names(world.model()), metadata, "");
+  agreed(ranks, true, [&] {
+    save_checkpoint(setup.bed.file, world.state(), world.model().shapes, material_names(world.model()), metadata, "");
+  });
   return rep;
 }
 
@@ -390,9 +405,10 @@ BedJobResult bed_job(const DemSetup& setup, const RunOptions& options) {
   DemWorld world(local.model);
   const auto t0 = std::chrono::steady_clock::now();
   BedJobResult r;
-  r.bed = prepare_bed(world, local, true, options.quiet);
+  const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
+  r.bed = prepare_bed(world, local, true, options.quiet, ranks);
+  r.ranks = ranks ? ranks->size() : 1;
   const fs::path dir = fs::path(local.bed.file).parent_path();
-  write_particles((dir / "bed.vtp").string(), world);
   r.config_path = local.config_path;
   r.config_hash = local.config_hash;
   r.bed_file = local.bed.file;
@@ -400,7 +416,10 @@ BedJobResult bed_job(const DemSetup& setup, const RunOptions& options) {
   r.time_step = local.time_step;
   r.spheres = world.state().sphere_count();
   r.wall_seconds = seconds_since(t0);
-  write_json_atomic((dir / "bed_summary.json").string(), bed_job_json(r));
+  agreed(ranks, true, [&] {
+    write_particles((dir / "bed.vtp").string(), world);
+    write_json_atomic((dir / "bed_summary.json").string(), bed_job_json(r));
+  });
   return r;
 }
 
@@ -410,6 +429,7 @@ nlohmann::json bed_job_json(const BedJobResult& r) {
           {"config_hash", r.config_hash},
           {"bed_file", r.bed_file},
           {"threads", r.threads},
+          {"ranks", r.ranks},
           {"time_step", time_step_json(r.time_step)},
           {"bed", bed_report_json(r.bed)},
           {"spheres", r.spheres},

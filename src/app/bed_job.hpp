@@ -34,7 +34,9 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
 // inputs that differ (use rebuild, or delete the file). A bed file from before this check (no
 // stored inputs) is reused with a warning on stderr, since its inputs cannot be verified.
 // Held under a lock on `<bed file>.lock`, so that concurrent processes build a bed once.
-BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet);
+// With `ranks` (a collective): every rank ends with the same bed in `world`; a bed to build is
+// settled as one system divided among them (docs/cluster.md) and saved by rank 0.
+BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet, const Ranks* ranks = nullptr);
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials
 // mapped onto it (materials by name), and the checkpoint's state.
@@ -52,6 +54,7 @@ struct BedJobResult {
   std::string config_path, config_hash;
   std::string bed_file;
   int threads = 1;
+  int ranks = 1;  // MPI ranks the bed was settled on
   TimeStepReport time_step;
   BedReport bed;
   std::size_t spheres = 0;

@@ -113,6 +113,8 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
   const bool root = !ranks || ranks->root();
   const bool quiet = options.quiet || !root;
+  // Refused before a bed is settled for it (the decomposition refuses it too).
+  if (ranks) DistributedWorld::check_model(setup.model);
   const auto t_wall0 = std::chrono::steady_clock::now();
   const fs::path out(setup.output.directory);
   std::optional<OutputFolderLock> folder_lock;
@@ -183,9 +185,8 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     shift_bodies(setup, body_lift);
     restarted = true;
   } else {
-    // Rank 0 makes (or checks) the bed file; the other ranks then read it.
-    agreed(ranks, true, [&] { bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet); });
-    if (ranks) agreed(ranks, false, [&] { if (!root) bed = prepare_bed(world, bed_setup, false, true); });
+    // Every rank ends with the bed: read from its file, or settled over the ranks and saved by rank 0.
+    agreed(ranks, false, [&] { bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet, ranks); });
     bed_surface_z = bed.surface_mean;
     body_lift = place_bodies_below_surface(setup, bed.surface_mean);
     for (std::size_t b = 0; b < body_lift.size() && !quiet; ++b) {

@@ -11,6 +11,7 @@
 
 #include "analysis/steady_json.hpp"
 #include "app/bed_job.hpp"
+#include "app/rank_agreement.hpp"
 #include "app/run_job.hpp"
 #include "app/vehicle_figure.hpp"
 #include "core/error.hpp"
@@ -539,6 +540,9 @@ std::map<std::string, std::string> prepare_study_beds(const Study& study, const 
   if (runs.empty()) {
     for (std::size_t i = 0; i < plan.runs.size(); ++i) runs.push_back(i);
   }
+  // A group of ranks settles each of its beds as one system divided among them.
+  const Ranks* group = options.run.ranks && options.run.ranks->size() > 1 ? options.run.ranks : nullptr;
+  const bool speak = !options.run.quiet && (!group || group->root());
   std::vector<std::string> beds;
   std::map<std::string, std::string> failed;
   for (std::size_t i : runs) {
@@ -548,17 +552,17 @@ std::map<std::string, std::string> prepare_study_beds(const Study& study, const 
     const std::size_t k = beds.size();
     beds.push_back(run.bed_file);
     if (static_cast<int>(k % static_cast<std::size_t>(ranks)) != rank) continue;
-    if (!options.run.quiet) std::fprintf(stderr, "study: bed %zu (%s)\n", k + 1, run.bed_file.c_str());
+    if (speak) std::fprintf(stderr, "study: bed %zu (%s)\n", k + 1, run.bed_file.c_str());
     try {
       // The bed as the run job makes it: its setup without the mesh bodies.
       StudyRunInputs in = study_run_inputs(study.designs[run.design], plan.gravities[run.gravity], run);
       if (options.run.threads_override > 0) in.setup.model.settings.threads = options.run.threads_override;
       in.setup.model.mesh_bodies.clear();
       DemWorld world(in.setup.model);
-      prepare_bed(world, in.setup, options.run.rebuild_bed, options.run.quiet);
+      agreed(group, false, [&] { prepare_bed(world, in.setup, options.run.rebuild_bed, options.run.quiet, group); });
     } catch (const std::exception& e) {
       failed[run.bed_file] = e.what();
-      if (!options.run.quiet) std::fprintf(stderr, "study: bed %s failed: %s\n", run.bed_file.c_str(), e.what());
+      if (speak) std::fprintf(stderr, "study: bed %s failed: %s\n", run.bed_file.c_str(), e.what());
     }
   }
   return failed;

@@ -116,8 +116,10 @@ std::vector<std::size_t> study_points_of_rank(const StudyPlan& plan, int rank, i
 // Every bed the given runs use (plan indices; empty: all), each made (or checked for reuse)
 // once: bed k of their distinct bed files by the rank with k % ranks == rank, before any run
 // starts (so that no two ranks build one bed, and --rebuild-bed rebuilds each once). Separate
-// processes that need one bed at once take turns on its lock (prepare_bed). Returns the beds
-// this rank could not make, file -> why (their runs are recorded as failed, the study goes on).
+// processes that need one bed at once take turns on its lock (prepare_bed). With
+// options.run.ranks (a group of several ranks, all calling this with the same `rank`), each bed
+// is settled as one system divided among the group. Returns the beds this rank could not make,
+// file -> why (their runs are recorded as failed, the study goes on).
 std::map<std::string, std::string> prepare_study_beds(const Study& study, const StudyOptions& options,
                                                       const std::vector<std::size_t>& points, int rank, int ranks);
 

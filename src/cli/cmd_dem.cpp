@@ -96,13 +96,16 @@ int info(const DemArgs& a) {
   return 0;
 }
 
-int bed(const DemArgs& a) {
+int bed(const DemArgs& a, const Ranks& ranks) {
   const DemSetup s = load_setup(a);
   RunOptions o;
   o.threads_override = a.threads;
   o.quiet = a.quiet;
-  const BedReport b = bed_job(s, o).bed;
-  fmt::print("bed {}\n", s.bed.file);
+  o.ranks = &ranks;
+  const BedJobResult job = bed_job(s, o);
+  if (!ranks.root()) return job.bed.settled ? 0 : kExitSimulation;
+  const BedReport& b = job.bed;
+  fmt::print("bed {}{}\n", s.bed.file, ranks.size() > 1 ? fmt::format(" (settled on {} MPI ranks)", ranks.size()) : "");
   fmt::print("  grains            {}\n", b.grains);
   fmt::print("  solid fraction    {:.4f}\n", b.solid_fraction);
   fmt::print("  bulk density      {:.1f} kg/m^3\n", b.bulk_density);
@@ -553,7 +556,7 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     auto a = std::make_shared<DemArgs>();
     auto* sub = app.add_subcommand("bed", "build and settle the granular bed of a config and save it");
     add_common(sub, *a);
-    commands.add(sub, [a] { return bed(*a); });
+    commands.add(sub, [a, &commands] { return bed(*a, commands.ranks()); }, true);
   }
   {
     auto a = std::make_shared<DemArgs>();

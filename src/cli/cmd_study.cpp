@@ -14,7 +14,6 @@
 
 #include "cli/commands.hpp"
 #include "core/error.hpp"
-#include "app/rank_agreement.hpp"
 #include "app/study_job.hpp"
 #include "app/study_slurm.hpp"
 #include "io/atomic_file.hpp"
@@ -288,14 +287,17 @@ StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks, i
   const std::unique_ptr<Ranks> mates = ranks.split(group);
   const bool leader = mates->root();
   std::string why;
-  // Each bed by one group's first rank; a bed that could not be made fails its runs everywhere.
+  // Each bed by one group, settled over its ranks; a bed that could not be made fails its runs
+  // everywhere.
+  StudyOptions mine = o;
+  mine.run.ranks = mates.get();
+  mine.run.quiet = o.run.quiet || !leader;
   std::map<std::string, std::string> my_failed_beds;
   try {
-    if (leader) my_failed_beds = prepare_study_beds(s, o, {}, group, groups);
+    my_failed_beds = prepare_study_beds(s, mine, {}, group, groups);
   } catch (const std::exception& e) {
     why = e.what();
   }
-  StudyOptions mine = o;
   for (const std::string& part : ranks.all_gather(nlohmann::json(my_failed_beds).dump())) {
     const nlohmann::json beds = nlohmann::json::parse(part);
     for (const auto& [bed, reason] : beds.items()) mine.failed_beds[bed] = reason.get<std::string>();
@@ -304,8 +306,6 @@ StudyResult study_on_ranks(const Study& s, StudyOptions o, const Ranks& ranks, i
   mine.points = study_points_of_rank(plan, group, groups);
   mine.write_tables = false;
   mine.beds_ready = true;
-  mine.run.ranks = mates.get();
-  mine.run.quiet = o.run.quiet || !leader;
   nlohmann::json done = nlohmann::json::array();
   try {
     if (why.empty() && !mine.points.empty()) {
@@ -395,16 +395,11 @@ int study(const StudyArgs& a, const Ranks& ranks) {
     o.points = {static_cast<std::size_t>(a.point)};
     o.write_tables = false;
     if (ranks.size() > 1) {
-      // Its run divided among the ranks; its bed made (or checked) by rank 0 first.
-      std::map<std::string, std::string> failed;
-      agreed(&ranks, true, [&] { failed = prepare_study_beds(s, o, o.points, 0, 1); });
-      const std::vector<std::string> shared = ranks.all_gather(ranks.root() ? nlohmann::json(failed).dump() : "");
-      for (const auto& [bed, reason] : nlohmann::json::parse(shared.front()).items()) {
-        o.failed_beds[bed] = reason.get<std::string>();
-      }
-      o.beds_ready = true;
+      // Its run divided among the ranks, and its bed (made or checked first) settled over them.
       o.run.ranks = &ranks;
       o.run.quiet = o.run.quiet || !ranks.root();
+      o.failed_beds = prepare_study_beds(s, o, o.points, 0, 1);
+      o.beds_ready = true;
     }
     const StudyResult r = run_study(s, o);
     if (!ranks.root()) return 0;

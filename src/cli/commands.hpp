@@ -54,7 +54,7 @@ class CommandSet {
         if (ranks().root()) {
           std::fprintf(stderr,
                        "helica: error: `helica %s` runs as one process, and was started on %d MPI ranks. Of the "
-                       "commands, `helica run`, `sweep` and `bench` divide a run among ranks and `helica study` "
+                       "commands, `helica run`, `sweep`, `bed` and `bench` divide a run among ranks and `helica study` "
                        "shares its runs among them: start this one without mpirun/srun, and use --threads for the "
                        "cores of one node\n",
                        e.sub->get_name().c_str(), ranks().size());

@@ -41,16 +41,30 @@ std::size_t pick_component(const MediumSpec& m, std::mt19937_64& rng) {
 // (a pour that is not to settle); beyond it, settle_time_max bounds it.
 constexpr double kMaxUnboundedFall = 1.0;  // s
 
-void settle_until_rest(DemWorld& world, const DemSetup& setup, double min_time, double max_time, BedReport& rep,
-                       const std::function<void(const SettleProgress&)>& progress) {
-  const double dt = world.model().settings.time_step;
+// The world stepped in place.
+class WorldSettler final : public BedSettler {
+ public:
+  void begin(DemWorld& world) override { world_ = &world; }
+  void end(DemWorld&) override {}
+  void run(std::int64_t steps) override { world_->run(steps); }
+  DemStats stats() override { return world_->stats(); }
+  double time() const override { return world_->state().time; }
+  std::int64_t step() const override { return world_->state().step; }
+  void set_drag_rate(double rate) override { world_->set_drag_rate(rate); }
+
+ private:
+  DemWorld* world_ = nullptr;
+};
+
+void settle_until_rest(BedSettler& world, const DemSetup& setup, double dt, double min_time, double max_time,
+                       BedReport& rep, const std::function<void(const SettleProgress&)>& progress) {
   const auto check_steps = std::max<std::int64_t>(1, static_cast<std::int64_t>(1e-3 / dt));
-  const double t0 = world.state().time;
+  const double t0 = world.time();
   while (true) {
     world.run(check_steps);
     const DemStats st = world.stats();
-    const double t = world.state().time - t0;
-    if (progress) progress({world.state().time, st.rms_speed, st.max_speed});
+    const double t = world.time() - t0;
+    if (progress) progress({world.time(), st.rms_speed, st.max_speed, world.step()});
     rep.rms_speed = st.rms_speed;
     rep.max_speed = st.max_speed;
     if (t >= min_time && st.rms_speed < setup.bed.settle_speed && st.max_speed < 10 * setup.bed.settle_speed) {
@@ -66,22 +80,30 @@ void settle_until_rest(DemWorld& world, const DemSetup& setup, double min_time, 
 
 // Free fall, then (optionally) drag until at rest, then without drag until at rest again, so
 // the reported state is at rest under the real contact law alone.
-void settle(DemWorld& world, const DemSetup& setup, double min_time, double max_time, BedReport& rep,
-            const std::function<void(const SettleProgress&)>& progress) {
-  const double t0 = world.state().time;
+void settle_phases(BedSettler& world, const DemSetup& setup, double dt, double min_time, double max_time,
+                   BedReport& rep, const std::function<void(const SettleProgress&)>& progress) {
+  const double t0 = world.time();
   // Without gravity (or nearly) the free fall before drag settling would last for ever: it
   // lasts at most settle_time_max, or kMaxUnboundedFall where that is longer.
   min_time = std::min(min_time, std::max(max_time, kMaxUnboundedFall));
   if (setup.bed.settle_drag_rate > 0) {
     world.set_drag_rate(0);
-    world.run(static_cast<std::int64_t>(min_time / world.model().settings.time_step));
+    world.run(static_cast<std::int64_t>(min_time / dt));
     world.set_drag_rate(setup.bed.settle_drag_rate);
-    settle_until_rest(world, setup, 0, max_time - (world.state().time - t0), rep, progress);
+    settle_until_rest(world, setup, dt, 0, max_time - (world.time() - t0), rep, progress);
     world.set_drag_rate(0);
     if (!rep.settled) return;
     min_time = 0.01;
   }
-  settle_until_rest(world, setup, min_time, std::max(0.0, max_time - (world.state().time - t0)), rep, progress);
+  settle_until_rest(world, setup, dt, min_time, std::max(0.0, max_time - (world.time() - t0)), rep, progress);
+}
+
+// One settling of `world`'s grains, stepped by `settler`.
+void settle(DemWorld& world, BedSettler& settler, const DemSetup& setup, double min_time, double max_time,
+            BedReport& rep, const std::function<void(const SettleProgress&)>& progress) {
+  settler.begin(world);
+  settle_phases(settler, setup, world.model().settings.time_step, min_time, max_time, rep, progress);
+  settler.end(world);
 }
 
 }  // namespace
@@ -128,8 +150,11 @@ BedEstimate estimate_bed(const DemSetup& setup) {
   return e;
 }
 
-BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<void(const SettleProgress&)>& progress) {
+BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<void(const SettleProgress&)>& progress,
+                    BedSettler* settler) {
   const auto wall0 = std::chrono::steady_clock::now();
+  WorldSettler in_place;
+  BedSettler& stepper = settler ? *settler : in_place;
   if (world.state().body_count() != 0) throw Error("build_bed: the world already holds grains");
   // Each settling phase is bounded by settle_time_max, so that bound bounds the steps.
   steps_in(setup.bed.settle_time_max, world.model().settings.time_step, "[bed] settle_time_max");
@@ -181,7 +206,7 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
                               "on the insertion lattice (spacing {:.3g} m, {} batches); make the container taller",
                               placed, target, top, spacing, batch));
     }
-    settle(world, setup, std::sqrt(2 * (highest - lo.z()) / g), setup.bed.settle_time_max, rep, progress);
+    settle(world, stepper, setup, std::sqrt(2 * (highest - lo.z()) / g), setup.bed.settle_time_max, rep, progress);
     double poured_top = lo.z();
     for (std::size_t s = 0; s < world.state().sphere_count(); ++s) {
       poured_top = std::max(poured_top, world.state().sphere_x[s].z() + world.state().sphere_radius[s]);
@@ -198,7 +223,7 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
   }
 
   const double fall = std::sqrt(2 * (highest - lo.z()) / g);
-  settle(world, setup, fall, setup.bed.settle_time_max, rep, progress);
+  settle(world, stepper, setup, fall, setup.bed.settle_time_max, rep, progress);
   // Trim grains whose centre lies above the target height, then let the rest come to rest.
   {
     const auto& st = world.state();
@@ -210,7 +235,7 @@ BedReport build_bed(DemWorld& world, const DemSetup& setup, const std::function<
     }
     if (removed > 0) {
       world.remove_bodies(keep);
-      settle(world, setup, std::min(0.05, setup.bed.settle_time_max), setup.bed.settle_time_max, rep, progress);
+      settle(world, stepper, setup, std::min(0.05, setup.bed.settle_time_max), setup.bed.settle_time_max, rep, progress);
     }
   }
   BedReport measured = measure_bed(world, c, m.mean_size, setup.bed.seed);

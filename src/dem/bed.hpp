@@ -2,6 +2,7 @@
 // under the scenario's gravity until at rest, trims to the target height, and measures the bed.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <string>
 
@@ -31,6 +32,23 @@ struct BedReport {
 // 10 x settle_speed, checked every millisecond of simulated time after the free-fall time.
 struct SettleProgress {
   double time, rms_speed, max_speed;
+  std::int64_t step;
+};
+
+// What the bed builder steps while the grains settle: the world itself by default; over MPI
+// ranks, one system divided among them, made from the world's grains and gathered back.
+class BedSettler {
+ public:
+  virtual ~BedSettler() = default;
+  // A settling phase starts from `world`'s grains and ends with them back in `world` (on every
+  // rank the same).
+  virtual void begin(DemWorld& world) = 0;
+  virtual void end(DemWorld& world) = 0;
+  virtual void run(std::int64_t steps) = 0;
+  virtual DemStats stats() = 0;  // the whole system's
+  virtual double time() const = 0;
+  virtual std::int64_t step() const = 0;
+  virtual void set_drag_rate(double rate) = 0;
 };
 
 // What a config's bed will hold, before any is made: the grain count the bed builder inserts
@@ -46,8 +64,10 @@ inline constexpr double kBytesPerGrain = 256, kBytesPerSphere = 1024;
 BedEstimate estimate_bed(const DemSetup& setup);
 
 // Creates the grains in `world` (which must be empty and built from setup.model) and settles them.
+// The lattice batches, the trim and the measurement are made on `world`; the settling phases
+// step `settler` (null: the world itself).
 BedReport build_bed(DemWorld& world, const DemSetup& setup,
-                    const std::function<void(const SettleProgress&)>& progress = {});
+                    const std::function<void(const SettleProgress&)>& progress = {}, BedSettler* settler = nullptr);
 
 // Measures surface height, solid fraction and bulk density of the grains in `world`.
 BedReport measure_bed(const DemWorld& world, const ContainerSpec& container, double mean_size,

@@ -302,6 +302,13 @@ std::string serialize_state(const DemState& state) {
   return std::move(w.bytes());
 }
 
+DemState deserialize_state(const std::string& bytes, const std::string& what) {
+  Reader r(what, bytes.data(), bytes.size());
+  DemState state = read_state(r, kCheckpointVersion);
+  if (!r.done()) r.fail("trailing bytes after the state");
+  return state;
+}
+
 void save_checkpoint(const std::string& path, const CheckpointData& data) {
   save_checkpoint(path, data.state, data.shapes, data.material_names, data.metadata_json, data.coupling_state,
                   data.job_state);

@@ -35,5 +35,7 @@ CheckpointData parse_checkpoint(const std::string& file, const std::string& path
 
 // Serialised bytes of a state (for bit-identity tests and hashing).
 std::string serialize_state(const DemState& state);
+// The state back from those bytes (another process's, sent over MPI); `what` names them in errors.
+DemState deserialize_state(const std::string& bytes, const std::string& what);
 
 }  // namespace helica

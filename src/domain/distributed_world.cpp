@@ -416,13 +416,18 @@ auto timed(double& seconds, F&& f) {
 
 }  // namespace
 
-DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options)
-    : ranks_(ranks), options_(options), world_(std::move(model)) {
-  const DemModel& m = world_.model();
-  if (m.settings.active_distance > 0) {
+void DistributedWorld::check_model(const DemModel& m) {
+  // Without mesh bodies (a bed settling) the active region freezes nothing.
+  if (m.settings.active_distance > 0 && !m.mesh_bodies.empty()) {
     throw Error("the active region ([dem] active_distance) is not available on several ranks yet: run it on one "
                 "rank, or without the active region");
   }
+}
+
+DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options)
+    : ranks_(ranks), options_(options), world_(std::move(model)) {
+  const DemModel& m = world_.model();
+  check_model(m);
   if (options_.rebalance_every < 1 || !(options_.imbalance >= 0)) throw Error("domain decomposition: bad rebalance options");
   skin_ = m.settings.skin;
   const int nr = ranks_.size(), me = ranks_.rank();

@@ -38,6 +38,8 @@ class DistributedWorld final : public DemSubdomain {
   // list with the state's contact histories.
   DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options = {});
   DistributedWorld(const DistributedWorld&) = delete;  // the world keeps a pointer to this
+  // Throws helica::Error naming what a model has that the ranks cannot divide yet.
+  static void check_model(const DemModel& model);
   DistributedWorld& operator=(const DistributedWorld&) = delete;
 
   void step() { world_.step(); }

@@ -1,5 +1,6 @@
 #include "parallel/ranks.hpp"
 
+#include <algorithm>
 #include <cstdlib>
 #include <string>
 
@@ -171,6 +172,23 @@ std::vector<std::string> Ranks::all_gather(const std::string& mine) const {
   }
 #endif
   return {mine};
+}
+
+void Ranks::broadcast(std::string& bytes) const {
+#if defined(HELICA_WITH_MPI)
+  if (with_mpi_) {
+    long long n = static_cast<long long>(bytes.size());
+    check(MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, comm_of(comm_)), "MPI_Bcast");
+    bytes.resize(static_cast<std::size_t>(n));
+    // In pieces below MPI's int counts.
+    constexpr long long kPiece = 1LL << 30;
+    for (long long at = 0; at < n; at += kPiece) {
+      check(MPI_Bcast(bytes.data() + at, static_cast<int>(std::min(kPiece, n - at)), MPI_CHAR, 0, comm_of(comm_)),
+            "MPI_Bcast");
+    }
+  }
+#endif
+  (void)bytes;
 }
 
 unsigned Ranks::any_bits(unsigned mine) const {

@@ -36,6 +36,8 @@ class Ranks {
   bool any(bool mine) const;  // whether any rank passes true
   // Rank 0 receives every rank's string, in rank order; the others receive nothing.
   std::vector<std::string> gather(const std::string& mine) const;
+  // Rank 0's bytes to every rank (the others' `bytes` are replaced).
+  void broadcast(std::string& bytes) const;
   // Every rank receives every rank's string, in rank order.
   std::vector<std::string> all_gather(const std::string& mine) const;
   // The bitwise or of every rank's flags.

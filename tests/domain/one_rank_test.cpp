@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "dem/checkpoint.hpp"
+#include "geometry/primitives.hpp"
 #include "domain_test_util.hpp"
 
 namespace helica {
@@ -47,12 +48,19 @@ TEST(OneRank, TheGatheredStateIsOneASerialWorldContinues) {
   EXPECT_LT(d.position, 1e-9);
 }
 
-TEST(OneRank, TheActiveRegionIsRefusedNaming) {
+TEST(OneRank, TheActiveRegionAroundAMeshBodyIsRefusedNamingItsKey) {
   DemSetup setup = test::pour_setup(0.016);
+  const DemState whole = test::poured_state(setup);
   setup.model.settings.active_distance = 0.01;
   const Ranks one;
+  // Without mesh bodies (a bed settling) it freezes nothing, and the ranks take it.
+  EXPECT_NO_THROW(DistributedWorld(one, setup.model, whole));
+  const TriangleMesh rod = make_revolved_solid({{0, 0.001}, {0.003, 0.001}, {0.003, 0.03}, {0, 0.03}}, 12);
+  Pose pose;
+  pose.position = Vec3(0.008, 0.008, 0);
+  setup.model.mesh_bodies.push_back(make_mesh_body("rod", rod, 1, pose, PrescribedMotion{}, {}, whole.time));
   try {
-    DistributedWorld parted(one, setup.model, test::poured_state(test::pour_setup(0.016)));
+    DistributedWorld parted(one, setup.model, whole);
     FAIL() << "accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("active_distance"), std::string::npos) << e.what();

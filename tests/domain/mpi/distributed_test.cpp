@@ -14,6 +14,7 @@
 
 #include "core/error.hpp"
 #include "dem/checkpoint.hpp"
+#include "domain/bed_settler.hpp"
 #include "domain/distributed_world.hpp"
 #include "geometry/primitives.hpp"
 #include "../domain_test_util.hpp"
@@ -131,6 +132,36 @@ TEST(DistributedLarge, AClumpBedOf20000GrainsMatchesOneRank) {
                 whole.body_count(), ranks().size(), d.position, d.velocity, static_cast<long>(b.contacts),
                 static_cast<long>(a.contacts));
     EXPECT_LT(d.position, 1e-9);
+  }
+}
+
+TEST(Distributed, ABedSettledOverTheRanksIsOneBedOnEveryRankAndTheSameBitsTwice) {
+  // A bisphere pour settled as the bed builder does it (free fall, drag, trim), each settling
+  // phase over the ranks and gathered back onto every rank.
+  const DemSetup setup = test::pour_setup(0.032);
+  DemWorld serial(setup.model), first(setup.model), second(setup.model);
+  const BedReport alone = build_bed(serial, setup);
+  DistributedBedSettler a(ranks()), b(ranks());
+  const BedReport ra = build_bed(first, setup, {}, &a);
+  build_bed(second, setup, {}, &b);
+  const std::string bits = serialize_state(first.state());
+  EXPECT_EQ(bits, serialize_state(second.state()));
+  for (const std::string& other : ranks().all_gather(bits)) EXPECT_TRUE(other == bits);
+  // The one-process bed as a bed: the pour is chaotic, so round-off of another summation order
+  // moves grains across the trim height (560 grains alone, 555-563 on 1-4 ranks), and the bed's
+  // measures agree as those of two pours do: its surface over this small box's few columns within
+  // a quarter grain (0.17 d measured), its solid fraction within 0.02 (0.013).
+  const double d = setup.medium.mean_size;
+  EXPECT_EQ(ra.settled, alone.settled);
+  EXPECT_EQ(first.state().step, serial.state().step);
+  EXPECT_NEAR(static_cast<double>(ra.grains), static_cast<double>(alone.grains), 0.02 * alone.grains);
+  EXPECT_NEAR(ra.surface_mean, alone.surface_mean, 0.25 * d);
+  EXPECT_NEAR(ra.solid_fraction, alone.solid_fraction, 0.02);
+  if (ranks().root()) {
+    std::printf("bed over %d ranks: %zu grains (alone %zu), surface %.6g m (alone %.6g), solid fraction %.4f (alone "
+                "%.4f)\n",
+                ranks().size(), ra.grains, alone.grains, ra.surface_mean, alone.surface_mean, ra.solid_fraction,
+                alone.solid_fraction);
   }
 }
 
