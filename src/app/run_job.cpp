@@ -113,8 +113,6 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   const Ranks* ranks = options.ranks && options.ranks->size() > 1 ? options.ranks : nullptr;
   const bool root = !ranks || ranks->root();
   const bool quiet = options.quiet || !root;
-  // Refused before a bed is settled for it (the decomposition refuses it too).
-  if (ranks) DistributedWorld::check_model(setup.model);
   const auto t_wall0 = std::chrono::steady_clock::now();
   const fs::path out(setup.output.directory);
   std::optional<OutputFolderLock> folder_lock;

@@ -69,6 +69,12 @@ class DemWorld {
     return nb == state_.body_count() ? state_.sphere_count() : state_.body_first_sphere[nb];
   }
 
+  // Whether grain b (an index into the state) rests outside the active region now: it keeps its
+  // place and velocities until a rebuild wakes it.
+  bool grain_frozen(std::size_t b) const {
+    return scratch_.frozen > 0 && b < scratch_.body_active.size() && !scratch_.body_active[b];
+  }
+
   // Adds a grain of shape `shape` scaled by `scale`, COM at x, orientation q. Returns its id.
   std::uint32_t add_body(std::uint32_t shape, double scale, int material, const Vec3& x,
                          const Quat& q = Quat::Identity(), const Vec3& v = Vec3::Zero(),

@@ -1,6 +1,7 @@
 #include "domain/distributed_world.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -63,6 +64,8 @@ struct GrainRecord {
   Vec3 x, v, w, force, torque, inertia;
   Quat q;
   double mass = 0, scale = 0;
+  // Whether it moved at the last build (the active region's flag): 0 or 1; -1 not recorded.
+  std::int8_t moving = -1;
   struct Sphere {
     std::uint32_t id;
     std::int32_t material;
@@ -99,6 +102,7 @@ GrainRecord grain_of(const DemState& st, std::size_t b) {
   g.mass = st.body_mass[b];
   g.scale = st.body_scale[b];
   const bool built = st.neighbours.position_at_build.size() == st.sphere_count();
+  if (st.neighbours.moving_at_build.size() == st.body_count()) g.moving = static_cast<std::int8_t>(st.neighbours.moving_at_build[b]);
   for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) {
     const std::uint32_t s = st.body_first_sphere[b] + k;
     g.spheres.push_back({st.sphere_id[s], st.sphere_material[s], st.sphere_x[s], st.sphere_offset[s],
@@ -111,7 +115,7 @@ void write_grain(Writer& w, const GrainRecord& g) {
   w.put(g.id), w.put(g.shape), w.put(static_cast<std::uint32_t>(g.spheres.size()));
   for (const Vec3* v : {&g.x, &g.v, &g.w, &g.force, &g.torque, &g.inertia}) w.vec(*v);
   w.put(g.q.x()), w.put(g.q.y()), w.put(g.q.z()), w.put(g.q.w());
-  w.put(g.mass), w.put(g.scale);
+  w.put(g.mass), w.put(g.scale), w.put(g.moving);
   for (const auto& s : g.spheres) {
     w.put(s.id), w.put(s.material);
     w.vec(s.x), w.vec(s.offset), w.vec(s.at_build);
@@ -129,6 +133,7 @@ GrainRecord read_grain(Reader& r) {
   g.q = Quat(qw, qx, qy, qz);
   g.mass = r.get<double>();
   g.scale = r.get<double>();
+  g.moving = r.get<std::int8_t>();
   g.spheres.resize(n);
   for (auto& s : g.spheres) {
     s.id = r.get<std::uint32_t>();
@@ -265,6 +270,7 @@ void append_grain(DemState& st, const GrainRecord& g) {
   st.body_shape.push_back(g.shape);
   st.body_scale.push_back(g.scale);
   st.body_id.push_back(g.id);
+  st.neighbours.moving_at_build.push_back(g.moving < 0 ? 0 : static_cast<std::uint8_t>(g.moving));
   for (const auto& s : g.spheres) {
     st.sphere_x.push_back(s.x);
     st.sphere_offset.push_back(s.offset);
@@ -295,10 +301,16 @@ DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vec
   st.rng_state = like.rng_state;
   st.coupled_kinematics = like.coupled_kinematics;
   st.coupled_time = like.coupled_time;
+  bool moving_known = valid;
   for (const auto* list : {&owned, &ghosts}) {
-    for (const GrainRecord& g : *list) append_grain(st, g);
+    for (const GrainRecord& g : *list) {
+      append_grain(st, g);
+      moving_known = moving_known && g.moving >= 0;
+    }
   }
   attach_histories(st, like, std::move(pairs), std::move(walls), std::move(mesh), valid, mesh_bodies);
+  // The active region's flags of the last build go with the list they were made with.
+  if (!moving_known) std::vector<std::uint8_t>().swap(st.neighbours.moving_at_build);
   return st;
 }
 
@@ -310,7 +322,6 @@ void attach_histories(DemState& st, const DemState& like, std::vector<PairRecord
   nl.pair_start.clear(), nl.pair_j.clear(), nl.pair_history.clear();
   nl.wall_start.clear(), nl.wall_index.clear(), nl.wall_history.clear();
   nl.mesh_start.clear(), nl.mesh_body.clear(), nl.mesh_slots.clear();
-  nl.moving_at_build.clear();
   nl.valid = valid;
   if (!valid) {
     nl.position_at_build.clear();
@@ -416,18 +427,9 @@ auto timed(double& seconds, F&& f) {
 
 }  // namespace
 
-void DistributedWorld::check_model(const DemModel& m) {
-  // Without mesh bodies (a bed settling) the active region freezes nothing.
-  if (m.settings.active_distance > 0 && !m.mesh_bodies.empty()) {
-    throw Error("the active region ([dem] active_distance) is not available on several ranks yet: run it on one "
-                "rank, or without the active region");
-  }
-}
-
 DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options)
     : ranks_(ranks), options_(options), world_(std::move(model)) {
   const DemModel& m = world_.model();
-  check_model(m);
   if (options_.rebalance_every < 1 || !(options_.imbalance >= 0)) throw Error("domain decomposition: bad rebalance options");
   skin_ = m.settings.skin;
   const int nr = ranks_.size(), me = ranks_.rank();
@@ -489,18 +491,22 @@ DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const Dem
 }
 
 std::vector<std::int64_t> DistributedWorld::owned_work(const DemState& st, std::size_t owned) const {
-  // A grain's integration and a listed contact each count one, a mesh entry four (its triangle
-  // tests); frozen grains are not on several ranks yet.
+  // A grain's integration counts two, a listed contact one, a mesh entry four (its triangle
+  // tests). A frozen grain costs only its place in the rebuilds (one), and a contact between two
+  // frozen grains nothing (the force pass skips it): the bricks follow the active region.
   std::vector<std::int64_t> work(owned, 2);
+  for (std::size_t b = 0; b < owned; ++b) work[b] = world_.grain_frozen(b) ? 1 : 2;
   const auto& nl = st.neighbours;
   if (!nl.valid || nl.pair_start.size() != st.sphere_count() + 1) return work;
   for (std::size_t i = 0; i < st.sphere_count(); ++i) {
     const std::uint32_t bi = st.sphere_body[i];
+    const bool frozen_i = world_.grain_frozen(bi);
     std::int64_t here = nl.wall_start.size() == nl.pair_start.size() ? nl.wall_start[i + 1] - nl.wall_start[i] : 0;
     if (nl.mesh_start.size() == nl.pair_start.size()) here += 4 * (nl.mesh_start[i + 1] - nl.mesh_start[i]);
-    if (bi < owned) work[bi] += here;
+    if (bi < owned && !frozen_i) work[bi] += here;
     for (std::uint32_t p = nl.pair_start[i]; p < nl.pair_start[i + 1]; ++p) {
       const std::uint32_t bj = st.sphere_body[nl.pair_j[p]];
+      if (frozen_i && world_.grain_frozen(bj)) continue;
       if (bi < owned) ++work[bi];
       if (bj < owned) ++work[bj];
     }
@@ -669,12 +675,18 @@ std::size_t DistributedWorld::migrate(DemState& st, std::size_t owned) {
   kept.pairs.insert(kept.pairs.end(), got.pairs.begin(), got.pairs.end());
   kept.walls.insert(kept.walls.end(), got.walls.begin(), got.walls.end());
   kept.mesh.insert(kept.mesh.end(), got.mesh.begin(), got.mesh.end());
+  // The rebuild that follows marks the moving grains again.
+  std::vector<std::uint8_t>().swap(st.neighbours.moving_at_build);
   attach_histories(st, st, std::move(kept.pairs), std::move(kept.walls), std::move(kept.mesh), true,
                    world_.model().mesh_bodies.size());
   maps_stale_ = true;
   counters_.exchange_seconds += seconds_since(started);
   counters_.migration_seconds += seconds_since(started);
   return now_owned;
+}
+
+std::size_t DistributedWorld::ghost_bytes(const DemState& st, std::size_t b) {
+  return sizeof(double) * (13 + 3 * st.body_sphere_count[b]);
 }
 
 void DistributedWorld::map_ghosts(const DemState& st) {
@@ -696,7 +708,7 @@ void DistributedWorld::map_ghosts(const DemState& st) {
   map(recv_ids_, recv_index_);
   recv_bytes_.assign(recv_index_.size(), 0);
   for (std::size_t r = 0; r < recv_index_.size(); ++r) {
-    for (std::uint32_t b : recv_index_[r]) recv_bytes_[r] += sizeof(double) * (13 + 3 * st.body_sphere_count[b]);
+    for (std::uint32_t b : recv_index_[r]) recv_bytes_[r] += ghost_bytes(st, b);
   }
   mapped_builds_ = st.neighbours.builds;
   maps_stale_ = false;
@@ -706,21 +718,46 @@ void DistributedWorld::refresh_ghosts(DemState& st, std::size_t /*owned*/) {
   const auto started = std::chrono::steady_clock::now();
   if (maps_stale_ || mapped_builds_ != st.neighbours.builds) map_ghosts(st);
   const std::size_t nr = send_index_.size();
+  // A frozen grain keeps its place and velocities, and its owner and every rank holding it as a
+  // ghost agree that it is frozen (the same build positions, velocities and body poses decide
+  // it): while it rests it is not sent. Each message starts with its grain count, which the
+  // receiver checks against the ghosts it expects.
+  std::vector<std::size_t> expected = recv_bytes_;
+  std::vector<std::uint64_t> expected_grains(nr, 0);
+  for (std::size_t r = 0; r < nr; ++r) {
+    expected_grains[r] = recv_index_[r].size();
+    for (std::uint32_t b : recv_index_[r]) {
+      if (world_.grain_frozen(b)) expected[r] -= ghost_bytes(st, b), --expected_grains[r];
+    }
+    if (!recv_index_[r].empty()) expected[r] += sizeof(std::uint64_t);
+  }
   std::vector<std::string> out(nr);
   for (std::size_t r = 0; r < nr; ++r) {
+    if (send_index_[r].empty()) continue;
     std::string& m = out[r];
     Writer w(m);
+    std::uint64_t sending = 0;
+    for (std::uint32_t b : send_index_[r]) sending += world_.grain_frozen(b) ? 0 : 1;
+    counters_.frozen_unsent += static_cast<std::int64_t>(send_index_[r].size() - sending);
+    w.put(sending);
     for (std::uint32_t b : send_index_[r]) {
+      if (world_.grain_frozen(b)) continue;
       w.vec(st.body_x[b]), w.vec(st.body_v[b]), w.vec(st.body_w[b]);
       w.put(st.body_q[b].x()), w.put(st.body_q[b].y()), w.put(st.body_q[b].z()), w.put(st.body_q[b].w());
       for (std::uint32_t k = 0; k < st.body_sphere_count[b]; ++k) w.vec(st.sphere_x[st.body_first_sphere[b] + k]);
     }
   }
-  const std::vector<std::string> in = ranks_.exchange(out, &recv_bytes_);
+  const std::vector<std::string> in = ranks_.exchange(out, &expected);
   for (std::size_t r = 0; r < nr; ++r) {
-    if (static_cast<int>(r) == ranks_.rank()) continue;
+    if (static_cast<int>(r) == ranks_.rank() || recv_index_[r].empty()) continue;
     Reader rd(in[r]);
+    if (const auto sent = rd.get<std::uint64_t>(); sent != expected_grains[r]) {
+      throw Error(fmt::format("domain decomposition: rank {} sent {} of its grains as ghosts, and rank {} expected "
+                              "{} (the ranks disagree on which grains are frozen)",
+                              r, sent, ranks_.rank(), expected_grains[r]));
+    }
     for (std::uint32_t b : recv_index_[r]) {
+      if (world_.grain_frozen(b)) continue;
       st.body_x[b] = rd.vec();
       st.body_v[b] = rd.vec();
       st.body_w[b] = rd.vec();

@@ -27,6 +27,7 @@ struct DecompositionCounters {
   std::int64_t grains_moved = 0;    // owned grains that went to another rank, this rank
   std::int64_t rebalances = 0;      // times the bricks were cut again
   std::int64_t ghost_updates = 0;   // steps whose ghosts followed their owners
+  std::int64_t frozen_unsent = 0;   // ghost updates not sent, this rank: grains resting outside the active region
   double exchange_seconds = 0;      // wall time in this rank's exchanges and sums (migrations too)
   double migration_seconds = 0;     // of which in migrations
 };
@@ -38,8 +39,6 @@ class DistributedWorld final : public DemSubdomain {
   // list with the state's contact histories.
   DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options = {});
   DistributedWorld(const DistributedWorld&) = delete;  // the world keeps a pointer to this
-  // Throws helica::Error naming what a model has that the ranks cannot divide yet.
-  static void check_model(const DemModel& model);
   DistributedWorld& operator=(const DistributedWorld&) = delete;
 
   void step() { world_.step(); }
@@ -75,6 +74,8 @@ class DistributedWorld final : public DemSubdomain {
   std::string first_error(const std::string& mine) override;
 
  private:
+  // Bytes of one ghost grain's update (position, velocities, orientation, sphere positions).
+  static std::size_t ghost_bytes(const DemState& state, std::size_t b);
   // The ghost maps from the body ids of the last migration to the world's current order.
   void map_ghosts(const DemState& state);
   // Work per owned grain from the world's neighbour list (for the bricks).

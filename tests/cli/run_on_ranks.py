@@ -2,13 +2,14 @@
 """`helica run` as one system over MPI ranks, through the real program: the CI-sized S1 stand
 (a spinning screw in a settled bed) on 2 ranks gives the one-process time series (energies,
 contacts, the screw's thrust and torque) to round-off, and so does the CI-sized S2 craft
-(MuJoCo co-simulation) on 2 ranks, and stopped on 2 and continued on 3; stopped on 2 ranks it continues on 3 and
+(MuJoCo co-simulation) on 2 ranks, and stopped on 2 and continued on 3, and with an active region on 2 ranks; stopped on 2 ranks it continues on 3 and
 on one process to the same series; the same rank count gives the same bytes twice; SIGTERM to mpirun stops every rank at one step
 with a checkpoint, from which --restart continues to the one-process series.
 
 usage: run_on_ranks.py HELICA MPIEXEC SOURCE_DIR SCRATCH_DIR
 """
 import csv
+import json
 import os
 import shutil
 import signal
@@ -113,6 +114,21 @@ def main():
     craft_half = run("craft_stopped_on_two", 2, "-d", "0.05", "--stop-after", "0.02", cfg=craft)
     run("craft_stopped_on_two", 3, "-d", "0.05", "--restart", cfg=craft)
     compare("craft on 2 ranks then 3 against one process", craft_one, craft_half)
+    # The craft with an active region (grains resting 2 cm beyond the screws frozen): on 2 ranks
+    # the same grains freeze and the series is the one-process series to round-off.
+    active = os.path.join(scratch, "s2_p6_ci_active.toml")
+    with open(craft) as f, open(active, "w") as g:
+        g.write(f.read().replace("\nduration = 0.05\n", "\nduration = 0.05\nactive_distance = 0.02\n", 1))
+    active_one = run("active_one_process", 0, cfg=active)
+    active_two = run("active_two_ranks", 2, cfg=active)
+    compare("craft with an active region on 2 ranks against one process", active_one, active_two)
+    frozen = []
+    for out in (active_one, active_two):
+        with open(os.path.join(out, "summary.json")) as f:
+            frozen.append(json.load(f)["results"]["frozen_grains"])
+    if frozen[0] < 100 or frozen[0] != frozen[1]:
+        failures.append(f"craft with an active region: {frozen[1]} grains frozen on 2 ranks, {frozen[0]} on one process")
+    print(f"craft with an active region: {frozen[0]} grains frozen at the end, on one process and on 2 ranks")
     # SIGTERM (what Slurm sends before the wall-time kill) to mpirun while the ranks run.
     # Over 0.8 s the stirred bed is chaotic: round-off grows to per cent (one process against 2
     # ranks: 5e-2 of the kinetic energy after 0.4 s), so the reference is 2 ranks uninterrupted.

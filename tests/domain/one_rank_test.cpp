@@ -4,6 +4,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <utility>
+#include <vector>
+
 #include "dem/checkpoint.hpp"
 #include "geometry/primitives.hpp"
 #include "domain_test_util.hpp"
@@ -48,23 +52,35 @@ TEST(OneRank, TheGatheredStateIsOneASerialWorldContinues) {
   EXPECT_LT(d.position, 1e-9);
 }
 
-TEST(OneRank, TheActiveRegionAroundAMeshBodyIsRefusedNamingItsKey) {
+TEST(OneRank, TheGatheredStateKeepsTheActiveRegionsFlagsForASerialContinuation) {
+  // With an active region a rebuild marks the grains still moving (they stay active): the
+  // gathered state carries those flags with its list, so one process continues with the same
+  // frozen grains as the ranks would.
   DemSetup setup = test::pour_setup(0.016);
   const DemState whole = test::poured_state(setup);
-  setup.model.settings.active_distance = 0.01;
-  const Ranks one;
-  // Without mesh bodies (a bed settling) it freezes nothing, and the ranks take it.
-  EXPECT_NO_THROW(DistributedWorld(one, setup.model, whole));
-  const TriangleMesh rod = make_revolved_solid({{0, 0.001}, {0.003, 0.001}, {0.003, 0.03}, {0, 0.03}}, 12);
+  setup.model.settings.active_distance = 0.002;
+  const TriangleMesh rod = make_revolved_solid({{0, 0.001}, {0.002, 0.001}, {0.002, 0.012}, {0, 0.012}}, 12);
   Pose pose;
-  pose.position = Vec3(0.008, 0.008, 0);
+  pose.position = Vec3(0.004, 0.008, -0.02);  // below the floor: it only decides which grains may freeze
   setup.model.mesh_bodies.push_back(make_mesh_body("rod", rod, 1, pose, PrescribedMotion{}, {}, whole.time));
-  try {
-    DistributedWorld parted(one, setup.model, whole);
-    FAIL() << "accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("active_distance"), std::string::npos) << e.what();
+  const Ranks one;
+  DistributedWorld parted(one, setup.model, whole);
+  parted.run(50);
+  const DemState gathered = parted.gathered_state();
+  ASSERT_TRUE(gathered.neighbours.valid);
+  ASSERT_EQ(gathered.neighbours.moving_at_build.size(), gathered.body_count());
+  // By id: the flags of the ranks' own list.
+  const DemState& local = parted.local().state();
+  std::vector<std::pair<std::uint32_t, std::uint8_t>> mine, got;
+  for (std::size_t b = 0; b < local.body_count(); ++b) mine.emplace_back(local.body_id[b], local.neighbours.moving_at_build[b]);
+  for (std::size_t b = 0; b < gathered.body_count(); ++b) {
+    got.emplace_back(gathered.body_id[b], gathered.neighbours.moving_at_build[b]);
   }
+  std::sort(mine.begin(), mine.end());
+  EXPECT_EQ(mine, got);
+  std::size_t moving = 0;
+  for (const auto& [id, m] : got) moving += m;
+  EXPECT_GT(moving, 0u);  // the pour still moves
 }
 
 }  // namespace

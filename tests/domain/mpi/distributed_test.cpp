@@ -262,6 +262,71 @@ TEST(Distributed, AScrewLikeRodGivesTheSerialLoads) {
   for (const std::string& other : ranks().all_gather(mine)) EXPECT_EQ(other, mine);
 }
 
+TEST(Distributed, AnActiveRegionFreezesTheSameGrainsAsOneRankAndTheirGhostsAreNotSent) {
+  // A short rod spinning and ploughing at one end of a settled bed, with an active region of
+  // 4 mm: the grains at rest beyond it freeze (also those other ranks hold as ghosts, whose
+  // updates are then not sent); the rod's loads and the frozen count are the serial ones.
+  DemSetup setup = test::pour_setup(0.048, "sphere");
+  setup.bed.settle_time_max = 0.4;
+  DemState whole = test::poured_state(setup);
+  const double rod = 0.003;
+  const TriangleMesh mesh = make_revolved_solid({{0, 0.001}, {rod, 0.001}, {rod, 0.012}, {0, 0.012}}, 24);
+  PrescribedMotion spin;
+  spin.rpm = 120;
+  spin.velocity = Vec3(0.2, 0, 0);
+  const Vec3 centre(0.010, 0.008, 0);
+  spin.axis_point = centre;
+  Pose pose;
+  pose.position = centre;
+  setup.model.settings.active_distance = 0.004;
+  setup.model.mesh_bodies.push_back(make_mesh_body("rod", mesh, 1, pose, spin, {}, whole.time));
+  {
+    DemWorld carve(setup.model);
+    carve.set_state(whole);
+    std::vector<bool> keep(whole.body_count());
+    for (std::size_t b = 0; b < keep.size(); ++b) {
+      const Vec3 d = whole.body_x[b] - centre;
+      keep[b] = std::hypot(d.x(), d.y()) > rod + 0.00115;
+    }
+    carve.remove_bodies(keep);
+    whole = carve.state();
+  }
+  whole.neighbours.valid = false;  // as a run starts on a bed
+  DemWorld serial(setup.model);
+  serial.set_state(whole);
+  DistributedWorld parted(ranks(), setup.model, whole);
+  double worst_force = 0, largest = 0;
+  std::int64_t frozen = 0;
+  for (int i = 0; i < 1500; ++i) {
+    serial.step();
+    parted.step();
+    const MeshBodyLoads& s = serial.body_loads()[0];
+    const MeshBodyLoads& p = parted.body_loads()[0];
+    worst_force = std::max(worst_force, (s.loads.force_world() - p.loads.force_world()).norm());
+    largest = std::max(largest, s.loads.force_world().norm());
+    EXPECT_EQ(s.loads.contact_count(), p.loads.contact_count()) << "step " << i;
+    if (i % 100 == 99) {
+      const std::int64_t alone = serial.stats().frozen_grains;
+      EXPECT_EQ(parted.stats().frozen_grains, alone) << "step " << i;
+      frozen = std::max(frozen, alone);
+    }
+  }
+  EXPECT_GT(frozen, static_cast<std::int64_t>(whole.body_count() / 4));
+  EXPECT_GT(largest, 0);
+  EXPECT_LT(worst_force, 1e-6 * largest);
+  std::vector<std::int64_t> unsent{parted.counters().frozen_unsent};
+  ranks().sum(unsent);
+  if (ranks().size() > 1) {
+    EXPECT_GT(unsent[0], 0);
+  }
+  if (ranks().root()) {
+    std::printf("active region over %d ranks: %lld of %zu grains frozen, %lld ghost updates not sent, force within "
+                "%.3g of its peak\n",
+                ranks().size(), static_cast<long long>(frozen), whole.body_count(), static_cast<long long>(unsent[0]),
+                worst_force / largest);
+  }
+}
+
 TEST(Distributed, AGrainLeavingTheDomainStopsEveryRankWithOneDiagnostic) {
   DemSetup setup = test::pour_setup(0.048);
   setup.model.settings.check_interval = 1;
