@@ -27,6 +27,28 @@ namespace {
 
 const Ranks& ranks() { return *g_ranks; }
 
+// A vertical rod of `radius` spinning about its axis at `centre` and ploughing at `velocity`,
+// added to the model, and the grains where it stands removed (a 0.15 mm gap to their surface).
+void add_rod(DemSetup& setup, DemState& whole, const Vec3& centre, double radius, double height, const Vec3& velocity) {
+  const TriangleMesh mesh = make_revolved_solid({{0, 0.001}, {radius, 0.001}, {radius, height}, {0, height}}, 24);
+  PrescribedMotion spin;
+  spin.rpm = 120;
+  spin.velocity = velocity;
+  spin.axis_point = centre;
+  Pose pose;
+  pose.position = centre;
+  setup.model.mesh_bodies.push_back(make_mesh_body("rod", mesh, 1, pose, spin, {}, whole.time));
+  DemWorld carve(setup.model);
+  carve.set_state(whole);
+  std::vector<bool> keep(whole.body_count());
+  for (std::size_t b = 0; b < keep.size(); ++b) {
+    const Vec3 d = whole.body_x[b] - centre;
+    keep[b] = std::hypot(d.x(), d.y()) > radius + 0.00115;
+  }
+  carve.remove_bodies(keep);
+  whole = carve.state();
+}
+
 TEST(Ranks, GroupsOfTwoNumberTheirRanksAndSumWithinTheGroupOnly) {
   // Ranks 0-1 form group 0, ranks 2-3 group 1 (a study's --ranks-per-run 2).
   const int group = ranks().rank() / 2;
@@ -212,27 +234,7 @@ TEST(Distributed, AScrewLikeRodGivesTheSerialLoads) {
   DemSetup setup = test::pour_setup(0.048, "sphere");
   DemState whole = test::poured_state(setup);
   const double rod = 0.003;
-  std::vector<std::array<double, 2>> profile{{0, 0.001}, {rod, 0.001}, {rod, 0.03}, {0, 0.03}};
-  const TriangleMesh mesh = make_revolved_solid(profile, 24);
-  PrescribedMotion spin;
-  spin.rpm = 120;
-  spin.velocity = Vec3(0.5, 0, 0);  // and ploughing along the box
-  const Vec3 centre(0.024, 0.008, 0);
-  spin.axis_point = centre;
-  Pose pose;
-  pose.position = centre;
-  setup.model.mesh_bodies.push_back(make_mesh_body("rod", mesh, 1, pose, spin, {}, whole.time));
-  {
-    DemWorld carve(setup.model);
-    carve.set_state(whole);
-    std::vector<bool> keep(whole.body_count());
-    for (std::size_t b = 0; b < keep.size(); ++b) {
-      const Vec3 d = whole.body_x[b] - centre;
-      keep[b] = std::hypot(d.x(), d.y()) > rod + 0.00115;  // a 0.15 mm gap to the grains' surface
-    }
-    carve.remove_bodies(keep);
-    whole = carve.state();
-  }
+  add_rod(setup, whole, Vec3(0.024, 0.008, 0), rod, 0.03, Vec3(0.5, 0, 0));  // and ploughing along the box
   DemWorld serial(setup.model);
   serial.set_state(whole);
   DistributedWorld parted(ranks(), setup.model, whole);
@@ -269,28 +271,8 @@ TEST(Distributed, AnActiveRegionFreezesTheSameGrainsAsOneRankAndTheirGhostsAreNo
   DemSetup setup = test::pour_setup(0.048, "sphere");
   setup.bed.settle_time_max = 0.4;
   DemState whole = test::poured_state(setup);
-  const double rod = 0.003;
-  const TriangleMesh mesh = make_revolved_solid({{0, 0.001}, {rod, 0.001}, {rod, 0.012}, {0, 0.012}}, 24);
-  PrescribedMotion spin;
-  spin.rpm = 120;
-  spin.velocity = Vec3(0.2, 0, 0);
-  const Vec3 centre(0.010, 0.008, 0);
-  spin.axis_point = centre;
-  Pose pose;
-  pose.position = centre;
   setup.model.settings.active_distance = 0.004;
-  setup.model.mesh_bodies.push_back(make_mesh_body("rod", mesh, 1, pose, spin, {}, whole.time));
-  {
-    DemWorld carve(setup.model);
-    carve.set_state(whole);
-    std::vector<bool> keep(whole.body_count());
-    for (std::size_t b = 0; b < keep.size(); ++b) {
-      const Vec3 d = whole.body_x[b] - centre;
-      keep[b] = std::hypot(d.x(), d.y()) > rod + 0.00115;
-    }
-    carve.remove_bodies(keep);
-    whole = carve.state();
-  }
+  add_rod(setup, whole, Vec3(0.010, 0.008, 0), 0.003, 0.012, Vec3(0.2, 0, 0));
   whole.neighbours.valid = false;  // as a run starts on a bed
   DemWorld serial(setup.model);
   serial.set_state(whole);
