@@ -1,7 +1,6 @@
 #include "domain/distributed_world.hpp"
 
 #include <algorithm>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -13,10 +12,12 @@
 
 #include "core/error.hpp"
 #include "core/wall_clock.hpp"
+#include "dem/checkpoint.hpp"
 
 namespace helica {
 
-namespace {
+// The records and walks of the decomposition (named, so that the class can hold its parcels).
+namespace domain_detail {
 
 // Plain little-endian records between ranks of one build (the same program on every rank).
 class Writer {
@@ -210,6 +211,33 @@ double bound_radius(const DemState& st, std::size_t b) {
     r = std::max(r, st.sphere_offset[s].norm() + st.sphere_radius[s]);
   }
   return r;
+}
+
+// The same from a grain's record.
+double bound_radius(const GrainRecord& g) {
+  double r = 0;
+  for (const auto& s : g.spheres) r = std::max(r, s.offset.norm() + s.radius);
+  return r;
+}
+
+// A state without grains holding what every rank's share of `whole` takes from it: time, step,
+// ids, generator, coupled poses, and its list's build time, poses and count.
+DemState state_header(const DemState& whole) {
+  DemState h;
+  h.time = whole.time;
+  h.step = whole.step;
+  h.next_body_id = whole.next_body_id;
+  h.next_sphere_id = whole.next_sphere_id;
+  h.rng_state = whole.rng_state;
+  h.coupled_kinematics = whole.coupled_kinematics;
+  h.coupled_time = whole.coupled_time;
+  auto& nl = h.neighbours;
+  nl.valid = whole.neighbours.valid;
+  nl.pair_start.assign(1, 0), nl.wall_start.assign(1, 0), nl.mesh_start.assign(1, 0);
+  nl.mesh_build_time = whole.neighbours.mesh_build_time;
+  nl.mesh_kinematics_at_build = whole.neighbours.mesh_kinematics_at_build;
+  nl.builds = whole.neighbours.builds;
+  return h;
 }
 
 // Each pair (i, j) of st's list (sphere indices, i < j) with its history: visit(i, j, hist);
@@ -425,69 +453,143 @@ auto timed(double& seconds, F&& f) {
   }
 }
 
-}  // namespace
+}  // namespace domain_detail
 
-DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options)
+using namespace domain_detail;
+
+DistributedWorld::DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options,
+                                   WholeState held)
     : ranks_(ranks), options_(options), world_(std::move(model)) {
   const DemModel& m = world_.model();
   if (options_.rebalance_every < 1 || !(options_.imbalance >= 0)) throw Error("domain decomposition: bad rebalance options");
   skin_ = m.settings.skin;
   const int nr = ranks_.size(), me = ranks_.rank();
-  const std::size_t nb = whole.body_count();
-  for (std::size_t b = 0; b < nb; ++b) max_bound_ = std::max(max_bound_, bound_radius(whole, b));
-  // Bricks: the grains dealt out among the ranks (each counts its share, the sums cut them).
+  const bool scatter = held == WholeState::on_rank0 && nr > 1;
+  const bool holder = !scatter || ranks_.root();
+  const std::size_t nb = holder ? whole.body_count() : 0;
+  // The extent and the largest grain, and (scattered) the state's header for the others.
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
   if (nb > 0) {
     lo = hi = whole.body_x[0];
     for (const Vec3& x : whole.body_x) lo = lo.cwiseMin(x), hi = hi.cwiseMax(x);
   }
+  for (std::size_t b = 0; b < nb; ++b) max_bound_ = std::max(max_bound_, bound_radius(whole, b));
+  DemState header;
+  const DemState* like = &whole;
+  if (scatter) {
+    std::string shared;
+    if (holder) {
+      header = state_header(whole);
+      Writer w(shared);
+      w.vec(lo), w.vec(hi), w.put(max_bound_);
+      shared += serialize_state(header);
+    }
+    timed(counters_.exchange_seconds, [&] { ranks_.broadcast(shared); });
+    Reader r(shared);
+    lo = r.vec(), hi = r.vec(), max_bound_ = r.get<double>();
+    if (!holder) header = deserialize_state(shared.substr(sizeof(double) * 7), "the state's header from rank 0");
+    like = &header;
+  }
+  // Bricks: the grains dealt out among the ranks (each counts its share, the sums cut them: the
+  // same integer sums, so the same bricks, however the shares are dealt).
   const std::vector<std::int64_t> work = owned_work(whole, nb);
   std::vector<Vec3> share_x;
   std::vector<std::int64_t> share_work;
-  for (std::size_t b = static_cast<std::size_t>(me); b < nb; b += static_cast<std::size_t>(nr)) {
+  const std::size_t first = scatter ? 0 : static_cast<std::size_t>(me), stride = scatter ? 1 : static_cast<std::size_t>(nr);
+  for (std::size_t b = first; b < nb; b += stride) {
     share_x.push_back(whole.body_x[b]);
     share_work.push_back(work[b]);
   }
   tree_ = timed(counters_.exchange_seconds, [&] {
     return BrickTree::cut(nr, share_x, share_work, lo, hi, [&](std::vector<std::int64_t>& v) { ranks_.sum(v); });
   });
-  // This rank's grains and ghosts, and the ghost lists both ways; no messages needed.
+  // Each rank's grains and ghosts: made here from the whole state, or (scattered) made by rank 0
+  // for every rank in one pass and sent.
   Parcel mine;
+  if (!scatter) {
+    mine = std::move(parcels_of(whole, me, false).front());
+  } else {
+    std::vector<std::string> out(static_cast<std::size_t>(nr));
+    if (holder) {
+      std::vector<Parcel> all = parcels_of(whole, me, true);
+      for (int r = 1; r < nr; ++r) {
+        out[static_cast<std::size_t>(r)] = pack(all[static_cast<std::size_t>(r)]);
+        Parcel().owned.swap(all[static_cast<std::size_t>(r)].owned);
+        all[static_cast<std::size_t>(r)] = Parcel();
+      }
+      mine = std::move(all.front());
+    }
+    std::vector<std::string> in = timed(counters_.exchange_seconds, [&] { return ranks_.exchange(out); });
+    out.clear();
+    if (!holder) unpack_into(in[0], mine);
+  }
+  // The ghost lists both ways, from this rank's grains alone.
   send_ids_.assign(static_cast<std::size_t>(nr), {});
   recv_ids_.assign(static_cast<std::size_t>(nr), {});
-  std::vector<char> present(whole.sphere_count(), 0), owned_sphere(whole.sphere_count(), 0);
   std::vector<int> near;
-  for (std::size_t b = 0; b < nb; ++b) {
-    const Vec3& x = whole.body_x[b];
-    const int owner = tree_.owner(x);
-    const double reach = bound_radius(whole, b) + max_bound_ + skin_;
-    tree_.ranks_within(x, reach, owner, near);
-    const bool ghost_here = std::binary_search(near.begin(), near.end(), me);
-    if (owner == me) {
-      mine.owned.push_back(grain_of(whole, b));
-      for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(whole.body_id[b]);
-    } else if (ghost_here) {
-      mine.ghosts.push_back(grain_of(whole, b));
-      recv_ids_[static_cast<std::size_t>(owner)].push_back(whole.body_id[b]);
-    } else {
-      continue;
-    }
-    for (std::uint32_t k = 0; k < whole.body_sphere_count[b]; ++k) {
-      const std::uint32_t s = whole.body_first_sphere[b] + k;
-      present[s] = 1;
-      owned_sphere[s] = owner == me;
-      if (owner == me) walls_and_mesh_of(whole, s, false, mine.walls, mine.mesh);
-    }
+  for (const GrainRecord& g : mine.owned) {
+    tree_.ranks_within(g.x, bound_radius(g) + max_bound_ + skin_, me, near);
+    for (int r : near) send_ids_[static_cast<std::size_t>(r)].push_back(g.id);
   }
-  pairs_of(whole, false, [&](std::size_t i, std::uint32_t j) { return present[i] && present[j]; }, mine.pairs);
+  for (const GrainRecord& g : mine.ghosts) recv_ids_[static_cast<std::size_t>(tree_.owner(g.x))].push_back(g.id);
   for (auto* ids : {&send_ids_, &recv_ids_}) {
     for (auto& list : *ids) std::sort(list.begin(), list.end());
   }
   const std::size_t owned = mine.owned.size();
-  DemState local = assemble(whole, std::move(mine.owned), std::move(mine.ghosts), std::move(mine.pairs),
-                            std::move(mine.walls), std::move(mine.mesh), whole.neighbours.valid, m.mesh_bodies.size());
+  DemState local = assemble(*like, std::move(mine.owned), std::move(mine.ghosts), std::move(mine.pairs),
+                            std::move(mine.walls), std::move(mine.mesh), like->neighbours.valid, m.mesh_bodies.size());
   world_.set_subdomain(this, std::move(local), owned);
   maps_stale_ = true;
+}
+
+std::vector<Parcel> DistributedWorld::parcels_of(const DemState& whole, int only, bool every_rank) const {
+  const int nr = ranks_.size();
+  const std::size_t nb = whole.body_count();
+  std::vector<Parcel> out(every_rank ? static_cast<std::size_t>(nr) : 1);
+  auto parcel = [&](int r) -> Parcel* {
+    if (every_rank) return &out[static_cast<std::size_t>(r)];
+    return r == only ? &out.front() : nullptr;
+  };
+  // The ranks that hold each grain (its owner first, then those that hold it as a ghost).
+  std::vector<std::uint32_t> held_start(nb + 1, 0);
+  std::vector<int> held_by, near;
+  std::vector<std::uint32_t> sphere_grain(whole.sphere_count());
+  for (std::size_t b = 0; b < nb; ++b) {
+    const Vec3& x = whole.body_x[b];
+    const int owner = tree_.owner(x);
+    tree_.ranks_within(x, bound_radius(whole, b) + max_bound_ + skin_, owner, near);
+    held_by.push_back(owner);
+    held_by.insert(held_by.end(), near.begin(), near.end());
+    held_start[b + 1] = static_cast<std::uint32_t>(held_by.size());
+    for (std::uint32_t k = 0; k < whole.body_sphere_count[b]; ++k) {
+      sphere_grain[whole.body_first_sphere[b] + k] = static_cast<std::uint32_t>(b);
+    }
+    bool wanted = false;
+    for (std::uint32_t h = held_start[b]; h < held_start[b + 1]; ++h) wanted = wanted || parcel(held_by[h]) != nullptr;
+    if (!wanted) continue;
+    const GrainRecord g = grain_of(whole, b);
+    if (Parcel* p = parcel(owner)) {
+      p->owned.push_back(g);
+      for (std::uint32_t k = 0; k < whole.body_sphere_count[b]; ++k) {
+        walls_and_mesh_of(whole, whole.body_first_sphere[b] + k, false, p->walls, p->mesh);
+      }
+    }
+    for (int r : near) {
+      if (Parcel* p = parcel(r)) p->ghosts.push_back(g);
+    }
+  }
+  // Each pair's history to every rank that holds both of its grains.
+  each_pair(whole, false, [&](std::size_t i, std::uint32_t j, const Vec3& h) {
+    const std::uint32_t bi = sphere_grain[i], bj = sphere_grain[j];
+    for (std::uint32_t a = held_start[bi]; a < held_start[bi + 1]; ++a) {
+      Parcel* p = parcel(held_by[a]);
+      if (!p) continue;
+      bool both = false;
+      for (std::uint32_t c = held_start[bj]; c < held_start[bj + 1] && !both; ++c) both = held_by[c] == held_by[a];
+      if (both) p->pairs.push_back({whole.sphere_id[i], whole.sphere_id[j], h});
+    }
+  });
+  return out;
 }
 
 std::vector<std::int64_t> DistributedWorld::owned_work(const DemState& st, std::size_t owned) const {

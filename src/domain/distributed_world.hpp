@@ -32,12 +32,23 @@ struct DecompositionCounters {
   double migration_seconds = 0;     // of which in migrations
 };
 
+// Where the whole state a DistributedWorld starts from is held.
+enum class WholeState {
+  on_every_rank,  // each rank read it (or was sent it) and keeps its share
+  on_rank0,       // rank 0 alone holds it and sends each rank its share (the others pass an empty state)
+};
+
+namespace domain_detail {
+struct Parcel;
+}
+
 class DistributedWorld final : public DemSubdomain {
  public:
-  // Every rank passes the same model and the same whole state (a bed or a checkpoint read by
-  // each rank); each keeps its brick's grains and their neighbours, and builds its neighbour
-  // list with the state's contact histories.
-  DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options = {});
+  // Every rank passes the same model and the whole state (a bed or a checkpoint), on every rank
+  // or on rank 0 alone (`held`); each keeps its brick's grains and their neighbours, and builds
+  // its neighbour list with the state's contact histories. Either way the same bits.
+  DistributedWorld(const Ranks& ranks, DemModel model, const DemState& whole, DistributedOptions options = {},
+                   WholeState held = WholeState::on_every_rank);
   DistributedWorld(const DistributedWorld&) = delete;  // the world keeps a pointer to this
   DistributedWorld& operator=(const DistributedWorld&) = delete;
 
@@ -74,6 +85,8 @@ class DistributedWorld final : public DemSubdomain {
   std::string first_error(const std::string& mine) override;
 
  private:
+  // The grains, ghosts and histories of rank `only` (or of every rank, in one pass) in `whole`.
+  std::vector<domain_detail::Parcel> parcels_of(const DemState& whole, int only, bool every_rank) const;
   // Bytes of one ghost grain's update (position, velocities, orientation, sphere positions).
   static std::size_t ghost_bytes(const DemState& state, std::size_t b);
   // The ghost maps from the body ids of the last migration to the world's current order.

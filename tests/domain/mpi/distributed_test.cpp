@@ -187,6 +187,28 @@ TEST(Distributed, ABedSettledOverTheRanksIsOneBedOnEveryRankAndTheSameBitsTwice)
   }
 }
 
+TEST(Distributed, AStateOnRankZeroAloneIsSentInSharesThatGiveTheSameBits) {
+  // A pour part way through (a list with contact histories, as in a checkpoint), held by every
+  // rank or by rank 0 alone: the same shares, the same bits after 300 more steps.
+  const DemSetup setup = test::pour_setup(0.048);
+  DemWorld serial(setup.model);
+  serial.set_state(test::poured_state(setup));
+  serial.run(200);
+  const DemState whole = serial.state();
+  ASSERT_TRUE(whole.neighbours.valid);
+  DistributedWorld everywhere(ranks(), setup.model, whole);
+  DistributedWorld sent(ranks(), setup.model, ranks().root() ? whole : DemState{}, {}, WholeState::on_rank0);
+  EXPECT_EQ(serialize_state(everywhere.local().state()), serialize_state(sent.local().state()));
+  EXPECT_EQ(everywhere.grain_count(), static_cast<std::int64_t>(whole.body_count()));
+  EXPECT_EQ(sent.grain_count(), static_cast<std::int64_t>(whole.body_count()));
+  everywhere.run(300);
+  sent.run(300);
+  const DemState a = everywhere.gathered_state(), b = sent.gathered_state();
+  if (ranks().root()) {
+    EXPECT_EQ(serialize_state(a), serialize_state(b));
+  }
+}
+
 TEST(Distributed, TheSameRankCountGivesTheSameBitsTwice) {
   const DemSetup setup = test::pour_setup(0.048);
   const DemState whole = test::poured_state(setup);
