@@ -299,6 +299,69 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
   return all;
 }
 
+namespace {
+
+// The bed file read into `world` and checked against the setup's inputs (prepare_bed's reuse).
+BedReport load_bed(DemWorld& world, const DemSetup& setup, bool quiet, bool root) {
+  nlohmann::json meta;
+  DemWorld loaded = [&] {
+    try {
+      return world_from_checkpoint(setup, setup.bed.file, &meta);
+    } catch (const Error& e) {
+      throw Error(fmt::format("{}\n(the bed file cannot be reused: run with --rebuild-bed, or delete it)", e.what()));
+    }
+  }();
+  if (const std::string kind = meta.value("kind", ""); kind != "bed" && !kind.empty()) {
+    throw Error(fmt::format("{}: this is a {} checkpoint, not a settled bed (its metadata says kind = \"{}\"): "
+                            "give [bed] file a bed that `helica bed` or a first run made, or delete the path to "
+                            "build one there",
+                            setup.bed.file, kind, kind));
+  }
+  const nlohmann::json current = bed_inputs_json(setup);
+  if (meta.contains("bed_inputs")) {
+    const std::vector<std::string> diff = bed_inputs_differences(meta["bed_inputs"], current);
+    if (!diff.empty()) {
+      throw Error(fmt::format(
+          "{}: this bed was built from other inputs than {} gives now (bed inputs {} -> {}):\n  {}\n"
+          "Reusing it would run on a bed that these inputs do not make: run with --rebuild-bed to build it "
+          "again, or delete the file",
+          setup.bed.file, setup.config_path, meta.value("bed_inputs_hash", "?"), bed_inputs_hash(current),
+          fmt::join(diff, "\n  ")));
+    }
+  } else if (root) {
+    std::fprintf(stderr,
+                 "helica: warning: %s was saved before bed files recorded their inputs, so it cannot be checked "
+                 "against %s; reusing it as it is. If the medium, materials, container, [bed], gravity or time "
+                 "step changed since, run with --rebuild-bed\n",
+                 setup.bed.file.c_str(), setup.config_path.c_str());
+  }
+  world = std::move(loaded);
+  BedReport rep = measure_bed(world, setup.container, setup.medium.mean_size, setup.bed.seed);
+  rep.settled = meta.value("settled", false);
+  rep.reused = true;
+  // How the bed was settled is the bed's own record, whichever process settled it; the wall
+  // time stays this run's (none spent settling).
+  // (A file whose record lacks a figure reports the settling as unknown: zero steps.)
+  if (meta.contains("report")) {
+    try {
+      const BedReport stored = bed_report_from_json(meta["report"]);
+      rep.settle_time = stored.settle_time;
+      rep.steps = stored.steps;
+      rep.rms_speed = stored.rms_speed;
+      rep.max_speed = stored.max_speed;
+      rep.settle_speed = stored.settle_speed;
+    } catch (const nlohmann::json::exception&) {
+    }
+  }
+  if (!quiet) {
+    std::fprintf(stderr, "bed: reusing %s (%zu grains, surface z = %.4g m)\n", setup.bed.file.c_str(), rep.grains,
+                 rep.surface_mean);
+  }
+  return rep;
+}
+
+}  // namespace
+
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet, const Ranks* ranks) {
   if (ranks && ranks->size() < 2) ranks = nullptr;
   const bool root = !ranks || ranks->root();
@@ -310,63 +373,15 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
   agreed(ranks, true, [&] { lock.emplace(setup.bed.file); });
   bool reuse = root && !rebuild && fs::exists(setup.bed.file);
   if (ranks) reuse = ranks->any(reuse);
-  if (reuse) {
-    nlohmann::json meta;
-    DemWorld loaded = [&] {
-      try {
-        return world_from_checkpoint(setup, setup.bed.file, &meta);
-      } catch (const Error& e) {
-        throw Error(fmt::format("{}\n(the bed file cannot be reused: run with --rebuild-bed, or delete it)", e.what()));
-      }
-    }();
-    if (const std::string kind = meta.value("kind", ""); kind != "bed" && !kind.empty()) {
-      throw Error(fmt::format("{}: this is a {} checkpoint, not a settled bed (its metadata says kind = \"{}\"): "
-                              "give [bed] file a bed that `helica bed` or a first run made, or delete the path to "
-                              "build one there",
-                              setup.bed.file, kind, kind));
-    }
-    const nlohmann::json current = bed_inputs_json(setup);
-    if (meta.contains("bed_inputs")) {
-      const std::vector<std::string> diff = bed_inputs_differences(meta["bed_inputs"], current);
-      if (!diff.empty()) {
-        throw Error(fmt::format(
-            "{}: this bed was built from other inputs than {} gives now (bed inputs {} -> {}):\n  {}\n"
-            "Reusing it would run on a bed that these inputs do not make: run with --rebuild-bed to build it "
-            "again, or delete the file",
-            setup.bed.file, setup.config_path, meta.value("bed_inputs_hash", "?"), bed_inputs_hash(current),
-            fmt::join(diff, "\n  ")));
-      }
-    } else if (root) {
-      std::fprintf(stderr,
-                   "helica: warning: %s was saved before bed files recorded their inputs, so it cannot be checked "
-                   "against %s; reusing it as it is. If the medium, materials, container, [bed], gravity or time "
-                   "step changed since, run with --rebuild-bed\n",
-                   setup.bed.file.c_str(), setup.config_path.c_str());
-    }
-    world = std::move(loaded);
-    BedReport rep = measure_bed(world, setup.container, setup.medium.mean_size, setup.bed.seed);
-    rep.settled = meta.value("settled", false);
-    rep.reused = true;
-    // How the bed was settled is the bed's own record, whichever process settled it; the wall
-    // time stays this run's (none spent settling).
-    // (A file whose record lacks a figure reports the settling as unknown: zero steps.)
-    if (meta.contains("report")) {
-      try {
-        const BedReport stored = bed_report_from_json(meta["report"]);
-        rep.settle_time = stored.settle_time;
-        rep.steps = stored.steps;
-        rep.rms_speed = stored.rms_speed;
-        rep.max_speed = stored.max_speed;
-        rep.settle_speed = stored.settle_speed;
-      } catch (const nlohmann::json::exception&) {
-      }
-    }
-    if (!quiet) {
-      std::fprintf(stderr, "bed: reusing %s (%zu grains, surface z = %.4g m)\n", setup.bed.file.c_str(), rep.grains,
-                   rep.surface_mean);
-    }
-    return rep;
+  if (reuse && ranks) {
+    // Rank 0 alone reads the bed (a run's ranks take their shares from it), and every rank
+    // learns its report.
+    std::string report;
+    agreed(ranks, true, [&] { report = bed_report_json(load_bed(world, setup, quiet, true)).dump(); });
+    ranks->broadcast(report);
+    return bed_report_from_json(nlohmann::json::parse(report));
   }
+  if (reuse) return load_bed(world, setup, quiet, root);
   if (!quiet) std::fprintf(stderr, "bed: building %s\n", setup.bed.file.c_str());
   // progress_interval = 0 means no progress lines (docs/dem.md), not one line per step.
   ProgressLine progress(setup.output.progress_interval > 0 ? setup.output.progress_interval : 1e300);

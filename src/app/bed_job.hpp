@@ -34,8 +34,9 @@ std::vector<std::string> bed_inputs_differences(const nlohmann::json& stored, co
 // inputs that differ (use rebuild, or delete the file). A bed file from before this check (no
 // stored inputs) is reused with a warning on stderr, since its inputs cannot be verified.
 // Held under a lock on `<bed file>.lock`, so that concurrent processes build a bed once.
-// With `ranks` (a collective): every rank ends with the same bed in `world`; a bed to build is
-// settled as one system divided among them (docs/cluster.md) and saved by rank 0.
+// With `ranks` (a collective) every rank returns the same report; a bed to build is settled as
+// one system divided among them (docs/cluster.md), saved by rank 0 and left in every rank's
+// `world`, and a bed reused is read by rank 0 alone (the others' `world` stays empty).
 BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool quiet, const Ranks* ranks = nullptr);
 
 // Builds a world whose model is `setup.model` with the checkpoint's shapes and materials

@@ -71,6 +71,14 @@ std::size_t carve_mesh_bodies(DemWorld& world, const std::vector<MeshBodySpec>& 
   if (removed > 0) world.remove_bodies(keep);
   return removed;
 }
+// A rank's world before rank 0 sends it its share: no grains, the run's clock.
+void start_clock(DemWorld& world, double time, std::int64_t step) {
+  DemState clock;
+  clock.time = time;
+  clock.step = step;
+  world.set_state(std::move(clock));
+}
+
 // The world a run steps: this process's, or one system over the ranks (whose local world holds
 // this rank's grains; time and step are the same on every rank).
 struct SteppedWorld {
@@ -153,7 +161,19 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   double bed_surface_z = std::nan("");  // the settled bed's mean surface height, m
   if (options.restart) {
     if (!fs::exists(ckpt)) throw Error(fmt::format("{}: no checkpoint to restart from", ckpt));
-    agreed(ranks, false, [&] { world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state); });
+    // Over ranks rank 0 alone reads it (the others take their shares from it) and every rank
+    // learns the rest: metadata, the co-simulator's and the job's bytes, the time.
+    agreed(ranks, ranks != nullptr, [&] { world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state); });
+    if (ranks) {
+      std::string head = root ? nlohmann::json{{"meta", meta}, {"time", world.state().time}, {"step", world.state().step}}.dump()
+                              : std::string();
+      for (std::string* bytes : {&head, &coupling_state, &job_state}) ranks->broadcast(*bytes);
+      if (!root) {
+        const nlohmann::json h = nlohmann::json::parse(head);
+        meta = h["meta"];
+        start_clock(world, h["time"].get<double>(), h["step"].get<std::int64_t>());
+      }
+    }
     if (const std::string kind = meta.value("kind", ""); kind != "run" && !kind.empty()) {
       throw Error(fmt::format("{}: this is a {} checkpoint, not a run's (its metadata says kind = \"{}\"): a run "
                               "continues only from the checkpoint.ckpt it wrote; run it again without --restart",
@@ -183,8 +203,16 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     shift_bodies(setup, body_lift);
     restarted = true;
   } else {
-    // Every rank ends with the bed: read from its file, or settled over the ranks and saved by rank 0.
+    // The bed: read by rank 0 from its file, or settled over the ranks and saved by rank 0; every
+    // rank learns its report and its time.
     agreed(ranks, false, [&] { bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet, ranks); });
+    if (ranks) {
+      std::string head = root ? nlohmann::json{{"time", world.state().time}, {"step", world.state().step}}.dump()
+                              : std::string();
+      ranks->broadcast(head);
+      const nlohmann::json h = nlohmann::json::parse(head);
+      if (!root) start_clock(world, h["time"].get<double>(), h["step"].get<std::int64_t>());
+    }
     bed_surface_z = bed.surface_mean;
     body_lift = place_bodies_below_surface(setup, bed.surface_mean);
     for (std::size_t b = 0; b < body_lift.size() && !quiet; ++b) {
@@ -209,7 +237,10 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
   SteppedWorld sim;
   sim.serial = &world;
   if (ranks) {
-    sim.parted = std::make_unique<DistributedWorld>(*ranks, setup.model, world.state());
+    // Rank 0 sends each rank its share of the whole state, which it alone keeps until here.
+    sim.parted = std::make_unique<DistributedWorld>(*ranks, setup.model, world.state(), DistributedOptions{},
+                                                    WholeState::on_rank0);
+    if (!root) world = DemWorld(setup.model);
     // A bed too small for its ranks leaves some without grains: they wait on the others.
     std::vector<std::int64_t> owned(static_cast<std::size_t>(ranks->size()), 0);
     owned[static_cast<std::size_t>(ranks->rank())] = static_cast<std::int64_t>(sim.local().owned_bodies());
