@@ -92,6 +92,8 @@ int info(const DemArgs& a) {
   fmt::print("  neighbour skin  {:.4g} m\n", s.model.settings.skin);
   fmt::print("bed: fill height {:.4g} m, file {}\n", s.bed.fill_height, s.bed.file);
   fmt::print("output: {}\n", s.output.directory);
+  fmt::print("threads: {}{}\n", a.threads > 0 ? a.threads : s.model.settings.threads,
+             a.threads > 0 ? " (-t)" : " ([simulation] threads)");
   if (vehicle) print_vehicle_info(*vehicle);
   return 0;
 }
@@ -550,6 +552,11 @@ void register_dem_commands(CLI::App& app, CommandSet& commands) {
     sub->add_option("config", a->config, "TOML config file")->required()->check(CLI::ExistingFile);
     sub->add_flag("--resolved", a->resolved,
                   "print the config with the bases it extends merged in (TOML), instead of the report");
+    // The options a run of the config takes that change what info reports (so a run's command
+    // line can be checked by swapping `run` for `info`).
+    sub->add_option("-o,--output", a->output, "output folder (default: [output] directory of the config)")
+        ->check(non_empty_path());
+    sub->add_option("-t,--threads", a->threads, "OpenMP threads (default: [simulation] threads)")->check(CLI::Range(1, 1024));
     commands.add(sub, [a] { return info(*a); });
   }
   {
