@@ -385,14 +385,14 @@ BedReport prepare_bed(DemWorld& world, const DemSetup& setup, bool rebuild, bool
   if (!quiet) std::fprintf(stderr, "bed: building %s\n", setup.bed.file.c_str());
   // progress_interval = 0 means no progress lines (docs/dem.md), not one line per step.
   ProgressLine progress(setup.output.progress_interval > 0 ? setup.output.progress_interval : 1e300);
-  const double t_max = setup.bed.settle_time_max;
   // Over ranks each settling phase is one system divided among them.
   std::optional<DistributedBedSettler> on_ranks;
   if (ranks) on_ranks.emplace(*ranks);
   BedReport rep = build_bed(world, setup, [&](const SettleProgress& p) {
     if (quiet) return;
     progress.set_particles(static_cast<long long>(world.state().body_count()));
-    if (progress.update(p.time, p.step, t_max)) {
+    // Each phase settles until the grains rest (settle_time_max bounds a phase, not the whole).
+    if (progress.update(p.time, p.step, -1.0)) {
       std::fprintf(stderr, "  settling: rms speed %.3g m/s, max %.3g m/s (at rest below %.3g)\n", p.rms_speed,
                    p.max_speed, setup.bed.settle_speed);
     }

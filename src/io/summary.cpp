@@ -52,8 +52,13 @@ std::string ProgressLine::format(double sim_time, long long step, double sim_end
   const double wall = now - last_wall_;
   const double steps_per_s = wall > 0.0 ? static_cast<double>(step - last_step_) / wall : 0.0;
   const double sim_per_s = wall > 0.0 ? (sim_time - last_sim_) / wall : 0.0;
+  if (!(sim_end > 0.0)) {
+    // Open-ended (a bed settling until it rests): no end to reach, no share of it, no ETA.
+    return fmt::format("t = {:.4g} s | {:.3g} steps/s | {:.3g} particle-steps/s", sim_time, steps_per_s,
+                       steps_per_s * static_cast<double>(particles_));
+  }
   const double eta = sim_per_s > 0.0 ? (sim_end - sim_time) / sim_per_s : -1.0;
-  const double percent = sim_end > 0.0 ? 100.0 * sim_time / sim_end : 0.0;
+  const double percent = 100.0 * sim_time / sim_end;
   return fmt::format("t = {:.4g} s / {:.4g} s ({:.1f}%) | {:.3g} steps/s | {:.3g} particle-steps/s "
                      "| ETA {}",
                      sim_time, sim_end, percent, steps_per_s,

@@ -29,7 +29,7 @@ class ProgressLine {
   void set_particles(long long particles) { particles_ = particles; }
 
   // Call every step (cheap: one clock read). The first call only starts the clock. Returns
-  // true when a line was printed.
+  // true when a line was printed. sim_end <= 0: open-ended, the line shows no share and no ETA.
   bool update(double sim_time, long long step, double sim_end);
 
   // The line update() would print now, without the throttle; for tests and final reports.

@@ -60,6 +60,16 @@ TEST(ProgressLine, PrintsAtMostOncePerIntervalWithRatesAndEta) {
             "t = 1.5 s / 10 s (15.0%) | 200 steps/s | 4e+05 particle-steps/s | ETA 0:01:25\n");
 }
 
+TEST(ProgressLine, AnOpenEndedRunShowsNoShareAndNoEta) {
+  double now = 0.0;
+  std::ostringstream out;
+  ProgressLine line(1.0, 10, &out, [&] { return now; });
+  line.update(1.5, 0, -1.0);
+  now = 2.0;
+  EXPECT_TRUE(line.update(1.6, 200, -1.0));
+  EXPECT_EQ(out.str(), "t = 1.6 s | 100 steps/s | 1e+03 particle-steps/s\n");
+}
+
 TEST(ProgressLine, EtaUnknownWhenSimulatedTimeStalls) {
   double now = 0.0;
   std::ostringstream out;
