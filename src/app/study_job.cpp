@@ -1,6 +1,7 @@
 #include "app/study_job.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include "app/vehicle_figure.hpp"
 #include "core/error.hpp"
 #include "core/interrupt.hpp"
+#include "core/wall_clock.hpp"
 #include "io/atomic_file.hpp"
 #include "io/csv.hpp"
 #include "io/summary.hpp"
@@ -587,6 +589,12 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
     ready.failed_beds = prepare_study_beds(study, options, points, 0, 1);
     ready.beds_ready = true;
   }
+  // The study's progress: runs done and, from their wall time per simulated second, the time
+  // the rest take (a run's cost goes with its simulated duration).
+  const auto started = std::chrono::steady_clock::now();
+  double planned = 0, done = 0;
+  for (std::size_t i : points) planned += plan.runs[i].duration;
+  std::size_t finished = 0;
   for (std::size_t i : points) {
     if (options.merge) {
       // A run that an earlier process made: its entry from its folder, or missing.
@@ -619,6 +627,14 @@ StudyResult run_study(const Study& study, const StudyOptions& options) {
     }
     result.runs.push_back(run_study_point(study, plan, i, ready));
     if (options.write_tables) write_study_tables(result, study, plan);
+    done += plan.runs[i].duration;
+    ++finished;
+    if (!options.run.quiet && points.size() > 1) {
+      const double wall = seconds_since(started);
+      const double left = done > 0 ? wall * (planned - done) / done : -1.0;
+      std::fprintf(stderr, "study: %zu of %zu runs done in %s; about %s left\n", finished, points.size(),
+                   format_duration(wall).c_str(), format_duration(left).c_str());
+    }
   }
   if (!options.write_tables) return result;
   write_study_tables(result, study, plan);

@@ -23,15 +23,11 @@ void write_json_atomic(const std::string& path, const nlohmann::json& value) {
   write_file_atomic(path, text);
 }
 
-namespace {
-
 std::string format_duration(double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0) return "unknown";
   const auto total = static_cast<long long>(std::llround(seconds));
   return fmt::format("{}:{:02}:{:02}", total / 3600, (total / 60) % 60, total % 60);
 }
-
-}  // namespace
 
 ProgressLine::ProgressLine(double interval_s, long long particles, std::ostream* out, Clock clock)
     : interval_s_(interval_s), particles_(particles), out_(out ? out : &std::cerr),

@@ -14,6 +14,9 @@ namespace helica {
 // as JSON has no spelling for them.
 void write_json_atomic(const std::string& path, const nlohmann::json& value);
 
+// Wall time as h:mm:ss; "unknown" for a negative or non-finite one.
+std::string format_duration(double seconds);
+
 // Prints "t = ... s / ... s (..%) | ... steps/s | ... particle-steps/s | ETA h:mm:ss" at most
 // once per interval_s of wall time. Rates are measured since the previous printed line, so
 // they follow slow-downs (for example while the bed is still being filled).

@@ -316,9 +316,14 @@ gravity = ["earth", "moon"]
 scale_speed_with_gravity = true
 )")));
   StudyOptions o;
-  o.run.quiet = true;
+  testing::internal::CaptureStderr();
   const nlohmann::json result = study_json(run_study(s, o));
+  const std::string progress = testing::internal::GetCapturedStderr();
   ASSERT_EQ(result["failed_runs"].get<std::size_t>(), 0u) << result.dump(1);
+  // The study's own progress after each run: runs done, and the time the rest take.
+  EXPECT_NE(progress.find("study: 1 of 4 runs done in "), std::string::npos) << progress;
+  EXPECT_NE(progress.find("study: 4 of 4 runs done in "), std::string::npos) << progress;
+  EXPECT_NE(progress.find("left\n"), std::string::npos) << progress;
   // The predicted-against-simulated figure of the lunar comparison, unless matplotlib is absent
   // (then the study says why instead of failing).
   if (!result.contains("plot_note")) {
