@@ -135,6 +135,14 @@ void print_results(const StudyResult& result) {
                  100 * v.motor_saturated_fraction);
     }
   }
+  // What a negative slip means, once, where one is shown.
+  for (const StudyRunResult& run : result.runs) {
+    if (!run.ok || !run.active_check.empty() || !(run.vehicle->slip.value_or(0.0) < 0)) continue;
+    fmt::print("  slip = 1 - velocity / no-slip velocity: below 0 the craft moved faster than its drive alone would "
+               "carry it without slip (the grains pushed it on, or it slid down a slope it made), as light crafts "
+               "do at low speeds\n");
+    break;
+  }
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
   // when it applies to none for one reason (a wheeled craft's study).
   std::set<std::string> rft_skips;
