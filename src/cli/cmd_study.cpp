@@ -138,9 +138,8 @@ void print_results(const StudyResult& result) {
   // What a negative slip means, once, where one is shown.
   for (const StudyRunResult& run : result.runs) {
     if (!run.ok || !run.active_check.empty() || !(run.vehicle->slip.value_or(0.0) < 0)) continue;
-    fmt::print("  slip = 1 - velocity / no-slip velocity: below 0 the craft moved faster than its drive alone would "
-               "carry it without slip (the grains pushed it on, or it slid down a slope it made), as light crafts "
-               "do at low speeds\n");
+    fmt::print("  slip = 1 - velocity / no-slip velocity: below 0 the craft moved faster than its drive's no-slip "
+               "speed, carried on rather than driven (by its own momentum, a slope or the grains around it)\n");
     break;
   }
   // RFT beside each run where it applies (screw crafts in a medium with an RFT zeta); one line
