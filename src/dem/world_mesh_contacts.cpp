@@ -141,6 +141,7 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std:
     };
     const int team = team_size();
     const long nsl = static_cast<long>(ns);
+    const std::size_t owned = owned_spheres();
     const long blocks = team > 1 ? std::min<long>(nsl, 8L * team) : 1;
     std::vector<Part> parts(static_cast<std::size_t>(std::max(blocks, 1L)));
 #pragma omp parallel num_threads(team) if (team > 1)
@@ -157,7 +158,9 @@ void DemWorld::build_mesh_entries(const std::vector<SavedMesh>& saved_mesh, std:
         for (long s = nsl * k / blocks; s < nsl * (k + 1) / blocks; ++s) {
           const double reach = st.sphere_radius[s] + skin;
           const std::size_t entries_before = body.size();
-          for (std::size_t b = 0; b < kin.size(); ++b) {
+          // A subdomain's ghosts get none: their owners compute their mesh contacts.
+          const std::size_t bodies = static_cast<std::size_t>(s) < owned ? kin.size() : 0;
+          for (std::size_t b = 0; b < bodies; ++b) {
             const MeshBodySpec& mb = model_.mesh_bodies[b];
             const double far = 1.001 * (mb.bound_radius + reach);
             if ((x[s] - centre_world[b]).squaredNorm() > far * far) continue;

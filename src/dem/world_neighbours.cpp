@@ -586,6 +586,10 @@ void DemWorld::rebuild_neighbours() {
     }
     const std::size_t old_pairs = nl.pair_j.size();
     nl.pair_start.assign(ns + 1, 0);
+    // Rows (pairs, walls, mesh entries) for the owned spheres only: a subdomain's ghosts sort
+    // after them, so every pair with an owned sphere is in an owned sphere's row, and a pair of
+    // two ghosts would load grains whose owners compute their own loads.
+    const auto listed_rows = static_cast<std::uint32_t>(owned_spheres());
     const long nsl = static_cast<long>(ns);
     std::vector<std::vector<std::uint32_t>>& lists = scratch.lists;
     lists.resize(static_cast<std::size_t>(std::max(team, 1)));
@@ -613,7 +617,9 @@ void DemWorld::rebuild_neighbours() {
       for (long i = first; i < last; ++i) {
         const std::size_t begin = out.size();
         const auto ii = static_cast<std::uint32_t>(i);
-        if (!carry_row.empty() && carry_row[ii]) {
+        if (ii >= listed_rows) {
+          // A ghost's row: its partners j > i are ghosts too, whose loads no one here keeps.
+        } else if (!carry_row.empty() && carry_row[ii]) {
           while (row != carried.end() && row->first < ii) ++row;
           for (; row != carried.end() && row->first == ii; ++row) push(row->second);
           ++carried_rows;
@@ -692,7 +698,7 @@ void DemWorld::rebuild_neighbours() {
         std::vector<ContactHistory>& history = t == 0 ? nl.wall_history : parts[t].history;
         for (long s = first; s < last; ++s) {
           const std::size_t before = index.size();
-          for (std::size_t w = 0; w < model_.walls.size(); ++w) {
+          for (std::size_t w = 0; w < model_.walls.size() && static_cast<std::uint32_t>(s) < listed_rows; ++w) {
             Vec3 n;
             const double d = model_.walls[w].distance(st.sphere_x[s], n);
             if (d < st.sphere_radius[s] + skin) {
