@@ -15,10 +15,12 @@ import shutil
 import subprocess
 import sys
 
-# Round-off of another summation order grows through the contact network over a run; the study's
-# steady means (velocity, power, torque) of the 2-rank runs stay within 1e-4 of each column's
-# largest value (measured: 1e-5 at most, on the Earth runs' torque).
-TOLERANCE = 1e-4
+# Round-off of another summation order grows through the contact network over a run (a granular
+# flow is chaotic), so the study's means over its short windows (velocity, power, torque) of the
+# 2-rank runs differ from one process's by what that growth reaches: measured 1.1e-5 and 2.0e-4
+# of a column's largest value with two summation orders of the same engine. 1e-2 keeps a margin
+# over that and still catches a lost or doubled load (a whole contact's share).
+TOLERANCE = 1e-2
 
 
 def main():
