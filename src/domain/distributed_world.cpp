@@ -356,11 +356,27 @@ void attach_histories(DemState& st, const DemState& like, std::vector<PairRecord
     return;
   }
   const std::size_t ns = st.sphere_count();
-  // Sphere id -> index.
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> index(ns);
-  for (std::size_t s = 0; s < ns; ++s) index[s] = {st.sphere_id[s], static_cast<std::uint32_t>(s)};
-  std::sort(index.begin(), index.end());
+  // Sphere id -> index: a table over the ids' span where it is at most a few times the spheres
+  // (a rank's share of a bed numbered as one), else by binary search.
+  std::uint32_t lowest = std::numeric_limits<std::uint32_t>::max(), highest = 0;
+  for (std::size_t s = 0; s < ns; ++s) lowest = std::min(lowest, st.sphere_id[s]), highest = std::max(highest, st.sphere_id[s]);
+  const bool tabled = ns > 0 && static_cast<std::size_t>(highest - lowest) < 16 * ns + 1024;
+  std::vector<std::uint32_t> table;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> index;
+  if (tabled) {
+    table.assign(static_cast<std::size_t>(highest - lowest) + 1, std::numeric_limits<std::uint32_t>::max());
+    for (std::size_t s = 0; s < ns; ++s) table[st.sphere_id[s] - lowest] = static_cast<std::uint32_t>(s);
+  } else {
+    index.resize(ns);
+    for (std::size_t s = 0; s < ns; ++s) index[s] = {st.sphere_id[s], static_cast<std::uint32_t>(s)};
+    std::sort(index.begin(), index.end());
+  }
   auto find = [&](std::uint32_t id) -> long {
+    if (tabled) {
+      if (id < lowest || id > highest) return -1;
+      const std::uint32_t at = table[id - lowest];
+      return at == std::numeric_limits<std::uint32_t>::max() ? -1 : static_cast<long>(at);
+    }
     auto it = std::lower_bound(index.begin(), index.end(), std::make_pair(id, std::uint32_t{0}));
     return it != index.end() && it->first == id ? static_cast<long>(it->second) : -1;
   };
@@ -660,6 +676,7 @@ std::size_t DistributedWorld::migrate(DemState& st, std::size_t owned) {
   std::vector<int> dest_of_body(st.body_count()), near;
   for (std::size_t b = 0; b < st.body_count(); ++b) dest_of_body[b] = tree_.owner(st.body_x[b]);
   Parcel kept;  // this rank's own histories of the grains it keeps
+  kept.pairs.reserve(st.neighbours.pair_j.size());
   for (std::size_t b = 0; b < owned; ++b) {
     const int dest = dest_of_body[b];
     tree_.ranks_within(st.body_x[b], bound_radius(st, b) + max_bound_ + skin_, dest, near);
