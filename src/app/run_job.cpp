@@ -71,12 +71,18 @@ std::size_t carve_mesh_bodies(DemWorld& world, const std::vector<MeshBodySpec>& 
   if (removed > 0) world.remove_bodies(keep);
   return removed;
 }
-// A rank's world before rank 0 sends it its share: no grains, the run's clock.
-void start_clock(DemWorld& world, double time, std::int64_t step) {
-  DemState clock;
-  clock.time = time;
-  clock.step = step;
-  world.set_state(std::move(clock));
+// Rank 0's clock (time and step) to the other ranks, whose worlds hold no grains until rank 0
+// sends them their shares.
+void share_clock(const Ranks& ranks, DemWorld& world) {
+  std::string clock = ranks.root() ? nlohmann::json{{"time", world.state().time}, {"step", world.state().step}}.dump()
+                                   : std::string();
+  ranks.broadcast(clock);
+  if (ranks.root()) return;
+  const nlohmann::json c = nlohmann::json::parse(clock);
+  DemState empty;
+  empty.time = c["time"].get<double>();
+  empty.step = c["step"].get<std::int64_t>();
+  world.set_state(std::move(empty));
 }
 
 // The world a run steps: this process's, or one system over the ranks (whose local world holds
@@ -165,14 +171,10 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     // learns the rest: metadata, the co-simulator's and the job's bytes, the time.
     agreed(ranks, ranks != nullptr, [&] { world = world_from_checkpoint(setup, ckpt, &meta, &coupling_state, &job_state); });
     if (ranks) {
-      std::string head = root ? nlohmann::json{{"meta", meta}, {"time", world.state().time}, {"step", world.state().step}}.dump()
-                              : std::string();
-      for (std::string* bytes : {&head, &coupling_state, &job_state}) ranks->broadcast(*bytes);
-      if (!root) {
-        const nlohmann::json h = nlohmann::json::parse(head);
-        meta = h["meta"];
-        start_clock(world, h["time"].get<double>(), h["step"].get<std::int64_t>());
-      }
+      std::string meta_text = root ? meta.dump() : std::string();
+      for (std::string* bytes : {&meta_text, &coupling_state, &job_state}) ranks->broadcast(*bytes);
+      if (!root) meta = nlohmann::json::parse(meta_text);
+      share_clock(*ranks, world);
     }
     if (const std::string kind = meta.value("kind", ""); kind != "run" && !kind.empty()) {
       throw Error(fmt::format("{}: this is a {} checkpoint, not a run's (its metadata says kind = \"{}\"): a run "
@@ -206,13 +208,7 @@ RunResult run_simulation(const DemSetup& setup_in, const RunOptions& options, Co
     // The bed: read by rank 0 from its file, or settled over the ranks and saved by rank 0; every
     // rank learns its report and its time.
     agreed(ranks, false, [&] { bed = prepare_bed(world, bed_setup, options.rebuild_bed, options.quiet, ranks); });
-    if (ranks) {
-      std::string head = root ? nlohmann::json{{"time", world.state().time}, {"step", world.state().step}}.dump()
-                              : std::string();
-      ranks->broadcast(head);
-      const nlohmann::json h = nlohmann::json::parse(head);
-      if (!root) start_clock(world, h["time"].get<double>(), h["step"].get<std::int64_t>());
-    }
+    if (ranks) share_clock(*ranks, world);
     bed_surface_z = bed.surface_mean;
     body_lift = place_bodies_below_surface(setup, bed.surface_mean);
     for (std::size_t b = 0; b < body_lift.size() && !quiet; ++b) {

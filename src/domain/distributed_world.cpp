@@ -220,17 +220,23 @@ double bound_radius(const GrainRecord& g) {
   return r;
 }
 
+// A state without grains with `like`'s time, step, next ids, generator and coupled poses.
+DemState clock_of(const DemState& like) {
+  DemState st;
+  st.time = like.time;
+  st.step = like.step;
+  st.next_body_id = like.next_body_id;
+  st.next_sphere_id = like.next_sphere_id;
+  st.rng_state = like.rng_state;
+  st.coupled_kinematics = like.coupled_kinematics;
+  st.coupled_time = like.coupled_time;
+  return st;
+}
+
 // A state without grains holding what every rank's share of `whole` takes from it: time, step,
 // ids, generator, coupled poses, and its list's build time, poses and count.
 DemState state_header(const DemState& whole) {
-  DemState h;
-  h.time = whole.time;
-  h.step = whole.step;
-  h.next_body_id = whole.next_body_id;
-  h.next_sphere_id = whole.next_sphere_id;
-  h.rng_state = whole.rng_state;
-  h.coupled_kinematics = whole.coupled_kinematics;
-  h.coupled_time = whole.coupled_time;
+  DemState h = clock_of(whole);
   auto& nl = h.neighbours;
   nl.valid = whole.neighbours.valid;
   nl.pair_start.assign(1, 0), nl.wall_start.assign(1, 0), nl.mesh_start.assign(1, 0);
@@ -321,14 +327,7 @@ DemState assemble(const DemState& like, std::vector<GrainRecord> owned, std::vec
   auto by_id = [](const GrainRecord& a, const GrainRecord& b) { return a.id < b.id; };
   std::sort(owned.begin(), owned.end(), by_id);
   std::sort(ghosts.begin(), ghosts.end(), by_id);
-  DemState st;
-  st.time = like.time;
-  st.step = like.step;
-  st.next_body_id = like.next_body_id;
-  st.next_sphere_id = like.next_sphere_id;
-  st.rng_state = like.rng_state;
-  st.coupled_kinematics = like.coupled_kinematics;
-  st.coupled_time = like.coupled_time;
+  DemState st = clock_of(like);
   bool moving_known = valid;
   for (const auto* list : {&owned, &ghosts}) {
     for (const GrainRecord& g : *list) {
